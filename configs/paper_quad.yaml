@@ -1,0 +1,44 @@
+# The quadrotor of the paper's Table 1 (sec. 5), SI units, body frame FLU (x forward,
+# y left, z up). "+" layout as in the paper's allocation matrix: rotor 1 front, 2 right,
+# 3 back, 4 left; rotors 1 and 3 spin counter-clockwise seen from above (spin +1), whose
+# drag torque on the body is -c w^2 about z, matching the sign (-1)^i of eq. (45).
+vehicle:
+  name: paper_quad
+  mass_kg: 4.9
+  inertia_kg_m2:
+    - [21.6e-3, 0.0, 0.0]
+    - [0.0, 21.6e-3, 0.0]
+    - [0.0, 0.0, 43.2e-3]
+  rotor_inertia_kg_m2: 3.357e-5
+  thrust_coefficient: 2.98e-5     # b [N s^2]
+  drag_coefficient: 1.14e-7       # c [N m s^2]
+  arm_length_m: 0.45              # d [m]
+  rotors:
+    - {position_m: [0.45, 0.0, 0.0], spin: 1}
+    - {position_m: [0.0, -0.45, 0.0], spin: -1}
+    - {position_m: [-0.45, 0.0, 0.0], spin: 1}
+    - {position_m: [0.0, 0.45, 0.0], spin: -1}
+  # The paper gives no speed limit. Hover is w_h = sqrt(m g / (4 b)) = 635.1 rad/s;
+  # 900 rad/s gives a thrust-to-weight ratio of 2.01 (1.54 after the +30 % mass event),
+  # typical of a camera-carrying multicopter of this size.
+  omega_min_rad_s: 0.0
+  omega_max_rad_s: 900.0
+  motor_time_constant_s: 0.0      # ideal motors, as in the paper
+  gravity_m_s2: 9.81
+
+controller:
+  rate_hz: 250.0
+  motor_sta:
+    k1_rotation: [8.0, 8.0, 4.0]
+    k1_translation: [3.0, 3.0, 3.0]
+    k2_rotation: 2.0
+    k2_translation: 2.0
+    alpha_rotation: 1.0
+    alpha_translation: 1.0
+    estimator:
+      enabled: true
+      order: 1
+      gamma1: 1.0
+      gamma2: 1.0
+      alpha1: 5.0
+      alpha2: 0.01
