@@ -1,9 +1,18 @@
-"""``mcopter-offboard``: command-line entry point."""
+"""``mcopter-offboard``: command-line entry point.
+
+Each sub-command lives in ``mcopter_offboard.commands.<name>`` and exposes
+``add_parser(subparsers) -> None`` and ``run(args) -> int``. Expected failures
+(:class:`~mcopter_offboard.config.ConfigError`, link errors) print one line and exit 2.
+"""
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
+
+#: Sub-command modules, in the order ``--help`` lists them.
+COMMANDS = ("selfcheck", "demo")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -12,8 +21,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Motor-algebra offboard controller for PX4 / ArduPilot multicopters.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    sub.add_parser("selfcheck", help="check the motor algebra against its own laws")
-    sub.add_parser("demo", help="the main job (for now: the algebra self-check)")
+    for name in COMMANDS:
+        module = importlib.import_module(f"mcopter_offboard.commands.{name}")
+        module.add_parser(sub)
     return parser
 
 
@@ -23,12 +33,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return 0
-    if args.command in ("selfcheck", "demo"):
-        from .selfcheck import run_selfcheck
+    from .config import ConfigError
 
-        return run_selfcheck()
-    parser.error(f"unknown command {args.command}")
-    return 2
+    try:
+        return int(args.run(args))
+    except ConfigError as exc:
+        print(f"mcopter-offboard: error: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

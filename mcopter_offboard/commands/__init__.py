@@ -1,0 +1,1 @@
+"""Sub-commands of ``mcopter-offboard``; see :mod:`mcopter_offboard.cli`."""
