@@ -29,11 +29,11 @@ class MotorSTAGains(Frozen):
     alpha_translation: NonNegative = Field(
         description="alpha_T, super-twisting integral, translation"
     )
-    estimator: EstimatorGains
+    estimator: EstimatorGains = Field(description="adaptive estimator settings")
 
 
 class ControllerConfig(Frozen):
     """Which law runs, at what rate, with which gains."""
 
     rate_hz: Positive = Field(default=250.0, description="control loop rate [Hz]")
-    motor_sta: MotorSTAGains
+    motor_sta: MotorSTAGains = Field(description="gains of the paper's law")
