@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import pytest
@@ -97,7 +98,7 @@ def test_bad_input_names_file_key_and_reason(
     message = str(info.value)
     assert message.startswith(f"{bad}: ")
     assert "\n" not in message
-    assert pytest.importorskip("re").search(pattern, message), message
+    assert re.search(pattern, message), message
 
 
 def test_missing_file_and_bad_yaml_and_wrong_root(tmp_path: Path) -> None:
@@ -130,8 +131,10 @@ def _models(module: object) -> list[type[BaseModel]]:
     found = []
     for name in dir(module):
         obj = getattr(module, name)
-        if isinstance(obj, type) and issubclass(obj, BaseModel) and obj.__module__.startswith(
-            "mcopter_offboard.config"
+        if (
+            isinstance(obj, type)
+            and issubclass(obj, BaseModel)
+            and obj.__module__.startswith("mcopter_offboard.config")
         ):
             found.append(obj)
     return found
