@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pydantic import Field
 
+from .baseline_gains import PIDGains, SE3Gains, default_pid_gains, default_se3_gains
 from .types import Frozen, NonNegative, Positive, Vec3
 
 
@@ -37,3 +38,5 @@ class ControllerConfig(Frozen):
 
     rate_hz: Positive = Field(default=250.0, description="control loop rate [Hz]")
     motor_sta: MotorSTAGains = Field(description="gains of the paper's law")
+    se3: SE3Gains = Field(default_factory=default_se3_gains, description="SE(3) baseline")
+    pid: PIDGains = Field(default_factory=default_pid_gains, description="PX4-style cascade")

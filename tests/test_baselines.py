@@ -1,0 +1,192 @@
+"""SE(3) and PX4-style cascade baselines: gains <-> poles, hand-computed steps, feedforward."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mcopter_offboard.config import load_vehicle_file
+from mcopter_offboard.config.baseline_gains import (
+    DEFAULT_ATTITUDE_BANDWIDTH_RAD_S,
+    DEFAULT_POSITION_BANDWIDTH_RAD_S,
+    pid_gains_for_bandwidth,
+    se3_gains_for_bandwidth,
+)
+from mcopter_offboard.config.trajectory import CircleTrajectory
+from mcopter_offboard.control.interface import Reference, VehicleState
+from mcopter_offboard.control.pid import PIDController, attitude_error, limit_tilt
+from mcopter_offboard.control.se3 import (
+    SE3Controller,
+    desired_attitude,
+    quaternion_from_matrix,
+    rotation_matrix,
+)
+from mcopter_offboard.trajectory import make_trajectory
+
+VEHICLE_FILE = load_vehicle_file("configs/paper_quad.yaml")
+VEHICLE = VEHICLE_FILE.vehicle
+M, G = VEHICLE.mass_kg, VEHICLE.gravity_m_s2
+J = VEHICLE.inertia
+
+
+class RecordingAllocation:
+    """Test double of the allocation: records the wrench, returns hover speeds."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[float, np.ndarray]] = []
+
+    def __call__(self, thrust_n: float, torque_flu_nm: np.ndarray) -> tuple[np.ndarray, bool]:
+        self.calls.append((thrust_n, np.array(torque_flu_nm)))
+        return np.full(4, VEHICLE.omega_hover_rad_s), False
+
+
+def _state(t=0.0, p=(0.0, 0.0, 1.0), v=(0.0, 0.0, 0.0), q=(1.0, 0.0, 0.0, 0.0), w=(0, 0, 0)):
+    return VehicleState(t, np.array(p, float), np.array(v, float), np.array(q, float),
+                        np.array(w, float))  # fmt: skip
+
+
+def _ref(p=(0.0, 0.0, 1.0), yaw=0.0):
+    z = np.zeros(3)
+    return Reference(np.array(p, float), z, z, z, yaw)
+
+
+def _se3():
+    return SE3Controller(VEHICLE, VEHICLE_FILE.controller.se3, RecordingAllocation())
+
+
+def _pid():
+    return PIDController(VEHICLE, VEHICLE_FILE.controller.pid, RecordingAllocation())
+
+
+def test_yaml_gains_are_the_documented_bandwidth_design():
+    w, a = DEFAULT_POSITION_BANDWIDTH_RAD_S, DEFAULT_ATTITUDE_BANDWIDTH_RAD_S
+    se3, pid = VEHICLE_FILE.controller.se3, VEHICLE_FILE.controller.pid
+    assert se3 == se3_gains_for_bandwidth(w, a)
+    assert pid == pid_gains_for_bandwidth(w, a)
+    for axis in range(3):
+        np.testing.assert_allclose(se3.position_poles(axis), [-w] * 3, atol=1e-3 * w)
+        np.testing.assert_allclose(se3.attitude_poles(axis), [-a, -a], atol=1e-6 * a)
+        np.testing.assert_allclose(pid.position_poles(axis), [-w / 4, -w, -w], atol=1e-3 * w)
+        np.testing.assert_allclose(pid.attitude_poles(axis), [-a, -a], atol=1e-6 * a)
+
+
+def test_rotation_helpers_round_trip():
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        q = q if q[0] >= 0 else -q
+        r = rotation_matrix(q)
+        np.testing.assert_allclose(r @ r.T, np.eye(3), atol=1e-12)
+        np.testing.assert_allclose(quaternion_from_matrix(r), q, atol=1e-12)
+    r_d, norm = desired_attitude(np.array([0.0, 0.0, 5.0]), math.pi / 2)
+    np.testing.assert_allclose(r_d, [[0, -1, 0], [1, 0, 0], [0, 0, 1]], atol=1e-15)
+    assert norm == 5.0
+
+
+@pytest.mark.parametrize("make", [_se3, _pid], ids=["se3", "pid"])
+def test_hover_on_reference_gives_weight_and_no_torque(make):
+    ctrl = make()
+    sp = ctrl.update(_state(), _ref())
+    assert sp.thrust_n == pytest.approx(M * G, rel=1e-12)
+    np.testing.assert_allclose(sp.torque_flu_nm, 0.0, atol=1e-12)
+    np.testing.assert_allclose(sp.q_enu_flu_d, (1.0, 0.0, 0.0, 0.0), atol=1e-15)
+    np.testing.assert_allclose(sp.w_flu_d, 0.0, atol=1e-15)
+    assert sp.rotor_speeds_rad_s.shape == (4,)
+    assert sp.saturated is False
+
+
+def test_se3_position_error_hand_computed():
+    gains = VEHICLE_FILE.controller.se3
+    ctrl = _se3()
+    sp = ctrl.update(_state(p=(0.1, 0.0, 1.0)), _ref())
+    f = M * np.array([-gains.kx[0] * 0.1, 0.0, G])  # integral still 0 at the first step
+    theta = math.atan2(f[0], f[2])  # pitch about +y tilting body z toward -x
+    assert sp.thrust_n == pytest.approx(M * G, rel=1e-12)  # F_d . R e3 with R = I
+    np.testing.assert_allclose(
+        sp.q_enu_flu_d, (math.cos(theta / 2), 0.0, math.sin(theta / 2), 0.0), atol=1e-12
+    )
+    e_r_y = -math.sin(theta)  # vee(R_d^T - R_d) / 2
+    expected = J @ np.array([0.0, -gains.kr[1] * e_r_y, 0.0])
+    np.testing.assert_allclose(sp.torque_flu_nm, expected, rtol=1e-12, atol=1e-12)
+    diag = ctrl.diagnostics()
+    np.testing.assert_allclose(diag.e_p, (0.1, 0.0, 0.0))
+    # the integral acts from the second step: ki * e_p * dt
+    ctrl.update(_state(t=0.004, p=(0.1, 0.0, 1.0)), _ref())
+    np.testing.assert_allclose(ctrl.diagnostics().integral_m_s2, (gains.ki[0] * 0.1 * 0.004, 0, 0))
+    ctrl.reset()
+    assert ctrl.diagnostics() is None
+
+
+def test_pid_position_error_hand_computed():
+    gains = VEHICLE_FILE.controller.pid
+    ctrl = _pid()
+    sp = ctrl.update(_state(p=(0.1, 0.0, 1.0)), _ref())
+    a_x = gains.velocity_p[0] * gains.position_p[0] * -0.1
+    assert sp.thrust_n == pytest.approx(M * math.hypot(a_x, G), rel=1e-12)
+    theta = math.atan2(a_x, G)
+    np.testing.assert_allclose(
+        sp.q_enu_flu_d, (math.cos(theta / 2), 0.0, math.sin(theta / 2), 0.0), atol=1e-12
+    )
+    w_sp_y = gains.attitude_p[1] * 2.0 * math.sin(theta / 2)
+    np.testing.assert_allclose(ctrl.diagnostics().w_sp, (0.0, w_sp_y, 0.0), atol=1e-12)
+    expected = J @ np.array([0.0, gains.rate_p[1] * w_sp_y, 0.0])
+    np.testing.assert_allclose(sp.torque_flu_nm, expected, rtol=1e-12, atol=1e-12)
+
+
+def test_pid_helpers():
+    np.testing.assert_allclose(
+        attitude_error(np.array([1.0, 0, 0, 0]), np.array([math.cos(0.1), 0, 0, math.sin(0.1)])),
+        (0.0, 0.0, 2.0 * math.sin(0.1)),
+        atol=1e-15,
+    )
+    # q and -q are the same attitude: the error takes the short way
+    q_d = np.array([-math.cos(0.1), 0, 0, -math.sin(0.1)])
+    np.testing.assert_allclose(
+        attitude_error(np.array([1.0, 0, 0, 0]), q_d), (0.0, 0.0, 2.0 * math.sin(0.1)), atol=1e-15
+    )
+    limited = limit_tilt(np.array([10.0, 0.0, 10.0]), math.radians(30))
+    assert math.degrees(math.atan2(limited[0], limited[2])) == pytest.approx(30.0)
+    assert limited[2] == 10.0
+    np.testing.assert_array_equal(limit_tilt(np.array([1.0, 0.0, 10.0]), 0.5), (1.0, 0.0, 10.0))
+
+
+def test_se3_rate_feedforward_is_the_rate_of_the_desired_attitude():
+    """On the reference (zero error) Omega_d must equal R_d^T dR_d/dt by finite differences."""
+    cfg = CircleTrajectory(
+        kind="circle", center_m=(0, 0, 1), radius_m=1.5, period_s=3.0, ramp_s=1.0
+    )
+    traj = make_trajectory(cfg)
+    gains = VEHICLE_FILE.controller.se3.model_copy(update={"ki": (0.0, 0.0, 0.0)})
+    ctrl = SE3Controller(VEHICLE, gains, RecordingAllocation())
+    h = 1e-5
+
+    def yawing(t):
+        ref = traj.reference(t)
+        return Reference(ref.p_enu, ref.v_enu, ref.a_enu, ref.j_enu, 0.4 * t, 0.4)
+
+    def r_d_at(t):
+        ref = yawing(t)
+        return desired_attitude(M * (ref.a_enu + G * np.array([0, 0, 1])), ref.yaw_rad)[0]
+
+    for t in (0.5, 1.3, 2.2):
+        ref = yawing(t)
+        r_d = r_d_at(t)
+        q_d = quaternion_from_matrix(r_d)
+        sp = ctrl.update(_state(t=t, p=ref.p_enu, v=ref.v_enu, q=q_d), ref)
+        w_hat = r_d.T @ (r_d_at(t + h) - r_d_at(t - h)) / (2 * h)
+        w_fd = np.array([w_hat[2, 1], w_hat[0, 2], w_hat[1, 0]])
+        assert np.abs(w_fd).max() > 0.3  # the case is not trivial
+        np.testing.assert_allclose(sp.w_flu_d, w_fd, atol=1e-6)
+        np.testing.assert_allclose(sp.q_enu_flu_d, q_d, atol=1e-12)
+
+
+@pytest.mark.parametrize("make", [_se3, _pid], ids=["se3", "pid"])
+def test_non_finite_state_is_refused(make):
+    ctrl = make()
+    with pytest.raises(ValueError, match="v_enu"):
+        ctrl.update(_state(v=(0.0, math.nan, 0.0)), _ref())
+    with pytest.raises(ValueError, match="q_enu_flu"):
+        ctrl.update(_state(q=(math.inf, 0.0, 0.0, 0.0)), _ref())
