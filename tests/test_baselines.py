@@ -15,6 +15,7 @@ from mcopter_offboard.config.baseline_gains import (
     se3_gains_for_bandwidth,
 )
 from mcopter_offboard.config.trajectory import CircleTrajectory
+from mcopter_offboard.control.allocation import Allocator
 from mcopter_offboard.control.interface import Reference, VehicleState
 from mcopter_offboard.control.pid import PIDController, attitude_error, limit_tilt
 from mcopter_offboard.control.se3 import (
@@ -31,17 +32,6 @@ M, G = VEHICLE.mass_kg, VEHICLE.gravity_m_s2
 J = VEHICLE.inertia
 
 
-class RecordingAllocation:
-    """Test double of the allocation: records the wrench, returns hover speeds."""
-
-    def __init__(self) -> None:
-        self.calls: list[tuple[float, np.ndarray]] = []
-
-    def __call__(self, thrust_n: float, torque_flu_nm: np.ndarray) -> tuple[np.ndarray, bool]:
-        self.calls.append((thrust_n, np.array(torque_flu_nm)))
-        return np.full(4, VEHICLE.omega_hover_rad_s), False
-
-
 def _state(t=0.0, p=(0.0, 0.0, 1.0), v=(0.0, 0.0, 0.0), q=(1.0, 0.0, 0.0, 0.0), w=(0, 0, 0)):
     return VehicleState(t, np.array(p, float), np.array(v, float), np.array(q, float),
                         np.array(w, float))  # fmt: skip
@@ -53,11 +43,11 @@ def _ref(p=(0.0, 0.0, 1.0), yaw=0.0):
 
 
 def _se3():
-    return SE3Controller(VEHICLE, VEHICLE_FILE.controller.se3, RecordingAllocation())
+    return SE3Controller(VEHICLE, VEHICLE_FILE.controller.se3, Allocator(VEHICLE))
 
 
 def _pid():
-    return PIDController(VEHICLE, VEHICLE_FILE.controller.pid, RecordingAllocation())
+    return PIDController(VEHICLE, VEHICLE_FILE.controller.pid, Allocator(VEHICLE))
 
 
 def test_yaml_gains_are_the_documented_bandwidth_design():
@@ -94,7 +84,7 @@ def test_hover_on_reference_gives_weight_and_no_torque(make):
     np.testing.assert_allclose(sp.torque_flu_nm, 0.0, atol=1e-12)
     np.testing.assert_allclose(sp.q_enu_flu_d, (1.0, 0.0, 0.0, 0.0), atol=1e-15)
     np.testing.assert_allclose(sp.w_flu_d, 0.0, atol=1e-15)
-    assert sp.rotor_speeds_rad_s.shape == (4,)
+    np.testing.assert_allclose(sp.rotor_speeds_rad_s, [VEHICLE.omega_hover_rad_s] * 4, rtol=1e-12)
     assert sp.saturated is False
 
 
@@ -160,7 +150,7 @@ def test_se3_rate_feedforward_is_the_rate_of_the_desired_attitude():
     )
     traj = make_trajectory(cfg)
     gains = VEHICLE_FILE.controller.se3.model_copy(update={"ki": (0.0, 0.0, 0.0)})
-    ctrl = SE3Controller(VEHICLE, gains, RecordingAllocation())
+    ctrl = SE3Controller(VEHICLE, gains, Allocator(VEHICLE))
     h = 1e-5
 
     def yawing(t):

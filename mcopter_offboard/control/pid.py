@@ -28,8 +28,9 @@ import numpy as np
 
 from ..config import VehicleConfig
 from ..config.baseline_gains import PIDGains
+from .allocation import Allocator
 from .interface import Reference, Setpoint, VehicleState
-from .se3 import Allocate, check_state, desired_attitude, quaternion_from_matrix, rotation_matrix
+from .se3 import check_state, desired_attitude, quaternion_from_matrix, rotation_matrix
 
 _E3 = np.array([0.0, 0.0, 1.0])
 
@@ -90,7 +91,7 @@ class _Pid:
 class PIDDiagnostics:
     """Internals of the last step: velocity setpoint v_sp (ENU) [m/s], acceleration setpoint
     a_sp (ENU) [m/s^2], velocity integral [m/s^2], attitude error (FLU) [rad], rate setpoint
-    (FLU) [rad/s], rate integral [rad/s^2]."""
+    (FLU) [rad/s], rate integral [rad/s^2], the wrench requested from the allocation [N, N m]."""
 
     v_sp: np.ndarray
     a_sp: np.ndarray
@@ -98,6 +99,8 @@ class PIDDiagnostics:
     e_att: np.ndarray
     w_sp: np.ndarray
     rate_integral_rad_s2: np.ndarray
+    thrust_cmd_n: float
+    torque_cmd_flu_nm: np.ndarray
 
 
 class PIDController:
@@ -105,7 +108,7 @@ class PIDController:
 
     name = "pid"
 
-    def __init__(self, vehicle: VehicleConfig, gains: PIDGains, allocate: Allocate) -> None:
+    def __init__(self, vehicle: VehicleConfig, gains: PIDGains, allocator: Allocator) -> None:
         self._m = vehicle.mass_kg
         self._g = vehicle.gravity_m_s2
         self._j = vehicle.inertia
@@ -120,7 +123,7 @@ class PIDController:
             g.velocity_d_cutoff_hz,
         )
         self._rate = _Pid(g.rate_p, g.rate_i, g.rate_d, g.rate_i_limit_rad_s2, g.rate_d_cutoff_hz)
-        self._allocate = allocate
+        self._allocator = allocator
         self.reset()
 
     def reset(self) -> None:
@@ -149,15 +152,22 @@ class PIDController:
         w_sp = self._ap * e_att + ref.yaw_rate_rad_s * up_in_body
         alpha = self._rate.step(w_sp - state.w_flu, state.w_flu, dt)
         torque = self._j @ alpha
-        omega, saturated = self._allocate(thrust, torque)
+        alloc = self._allocator.allocate(thrust, torque)
         self._diag = PIDDiagnostics(
-            v_sp, a_sp, self._velocity.integral.copy(), e_att, w_sp, self._rate.integral.copy()
+            v_sp,
+            a_sp,
+            self._velocity.integral.copy(),
+            e_att,
+            w_sp,
+            self._rate.integral.copy(),
+            thrust,
+            torque,
         )
         return Setpoint(
-            rotor_speeds_rad_s=omega,
-            thrust_n=thrust,
-            torque_flu_nm=torque,
+            rotor_speeds_rad_s=alloc.rotor_speeds_rad_s,
+            thrust_n=alloc.thrust_n,
+            torque_flu_nm=alloc.torque_flu_nm,
             q_enu_flu_d=q_d,
             w_flu_d=w_sp,
-            saturated=saturated,
+            saturated=alloc.saturated,
         )

@@ -21,17 +21,14 @@ vehicle's allocation (:mod:`mcopter_offboard.control.allocation`).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..config import VehicleConfig
 from ..config.baseline_gains import SE3Gains
+from .allocation import Allocator
 from .interface import Reference, Setpoint, VehicleState
-
-#: thrust [N], body torque (3,) FLU [N m] -> rotor speeds (n,) [rad/s], saturated flag.
-Allocate = Callable[[float, np.ndarray], tuple[np.ndarray, bool]]
 
 _E3 = np.array([0.0, 0.0, 1.0])
 #: Below this |F_d| [N] the thrust direction is undefined: keep the body axis level.
@@ -109,7 +106,8 @@ def check_state(state: VehicleState) -> None:
 @dataclass(frozen=True, slots=True)
 class SE3Diagnostics:
     """Internals of the last step: errors e_p, e_v (ENU) [m, m/s], e_R [-], e_W (FLU) [rad/s],
-    the integral term ``ki int e_p`` [m/s^2] and the feedforward Omega_d (FLU) [rad/s]."""
+    the integral term ``ki int e_p`` [m/s^2], the feedforward Omega_d (FLU) [rad/s] and the
+    wrench requested from the allocation (before saturation) [N, N m]."""
 
     e_p: np.ndarray
     e_v: np.ndarray
@@ -117,6 +115,8 @@ class SE3Diagnostics:
     e_w: np.ndarray
     integral_m_s2: np.ndarray
     w_d: np.ndarray
+    thrust_cmd_n: float
+    torque_cmd_flu_nm: np.ndarray
 
 
 class SE3Controller:
@@ -124,14 +124,14 @@ class SE3Controller:
 
     name = "se3"
 
-    def __init__(self, vehicle: VehicleConfig, gains: SE3Gains, allocate: Allocate) -> None:
+    def __init__(self, vehicle: VehicleConfig, gains: SE3Gains, allocator: Allocator) -> None:
         self._m = vehicle.mass_kg
         self._g = vehicle.gravity_m_s2
         self._j = vehicle.inertia
         self._gains = gains
         self._kx, self._kv, self._ki = (np.array(k) for k in (gains.kx, gains.kv, gains.ki))
         self._kr, self._kw = np.array(gains.kr), np.array(gains.kw)
-        self._allocate = allocate
+        self._allocator = allocator
         self.reset()
 
     def reset(self) -> None:
@@ -170,15 +170,15 @@ class SE3Controller:
         jw = self._j @ w
         torque = self._j @ (-self._kr * e_r - self._kw * e_w - np.cross(w, w_d_body))
         torque += np.cross(w, jw)
-        omega, saturated = self._allocate(thrust, torque)
-        self._diag = SE3Diagnostics(e_p, e_v, e_r, e_w, self._integral.copy(), w_d)
+        alloc = self._allocator.allocate(thrust, torque)
+        self._diag = SE3Diagnostics(e_p, e_v, e_r, e_w, self._integral.copy(), w_d, thrust, torque)
         return Setpoint(
-            rotor_speeds_rad_s=omega,
-            thrust_n=thrust,
-            torque_flu_nm=torque,
+            rotor_speeds_rad_s=alloc.rotor_speeds_rad_s,
+            thrust_n=alloc.thrust_n,
+            torque_flu_nm=alloc.torque_flu_nm,
             q_enu_flu_d=quaternion_from_matrix(r_d),
             w_flu_d=w_d,
-            saturated=saturated,
+            saturated=alloc.saturated,
         )
 
     def _rate_feedforward(self, r_d: np.ndarray, force_norm: float, ref: Reference) -> np.ndarray:
