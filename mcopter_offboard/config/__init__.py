@@ -13,6 +13,7 @@ from pydantic import BaseModel, Field, ValidationError
 
 from .errors import ConfigError, from_validation_error
 from .gains import ControllerConfig
+from .scenario import ScenarioConfig
 from .types import Frozen
 from .vehicle import GRAVITY_M_S2, RotorConfig, VehicleConfig
 
@@ -21,9 +22,11 @@ __all__ = [
     "ConfigError",
     "ControllerConfig",
     "RotorConfig",
+    "ScenarioConfig",
     "VehicleConfig",
     "VehicleFile",
     "load_model",
+    "load_scenario",
     "load_vehicle_file",
     "read_yaml",
 ]
@@ -68,3 +71,8 @@ def load_model(path: str | Path, model: type[M]) -> M:
 def load_vehicle_file(path: str | Path) -> VehicleFile:
     """Load a vehicle YAML (``vehicle`` + ``controller`` sections)."""
     return load_model(path, VehicleFile)
+
+
+def load_scenario(path: str | Path) -> ScenarioConfig:
+    """Load a scenario YAML such as ``configs/scenarios/paper_square.yaml``."""
+    return load_model(path, ScenarioConfig)

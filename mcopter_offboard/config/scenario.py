@@ -1,0 +1,305 @@
+"""A simulation scenario: what happens to the vehicle, independent of which controller flies.
+
+World frame ENU (x east, y north, z up), body frame FLU (x forward, y left, z up), SI units.
+A scenario fixes the initial state, the reference trajectory, the disturbances (drag, an
+additive aerodynamic acceleration profile, constant wind, Dryden turbulence), parameter
+changes during the flight, the motor model and the sensor model. Loaded from YAML with
+:func:`mcopter_offboard.config.load_scenario`; every bad value raises ``ConfigError``
+naming the file, the key path and the reason.
+"""
+
+from __future__ import annotations
+
+import math
+
+from pydantic import Field, model_validator
+
+from .trajectory import TrajectoryConfig
+from .types import Frozen, NonNegative, Positive, Real, Vec3
+
+__all__ = [
+    "AccelerationProfile",
+    "AccelerationStep",
+    "AttitudeSensorConfig",
+    "DisturbanceConfig",
+    "DragConfig",
+    "DrydenConfig",
+    "GroundConfig",
+    "ImuSensorConfig",
+    "InitialStateConfig",
+    "ParameterEvent",
+    "PositionSensorConfig",
+    "ScenarioConfig",
+    "SensorsConfig",
+    "Sinusoid",
+]
+
+_ZERO3 = (0.0, 0.0, 0.0)
+#: Tolerance of the physics time grid when comparing a scheduled time with a step time [s].
+TIME_TOLERANCE_S = 1e-9
+
+
+class InitialStateConfig(Frozen):
+    """Where the flight starts. Airborne starts hover: rotors at the hover speed."""
+
+    position_m: Vec3 = Field(default=_ZERO3, description="initial position, world ENU [m]")
+    velocity_m_s: Vec3 = Field(default=_ZERO3, description="initial velocity, world ENU [m/s]")
+    yaw_rad: Real = Field(default=0.0, description="heading, ENU (from east, CCW) [rad]")
+    on_ground: bool | None = Field(
+        default=None,
+        description="True: at rest on the ground (z must be 0), rotors at omega_min; "
+        "False: airborne, level, rotors at the hover speed; null: on the ground iff z = 0",
+    )
+
+    @model_validator(mode="after")
+    def _consistent(self) -> InitialStateConfig:
+        if self.on_ground and self.position_m[2] != 0.0:
+            raise ValueError(f"on_ground needs position_m z = 0 (got {self.position_m[2]:g})")
+        if self.starts_on_ground and any(v != 0.0 for v in self.velocity_m_s):
+            raise ValueError("a start on the ground needs velocity_m_s = [0, 0, 0]")
+        return self
+
+    @property
+    def starts_on_ground(self) -> bool:
+        """Whether the flight starts at rest on the ground."""
+        if self.on_ground is None:
+            return self.position_m[2] == 0.0
+        return self.on_ground
+
+
+class Sinusoid(Frozen):
+    """One term ``a(t) = amplitude * sin(2 pi frequency t + phase)``, world ENU."""
+
+    amplitude_m_s2: Vec3 = Field(description="amplitude per ENU axis [m/s^2]")
+    frequency_hz: NonNegative = Field(description="frequency f [Hz]")
+    phase_rad: Real = Field(default=0.0, description="phase; pi/2 turns sin into cos [rad]")
+
+
+class AccelerationStep(Frozen):
+    """One term ``a(t) = amplitude * [t >= t_s]``, world ENU."""
+
+    t_s: NonNegative = Field(description="switch-on time [s]")
+    amplitude_m_s2: Vec3 = Field(description="step height per ENU axis [m/s^2]")
+
+
+class AccelerationProfile(Frozen):
+    """Additive aerodynamic acceleration (sum of sinusoids plus steps), world ENU [m/s^2].
+
+    It is added to the translational acceleration of the body independently of its mass
+    (the paper's Fig. 3 disturbance is stated as an acceleration).
+    """
+
+    sinusoids: tuple[Sinusoid, ...] = Field(default=(), description="sinusoidal terms")
+    steps: tuple[AccelerationStep, ...] = Field(default=(), description="step terms")
+
+    def at(self, t_s: float) -> tuple[float, float, float]:
+        """The acceleration (ax, ay, az) at time ``t_s``, world ENU [m/s^2]."""
+        ax = ay = az = 0.0
+        for term in self.sinusoids:
+            s = math.sin(2.0 * math.pi * term.frequency_hz * t_s + term.phase_rad)
+            ax += term.amplitude_m_s2[0] * s
+            ay += term.amplitude_m_s2[1] * s
+            az += term.amplitude_m_s2[2] * s
+        for step in self.steps:
+            if t_s >= step.t_s - TIME_TOLERANCE_S:
+                ax += step.amplitude_m_s2[0]
+                ay += step.amplitude_m_s2[1]
+                az += step.amplitude_m_s2[2]
+        return ax, ay, az
+
+    @property
+    def is_zero(self) -> bool:
+        return not self.sinusoids and not self.steps
+
+
+class DragConfig(Frozen):
+    """Body drag on the airspeed ``u`` (body FLU): ``F = -(k_lin + k_quad |u|) * u`` per axis."""
+
+    linear_n_s_m: tuple[NonNegative, NonNegative, NonNegative] = Field(
+        default=_ZERO3, description="k_lin per body FLU axis [N s/m]"
+    )
+    quadratic_n_s2_m2: tuple[NonNegative, NonNegative, NonNegative] = Field(
+        default=_ZERO3, description="k_quad per body FLU axis [N s^2/m^2]"
+    )
+
+    @property
+    def is_zero(self) -> bool:
+        return not any(self.linear_n_s_m) and not any(self.quadratic_n_s2_m2)
+
+
+class DrydenConfig(Frozen):
+    """Dryden turbulence (MIL-F-8785C forms), seeded; axes u along the mean wind, w up.
+
+    Give either ``intensity_m_s`` and ``length_scale_m`` explicitly, or
+    ``wind_speed_6m_m_s`` (W20, the wind speed at 20 ft) and ``altitude_m`` to use the
+    MIL-F-8785C low-altitude formulas. ``airspeed_m_s`` turns scale lengths into time
+    constants T = L / V (Taylor's frozen turbulence); the mean wind speed is typical.
+    """
+
+    intensity_m_s: tuple[NonNegative, NonNegative, NonNegative] | None = Field(
+        default=None, description="sigma_u, sigma_v, sigma_w [m/s]"
+    )
+    length_scale_m: tuple[Positive, Positive, Positive] | None = Field(
+        default=None, description="L_u, L_v, L_w [m]"
+    )
+    wind_speed_6m_m_s: NonNegative | None = Field(
+        default=None, description="W20, mean wind speed at 6.1 m (20 ft) [m/s]"
+    )
+    altitude_m: Positive | None = Field(
+        default=None, description="altitude of the low-altitude formulas [m]"
+    )
+    airspeed_m_s: Positive = Field(default=5.0, description="V of T = L / V [m/s]")
+
+    @model_validator(mode="after")
+    def _one_form(self) -> DrydenConfig:
+        explicit = self.intensity_m_s is not None or self.length_scale_m is not None
+        mil = self.wind_speed_6m_m_s is not None or self.altitude_m is not None
+        if explicit == mil:
+            raise ValueError(
+                "give either intensity_m_s + length_scale_m or wind_speed_6m_m_s + altitude_m"
+            )
+        if explicit and (self.intensity_m_s is None or self.length_scale_m is None):
+            raise ValueError("intensity_m_s and length_scale_m go together")
+        if mil and (self.wind_speed_6m_m_s is None or self.altitude_m is None):
+            raise ValueError("wind_speed_6m_m_s and altitude_m go together")
+        return self
+
+    def resolved(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """(sigma_u, sigma_v, sigma_w) [m/s] and (L_u, L_v, L_w) [m]."""
+        if self.intensity_m_s is not None and self.length_scale_m is not None:
+            return self.intensity_m_s, self.length_scale_m
+        return mil_f_8785c_low_altitude(float(self.wind_speed_6m_m_s), float(self.altitude_m))
+
+
+def mil_f_8785c_low_altitude(
+    w20_m_s: float, altitude_m: float
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """MIL-F-8785C low-altitude (h < 1000 ft) intensities [m/s] and scale lengths [m].
+
+    ``sigma_w = 0.1 W20``, ``sigma_u = sigma_v = sigma_w / (0.177 + 0.000823 h)^0.4``,
+    ``L_w = h``, ``L_u = L_v = h / (0.177 + 0.000823 h)^1.2``, with h in feet (the formulas'
+    own unit; converted here). h is clamped to [10 ft, 1000 ft] as the standard's tables are.
+    """
+    ft = 0.3048
+    h_ft = min(max(altitude_m / ft, 10.0), 1000.0)
+    base = 0.177 + 0.000823 * h_ft
+    sigma_w = 0.1 * w20_m_s
+    sigma_uv = sigma_w / base**0.4
+    l_w = h_ft * ft
+    l_uv = h_ft / base**1.2 * ft
+    return (sigma_uv, sigma_uv, sigma_w), (l_uv, l_uv, l_w)
+
+
+class DisturbanceConfig(Frozen):
+    """Everything that pushes the vehicle besides its rotors and gravity."""
+
+    drag: DragConfig = Field(default_factory=DragConfig, description="body drag")
+    acceleration_enu: AccelerationProfile = Field(
+        default_factory=AccelerationProfile, description="additive acceleration, world ENU"
+    )
+    wind_enu_m_s: Vec3 = Field(
+        default=_ZERO3, description="constant wind, world ENU [m/s]; acts through drag"
+    )
+    turbulence: DrydenConfig | None = Field(
+        default=None, description="Dryden turbulence added to the wind; acts through drag"
+    )
+
+
+class ParameterEvent(Frozen):
+    """At ``t_s`` the mass and inertia become the nominal ones times the scales (not cumulative)."""
+
+    t_s: NonNegative = Field(description="time of the change [s]")
+    mass_scale: Positive = Field(default=1.0, description="m = scale * nominal m")
+    inertia_scale: Positive = Field(default=1.0, description="J = scale * nominal J")
+
+
+class GroundConfig(Frozen):
+    """Flat ground at z = 0 (world ENU)."""
+
+    enabled: bool = Field(default=True, description="False: no ground at all (free fall tests)")
+    crash_speed_m_s: Positive = Field(
+        default=3.0, description="touch-down with a vertical speed above this is a crash [m/s]"
+    )
+    crash_tilt_deg: Positive = Field(
+        default=45.0, le=180.0, description="touch-down with a tilt above this is a crash [deg]"
+    )
+
+
+class _SensorBase(Frozen):
+    rate_hz: Positive | None = Field(
+        default=None, description="sample rate [Hz]; null: a sample at every poll"
+    )
+    latency_s: NonNegative = Field(default=0.0, description="delay from sampling to delivery [s]")
+
+
+class PositionSensorConfig(_SensorBase):
+    """Position and velocity, world ENU (what LOCAL_POSITION_NED / ODOMETRY report)."""
+
+    position_sigma_m: NonNegative = Field(default=0.0, description="1-sigma per axis [m]")
+    velocity_sigma_m_s: NonNegative = Field(default=0.0, description="1-sigma per axis [m/s]")
+
+
+class AttitudeSensorConfig(_SensorBase):
+    """Attitude and body rates (what ATTITUDE_QUATERNION reports)."""
+
+    attitude_sigma_deg: NonNegative = Field(
+        default=0.0, description="1-sigma of the small body-frame rotation error per axis [deg]"
+    )
+    rate_sigma_rad_s: NonNegative = Field(default=0.0, description="1-sigma per axis [rad/s]")
+
+
+class ImuSensorConfig(_SensorBase):
+    """Accelerometer (specific force) and gyroscope, body FLU (what HIGHRES_IMU reports)."""
+
+    accel_sigma_m_s2: NonNegative = Field(default=0.0, description="1-sigma per axis [m/s^2]")
+    gyro_sigma_rad_s: NonNegative = Field(default=0.0, description="1-sigma per axis [rad/s]")
+
+
+class SensorsConfig(Frozen):
+    """What the vehicle reports; by default exact and instantaneous at every poll."""
+
+    position: PositionSensorConfig = Field(default_factory=PositionSensorConfig)
+    attitude: AttitudeSensorConfig = Field(default_factory=AttitudeSensorConfig)
+    imu: ImuSensorConfig = Field(default_factory=ImuSensorConfig)
+
+
+class ScenarioConfig(Frozen):
+    """One simulated flight: initial state, reference, disturbances, events, motors, sensors."""
+
+    name: str = Field(description="label used in logs and figures")
+    description: str = Field(default="", description="free text")
+    duration_s: Positive = Field(description="length of the flight [s]")
+    physics_rate_hz: Positive = Field(default=1000.0, description="RK4 step rate [Hz]")
+    controller_rate_hz: Positive = Field(default=250.0, description="control loop rate [Hz]")
+    initial: InitialStateConfig = Field(default_factory=InitialStateConfig)
+    trajectory: TrajectoryConfig
+    disturbances: DisturbanceConfig = Field(default_factory=DisturbanceConfig)
+    events: tuple[ParameterEvent, ...] = Field(default=(), description="parameter changes")
+    motor_time_constant_s: NonNegative | None = Field(
+        default=None, description="overrides the vehicle's motor lag tau [s]; 0 = ideal"
+    )
+    ground: GroundConfig = Field(default_factory=GroundConfig)
+    sensors: SensorsConfig = Field(default_factory=SensorsConfig)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> ScenarioConfig:
+        ratio = self.physics_rate_hz / self.controller_rate_hz
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ValueError(
+                f"physics_rate_hz ({self.physics_rate_hz:g}) must be a whole multiple of "
+                f"controller_rate_hz ({self.controller_rate_hz:g})"
+            )
+        times = [e.t_s for e in self.events]
+        if times != sorted(times):
+            raise ValueError("events must be in time order")
+        z0 = self.initial.position_m[2]
+        if self.ground.enabled and not self.initial.starts_on_ground and z0 <= 0.0:
+            raise ValueError(
+                f"initial.position_m z = {z0:g}: below the ground (an airborne start needs z > 0)"
+            )
+        return self
+
+    @property
+    def steps_per_control(self) -> int:
+        """Physics steps per controller period."""
+        return round(self.physics_rate_hz / self.controller_rate_hz)
