@@ -258,9 +258,15 @@ class ImuSensorConfig(_SensorBase):
 class SensorsConfig(Frozen):
     """What the vehicle reports; by default exact and instantaneous at every poll."""
 
-    position: PositionSensorConfig = Field(default_factory=PositionSensorConfig)
-    attitude: AttitudeSensorConfig = Field(default_factory=AttitudeSensorConfig)
-    imu: ImuSensorConfig = Field(default_factory=ImuSensorConfig)
+    position: PositionSensorConfig = Field(
+        default_factory=PositionSensorConfig, description="position and velocity, world ENU"
+    )
+    attitude: AttitudeSensorConfig = Field(
+        default_factory=AttitudeSensorConfig, description="attitude and body rates"
+    )
+    imu: ImuSensorConfig = Field(
+        default_factory=ImuSensorConfig, description="specific force and body rates, body FLU"
+    )
 
 
 class ScenarioConfig(Frozen):
@@ -271,15 +277,23 @@ class ScenarioConfig(Frozen):
     duration_s: Positive = Field(description="length of the flight [s]")
     physics_rate_hz: Positive = Field(default=1000.0, description="RK4 step rate [Hz]")
     controller_rate_hz: Positive = Field(default=250.0, description="control loop rate [Hz]")
-    initial: InitialStateConfig = Field(default_factory=InitialStateConfig)
-    trajectory: TrajectoryConfig
-    disturbances: DisturbanceConfig = Field(default_factory=DisturbanceConfig)
+    initial: InitialStateConfig = Field(
+        default_factory=InitialStateConfig, description="initial state of the vehicle"
+    )
+    trajectory: TrajectoryConfig = Field(description="reference the controller tracks")
+    disturbances: DisturbanceConfig = Field(
+        default_factory=DisturbanceConfig, description="drag, wind, turbulence, aero acceleration"
+    )
     events: tuple[ParameterEvent, ...] = Field(default=(), description="parameter changes")
     motor_time_constant_s: NonNegative | None = Field(
         default=None, description="overrides the vehicle's motor lag tau [s]; 0 = ideal"
     )
-    ground: GroundConfig = Field(default_factory=GroundConfig)
-    sensors: SensorsConfig = Field(default_factory=SensorsConfig)
+    ground: GroundConfig = Field(
+        default_factory=GroundConfig, description="ground at z = 0 and crash limits"
+    )
+    sensors: SensorsConfig = Field(
+        default_factory=SensorsConfig, description="rates, latency, noise of what is reported"
+    )
 
     @model_validator(mode="after")
     def _consistent(self) -> ScenarioConfig:
