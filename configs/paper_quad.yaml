@@ -43,19 +43,20 @@ controller:
       alpha1: 5.0
       alpha2: 0.01
   # Baselines (docs/results.md): gains normalised by mass / inertia, chosen for the same
-  # closed-loop bandwidth as motor_sta. SE(3): triple translational pole at -6 rad/s
-  # (kv = 3w, kx = 3w^2, ki = w^3), double attitude pole at -25 rad/s (kw = 2a, kr = a^2).
+  # closed-loop bandwidth as motor_sta. SE(3): triple translational pole at -5 rad/s
+  # (kv = 3w, kx = 3w^2, ki = w^3), double roll/pitch pole at -20 rad/s (kw = 2a, kr = a^2),
+  # double yaw pole at -3 rad/s (the rotors' reaction torque makes yaw faster than it looks).
   se3:
-    kx: [108.0, 108.0, 108.0]
-    kv: [18.0, 18.0, 18.0]
-    ki: [216.0, 216.0, 216.0]
-    kr: [625.0, 625.0, 625.0]
-    kw: [50.0, 50.0, 50.0]
-  # PX4-style cascade: double translational pole at -6 rad/s and the integrator pole at
-  # -1.5 rad/s (the fastest real one the cascade allows), double attitude pole at -25 rad/s.
+    kx: [75.0, 75.0, 75.0]
+    kv: [15.0, 15.0, 15.0]
+    ki: [125.0, 125.0, 125.0]
+    kr: [400.0, 400.0, 9.0]
+    kw: [40.0, 40.0, 6.0]
+  # PX4-style cascade: double translational pole at -5 rad/s and the integrator pole at
+  # -1.25 rad/s (the fastest real one the cascade allows), attitude poles as SE(3).
   pid:
-    position_p: [2.0, 2.0, 2.0]
-    velocity_p: [13.5, 13.5, 13.5]
-    velocity_i: [27.0, 27.0, 27.0]
-    attitude_p: [12.5, 12.5, 12.5]
-    rate_p: [50.0, 50.0, 50.0]
+    position_p: [1.6666666666666667, 1.6666666666666667, 1.6666666666666667]
+    velocity_p: [11.25, 11.25, 11.25]
+    velocity_i: [18.75, 18.75, 18.75]
+    attitude_p: [10.0, 10.0, 1.5]
+    rate_p: [40.0, 40.0, 6.0]

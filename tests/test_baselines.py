@@ -11,6 +11,7 @@ from mcopter_offboard.config import load_vehicle_file
 from mcopter_offboard.config.baseline_gains import (
     DEFAULT_ATTITUDE_BANDWIDTH_RAD_S,
     DEFAULT_POSITION_BANDWIDTH_RAD_S,
+    DEFAULT_YAW_BANDWIDTH_RAD_S,
     pid_gains_for_bandwidth,
     se3_gains_for_bandwidth,
 )
@@ -52,14 +53,15 @@ def _pid():
 
 def test_yaml_gains_are_the_documented_bandwidth_design():
     w, a = DEFAULT_POSITION_BANDWIDTH_RAD_S, DEFAULT_ATTITUDE_BANDWIDTH_RAD_S
+    y = DEFAULT_YAW_BANDWIDTH_RAD_S
     se3, pid = VEHICLE_FILE.controller.se3, VEHICLE_FILE.controller.pid
-    assert se3 == se3_gains_for_bandwidth(w, a)
-    assert pid == pid_gains_for_bandwidth(w, a)
-    for axis in range(3):
+    assert se3 == se3_gains_for_bandwidth(w, a, y)
+    assert pid == pid_gains_for_bandwidth(w, a, y)
+    for axis, att in enumerate((a, a, y)):
         np.testing.assert_allclose(se3.position_poles(axis), [-w] * 3, atol=1e-3 * w)
-        np.testing.assert_allclose(se3.attitude_poles(axis), [-a, -a], atol=1e-6 * a)
+        np.testing.assert_allclose(se3.attitude_poles(axis), [-att, -att], atol=1e-6 * att)
         np.testing.assert_allclose(pid.position_poles(axis), [-w / 4, -w, -w], atol=1e-3 * w)
-        np.testing.assert_allclose(pid.attitude_poles(axis), [-a, -a], atol=1e-6 * a)
+        np.testing.assert_allclose(pid.attitude_poles(axis), [-att, -att], atol=1e-6 * att)
 
 
 def test_rotation_helpers_round_trip():

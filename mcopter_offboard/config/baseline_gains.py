@@ -113,25 +113,33 @@ class PIDGains(Frozen):
         return _roots([1.0 + rd, rp, rp * ap + ri, ri * ap])
 
 
-def se3_gains_for_bandwidth(position_rad_s: float, attitude_rad_s: float) -> SE3Gains:
-    """SE(3) gains with a triple translational pole at -``position_rad_s`` (integral on)
-    and a double rotational pole at -``attitude_rad_s``."""
+def se3_gains_for_bandwidth(
+    position_rad_s: float, attitude_rad_s: float, yaw_rad_s: float | None = None
+) -> SE3Gains:
+    """SE(3) gains with a triple translational pole at -``position_rad_s`` (integral on),
+    a double roll/pitch pole at -``attitude_rad_s`` and a double yaw pole at -``yaw_rad_s``
+    (default: the attitude one)."""
     w, a = position_rad_s, attitude_rad_s
+    y = attitude_rad_s if yaw_rad_s is None else yaw_rad_s
     return SE3Gains(
         kx=_vec(3.0 * w * w),
         kv=_vec(3.0 * w),
         ki=_vec(w**3),
-        kr=_vec(a * a),
-        kw=_vec(2.0 * a),
+        kr=(a * a, a * a, y * y),
+        kw=(2.0 * a, 2.0 * a, 2.0 * y),
     )
 
 
-def pid_gains_for_bandwidth(position_rad_s: float, attitude_rad_s: float) -> PIDGains:
+def pid_gains_for_bandwidth(
+    position_rad_s: float, attitude_rad_s: float, yaw_rad_s: float | None = None
+) -> PIDGains:
     """Cascade gains with a double translational pole at -``position_rad_s`` and the
     integrator pole at -``position_rad_s`` / 4, the fastest real one the cascade allows
     (a real root of vp pp^2 - (vp pp + vi) pp + vi pp needs lambda <= w / 4); attitude:
-    a double pole at -``attitude_rad_s`` (attitude P = a / 2, rate P = 2 a, no rate I/D)."""
+    double poles at -``attitude_rad_s`` (roll, pitch) and -``yaw_rad_s`` (attitude P = a / 2,
+    rate P = 2 a, no rate I/D)."""
     w, a = position_rad_s, attitude_rad_s
+    y = attitude_rad_s if yaw_rad_s is None else yaw_rad_s
     lam = 0.25 * w
     c2, c1 = 2.0 * w + lam, w * w + 2.0 * w * lam
     pp = c1 / (2.0 * c2)  # the double root of c2 pp^2 - c1 pp + c0 at lambda = w / 4
@@ -139,26 +147,35 @@ def pid_gains_for_bandwidth(position_rad_s: float, attitude_rad_s: float) -> PID
         position_p=_vec(pp),
         velocity_p=_vec(c2),
         velocity_i=_vec(c1 - c2 * pp),
-        attitude_p=_vec(0.5 * a),
-        rate_p=_vec(2.0 * a),
+        attitude_p=(0.5 * a, 0.5 * a, 0.5 * y),
+        rate_p=(2.0 * a, 2.0 * a, 2.0 * y),
     )
 
 
-#: Translational and rotational bandwidth of the baselines' default gains [rad/s]; the
-#: vehicle YAML states the gains explicitly (see docs/results.md for how they were chosen).
-DEFAULT_POSITION_BANDWIDTH_RAD_S = 6.0
-DEFAULT_ATTITUDE_BANDWIDTH_RAD_S = 25.0
+#: Bandwidths of the baselines' default gains [rad/s]; the vehicle YAML states the gains
+#: explicitly (docs/results.md tells how they were chosen). Yaw is slower: with motor lag
+#: tau the yaw torque of a rotor-speed step is (2 c w + J_R s) / (tau s + 1) times the step,
+#: a zero at 2 c w_hover / J_R = 4.3 rad/s for the paper's quad (the rotor's reaction torque
+#: is 7.7 times its drag torque at high frequency), so a yaw loop tuned on drag alone is
+#: 5-8 times too fast on the real motor.
+DEFAULT_POSITION_BANDWIDTH_RAD_S = 5.0
+DEFAULT_ATTITUDE_BANDWIDTH_RAD_S = 20.0
+DEFAULT_YAW_BANDWIDTH_RAD_S = 3.0
 
 
 def default_se3_gains() -> SE3Gains:
     """:func:`se3_gains_for_bandwidth` at the default bandwidths."""
     return se3_gains_for_bandwidth(
-        DEFAULT_POSITION_BANDWIDTH_RAD_S, DEFAULT_ATTITUDE_BANDWIDTH_RAD_S
+        DEFAULT_POSITION_BANDWIDTH_RAD_S,
+        DEFAULT_ATTITUDE_BANDWIDTH_RAD_S,
+        DEFAULT_YAW_BANDWIDTH_RAD_S,
     )
 
 
 def default_pid_gains() -> PIDGains:
     """:func:`pid_gains_for_bandwidth` at the default bandwidths."""
     return pid_gains_for_bandwidth(
-        DEFAULT_POSITION_BANDWIDTH_RAD_S, DEFAULT_ATTITUDE_BANDWIDTH_RAD_S
+        DEFAULT_POSITION_BANDWIDTH_RAD_S,
+        DEFAULT_ATTITUDE_BANDWIDTH_RAD_S,
+        DEFAULT_YAW_BANDWIDTH_RAD_S,
     )

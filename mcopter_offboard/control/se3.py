@@ -75,16 +75,23 @@ def desired_attitude(force_enu: np.ndarray, yaw_rad: float) -> tuple[np.ndarray,
     norm = float(np.linalg.norm(force_enu))
     b3 = force_enu / norm if norm > _MIN_FORCE_N else _E3
     c1 = np.array([math.cos(yaw_rad), math.sin(yaw_rad), 0.0])
-    b2 = np.cross(b3, c1)
+    b2 = cross(b3, c1)
     n2 = float(np.linalg.norm(b2))
     if n2 > 1e-9:
         b2 /= n2
-        b1 = np.cross(b2, b3)
+        b1 = cross(b2, b3)
     else:  # thrust along the heading: take b1 from the heading's left axis instead
-        b1 = np.cross(np.array([-math.sin(yaw_rad), math.cos(yaw_rad), 0.0]), b3)
+        b1 = cross(np.array([-math.sin(yaw_rad), math.cos(yaw_rad), 0.0]), b3)
         b1 /= np.linalg.norm(b1)
-        b2 = np.cross(b3, b1)
+        b2 = cross(b3, b1)
     return np.column_stack((b1, b2, b3)), norm
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two (3,) vectors (np.cross costs ~10 us per call on 3 numbers)."""
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def vee(s: np.ndarray) -> np.ndarray:
@@ -168,8 +175,8 @@ class SE3Controller:
         e_r = 0.5 * vee(r_d.T @ r - r.T @ r_d)
         e_w = w - w_d_body
         jw = self._j @ w
-        torque = self._j @ (-self._kr * e_r - self._kw * e_w - np.cross(w, w_d_body))
-        torque += np.cross(w, jw)
+        torque = self._j @ (-self._kr * e_r - self._kw * e_w - cross(w, w_d_body))
+        torque += cross(w, jw)
         alloc = self._allocator.allocate(thrust, torque)
         self._diag = SE3Diagnostics(e_p, e_v, e_r, e_w, self._integral.copy(), w_d, thrust, torque)
         return Setpoint(
@@ -201,9 +208,9 @@ def desired_rate(
     b3_dot = (force_dot - float(b3 @ force_dot) * b3) / force_norm
     c, s = math.cos(yaw_rad), math.sin(yaw_rad)
     c1 = np.array([c, s, 0.0])
-    u = np.cross(b3, c1)
+    u = cross(b3, c1)
     u_norm = float(np.linalg.norm(u))
     if u_norm < 1e-9:  # degenerate heading (thrust along c1): no yaw feedforward
         return np.array([-float(b2 @ b3_dot), float(b1 @ b3_dot), 0.0])
-    u_dot = np.cross(b3_dot, c1) + np.cross(b3, np.array([-s * yaw_rate, c * yaw_rate, 0.0]))
+    u_dot = cross(b3_dot, c1) + cross(b3, np.array([-s * yaw_rate, c * yaw_rate, 0.0]))
     return np.array([-float(b2 @ b3_dot), float(b1 @ b3_dot), -float(b1 @ u_dot) / u_norm])
