@@ -1,0 +1,102 @@
+"""``mcopter-offboard simulate``: fly one scenario in-process and write metrics, series, figures.
+
+Writes into ``--out DIR``:
+
+- ``metrics.json``: the metrics of :mod:`mcopter_offboard.metrics` (non-finite -> null)
+  and, under ``run``, the controller, scenario, vehicle, seed and rates;
+- ``timeseries.npz``: every column of the flight log (:data:`~mcopter_offboard.harness.COLUMNS`
+  plus the controller's ``diag_*`` internals), one row per controller instant;
+- ``columns.json``: name -> shape, unit and meaning (frames) of every column;
+- ``fig3_disturbance.png`` ... ``fig7_rotor_speeds.png``: the paper's Figs. 3-7.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "simulate",
+        help="fly a scenario in-process: metrics.json, time series and the paper's figures",
+    )
+    p.add_argument("--config", required=True, help="vehicle YAML, e.g. configs/paper_quad.yaml")
+    p.add_argument("--scenario", required=True, help="scenario YAML (configs/scenarios/)")
+    p.add_argument("--controller", default="motor_sta", help="controller name (default motor_sta)")
+    p.add_argument("--out", required=True, help="output directory (created)")
+    p.add_argument("--seed", type=int, default=0, help="seed of turbulence and sensor noise")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.set_defaults(run=run)
+
+
+def _error(message: str) -> int:
+    print(f"mcopter-offboard simulate: error: {message}", file=sys.stderr)
+    return 2
+
+
+def _column_docs(columns: dict) -> dict[str, dict[str, str]]:
+    from ..harness import COLUMNS
+
+    docs = {}
+    for name, arr in columns.items():
+        shape, unit, meaning = COLUMNS.get(name, (str(arr.shape[1:]), "", "controller internal"))
+        docs[name] = {"shape": shape, "unit": unit, "meaning": meaning}
+    return docs
+
+
+def summary_line(metrics: dict, run: dict) -> str:
+    """One line: controller, scenario and the headline metrics."""
+
+    def mm(key: str) -> str:
+        v = metrics[key]
+        return "n/a" if v is None else f"{1000.0 * v:.2f} mm"
+
+    rec = metrics["recovery_time_s"]
+    return (
+        f"{run['controller']} on {run['scenario']} (seed {run['seed']}): "
+        f"rmse {mm('rmse_position_m')}, max after 10 s {mm('max_error_after_perturbation_m')}, "
+        f"recovery {'never' if rec is None else f'{rec:.2f} s'}, "
+        f"saturation {100.0 * metrics['saturation_fraction']:.1f} %, "
+        f"max rotor {metrics['max_rotor_speed_rad_s']:.0f} rad/s"
+        f"{', CRASHED' if metrics['crashed'] else ''}"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..config import load_scenario, load_vehicle_file
+    from ..control.registry import controller_names, make_controller
+    from ..harness import run_closed_loop
+    from ..metrics import compute_metrics
+
+    vehicle_file = load_vehicle_file(args.config)
+    scenario = load_scenario(args.scenario)
+    if args.controller not in controller_names():
+        known = ", ".join(controller_names())
+        return _error(f"--controller: unknown controller {args.controller!r} (known: {known})")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        return _error(f"--out: {out} exists and is not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        return _error(f"--out: cannot create {out} ({exc.strerror or exc})")
+    controller = make_controller(args.controller, vehicle_file)
+    try:
+        log = run_closed_loop(vehicle_file, scenario, controller, seed=args.seed)
+    except ValueError as exc:  # the controller refused a state (NaN ...): a fault, not a setpoint
+        print(f"mcopter-offboard simulate: controller fault: {exc}", file=sys.stderr)
+        return 1
+    metrics = compute_metrics(log).to_json_dict()
+    run_info = log.meta()
+    (out / "metrics.json").write_text(json.dumps({**metrics, "run": run_info}, indent=2) + "\n")
+    log.save_npz(out / "timeseries.npz")
+    (out / "columns.json").write_text(json.dumps(_column_docs(log.columns()), indent=2) + "\n")
+    if not args.no_figures:
+        from ..figures import write_figures
+
+        write_figures(log, out)
+    print(f"{summary_line(metrics, run_info)} -> {out}")
+    return 0

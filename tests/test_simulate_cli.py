@@ -1,0 +1,135 @@
+"""``mcopter-offboard simulate``: files, metrics.json values, figures, clear errors."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from mcopter_offboard.cli import main
+from mcopter_offboard.harness import COLUMNS
+
+VEHICLE = "configs/paper_quad.yaml"
+METRIC_KEYS = {
+    "rmse_position_m",
+    "max_error_after_perturbation_m",
+    "recovery_time_s",
+    "recovered",
+    "rmse_yaw_rad",
+    "max_rotor_speed_rad_s",
+    "saturation_fraction",
+    "control_total_variation",
+    "crashed",
+}
+FIGURES = (
+    "fig3_disturbance.png",
+    "fig4_position.png",
+    "fig5_angles.png",
+    "fig6_path3d.png",
+    "fig7_rotor_speeds.png",
+)
+
+
+@pytest.fixture(scope="module")
+def short_square(tmp_path_factory):
+    """paper_square cut to 10.6 s: past the +30 % mass event at 10 s."""
+    data = yaml.safe_load(Path("configs/scenarios/paper_square.yaml").read_text(encoding="utf-8"))
+    data["duration_s"] = 10.6
+    path = tmp_path_factory.mktemp("scenario") / "short_square.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+@pytest.fixture(scope="module")
+def run_dir(short_square, tmp_path_factory):
+    out = tmp_path_factory.mktemp("out") / "se3"
+    code = main(
+        ["simulate", "--config", VEHICLE, "--scenario", str(short_square), "--controller", "se3",
+         "--out", str(out), "--seed", "3"]
+    )  # fmt: skip
+    assert code == 0
+    return out
+
+
+def test_metrics_json_fields_and_values(run_dir):
+    data = json.loads((run_dir / "metrics.json").read_text())
+    assert set(data) >= METRIC_KEYS
+    assert data["run"]["controller"] == "se3" and data["run"]["seed"] == 3
+    assert data["run"]["n_samples"] == 2650
+    assert 1e-4 < data["rmse_position_m"] < 0.03
+    assert data["rmse_position_m"] < data["max_error_after_perturbation_m"] < 0.1
+    assert 0.0 <= data["rmse_yaw_rad"] < 0.01
+    hover = np.sqrt(4.9 * 9.81 / (4 * 2.98e-5))
+    assert hover < data["max_rotor_speed_rad_s"] <= 900.0
+    assert data["saturation_fraction"] == 0.0
+    assert data["control_total_variation"] > 0.0
+    assert data["crashed"] is False
+    rec = data["recovery_time_s"]  # null (not NaN) when still outside 1 cm at the end
+    assert (rec is None and data["recovered"] is False) or (0.0 <= rec < 0.6 and data["recovered"])
+
+
+def test_timeseries_and_columns(run_dir):
+    series = np.load(run_dir / "timeseries.npz")
+    docs = json.loads((run_dir / "columns.json").read_text())
+    for name in COLUMNS:
+        assert name in series.files and name in docs
+        assert series[name].shape[0] == 2650
+    assert docs["true_p_enu"] == {"shape": "(3,)", "unit": "m", "meaning": COLUMNS["true_p_enu"][2]}
+    assert "diag_e_p" in series.files
+    np.testing.assert_allclose(series["t_s"][-1], 10.596)
+    err = np.linalg.norm(series["true_p_enu"] - series["ref_p_enu"], axis=1)
+    assert err[series["t_s"] >= 10.0].max() == pytest.approx(
+        json.loads((run_dir / "metrics.json").read_text())["max_error_after_perturbation_m"]
+    )
+
+
+def test_figures_are_png(run_dir):
+    for name in FIGURES:
+        data = (run_dir / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, name
+
+
+def test_summary_line(short_square, tmp_path, capsys):
+    code = main(
+        ["simulate", "--config", VEHICLE, "--scenario", str(short_square), "--controller", "pid",
+         "--out", str(tmp_path / "pid"), "--no-figures"]
+    )  # fmt: skip
+    assert code == 0
+    line = capsys.readouterr().out.strip()
+    assert line.startswith("pid on paper_square (seed 0): rmse ") and line.count("\n") == 0
+    assert not (tmp_path / "pid" / "fig4_position.png").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--scenario", "configs/scenarios/missing.yaml"], "missing.yaml: cannot read file"),
+        (["--controller", "lqr"], "unknown controller 'lqr'"),
+        (["--config", "configs/scenarios/hover.yaml"], "vehicle: missing required key"),
+    ],
+    ids=["missing-scenario", "unknown-controller", "wrong-file"],
+)
+def test_bad_inputs_exit_2(short_square, tmp_path, capsys, args, message):
+    base = {"--config": VEHICLE, "--scenario": str(short_square), "--controller": "se3",
+            "--out": str(tmp_path / "o")}  # fmt: skip
+    base.update(dict(zip(args[::2], args[1::2], strict=True)))
+    argv = ["simulate", *[x for kv in base.items() for x in kv]]
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_bad_scenario_key_and_out_file(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nduration_s: -1\ntrajectory: {kind: hover, position_m: [0, 0, 1]}\n")
+    argv = ["simulate", "--config", VEHICLE, "--scenario", str(bad), "--out", str(tmp_path / "o")]
+    assert main(argv) == 2
+    assert "duration_s" in capsys.readouterr().err
+    afile = tmp_path / "file"
+    afile.write_text("")
+    argv = ["simulate", "--config", VEHICLE, "--scenario", "configs/scenarios/hover.yaml",
+            "--controller", "se3", "--out", str(afile)]  # fmt: skip
+    assert main(argv) == 2
+    assert "not a directory" in capsys.readouterr().err
