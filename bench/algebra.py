@@ -1,0 +1,131 @@
+"""Speed of the motor algebra: product, exp, log, point sandwich; single and batched.
+
+    .venv/bin/python bench/algebra.py [--n 100000] [--repeat 15] [--write docs/benchmarks.md]
+
+Single-motor figures are microseconds per call (object overhead included); batched figures
+are nanoseconds per motor for one call on ``n`` motors. Every figure is the median over
+``--repeat`` timing runs. ``--write`` replaces the ``## Algebra`` section of the given
+markdown file (the rest of the file is left as it is). kingdon's batched even product is
+timed alongside as a reference for how loaded the machine is, when kingdon is installed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import timeit
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from mcopter_offboard.algebra import Motor, _mul  # noqa: E402
+
+TARGET_SINGLE_US = 2.5
+TARGET_BATCH_NS = 50.0
+
+
+def per_call(f: Callable[[], object], number: int, repeat: int) -> float:
+    """Median seconds per call of ``f`` over ``repeat`` runs of ``number`` calls."""
+    f()  # warm up
+    runs = timeit.repeat(f, number=number, repeat=repeat)
+    return statistics.median(runs) / number
+
+
+def kingdon_product(n: int, repeat: int) -> float | None:
+    """Seconds per call of kingdon's batched even product of ``n`` motors (None if absent)."""
+    try:
+        from kingdon import Algebra
+    except ImportError:
+        return None
+    alg = Algebra(3, 0, 1)
+    rng = np.random.default_rng(1)
+    a = alg.evenmv(rng.normal(size=(8, n)))
+    b = alg.evenmv(rng.normal(size=(8, n)))
+    return per_call(lambda: a * b, 5, repeat)
+
+
+def measure(n: int, repeat: int) -> list[tuple[str, float, float]]:
+    """Rows (operation, single [us], batched [ns per motor])."""
+    rng = np.random.default_rng(0)
+    a, b = Motor.random((), rng), Motor.random((), rng)
+    A, B = Motor.random(n, rng), Motor.random(n, rng)
+    biv, Biv = a.log(), A.log()
+    x, X = rng.normal(size=3), rng.normal(size=(n, 3))
+    ta, tb = a._c, b._c
+    k = 20_000
+    rows = [
+        ("product A * B", per_call(lambda: a * b, k, repeat), per_call(lambda: A * B, 5, repeat)),
+        ("product, bare formula", per_call(lambda: _mul(ta, tb), k, repeat), float("nan")),
+        ("exp", per_call(lambda: Motor.exp(biv), k // 4, repeat), per_call(lambda: Motor.exp(Biv), 3, repeat)),
+        ("log", per_call(lambda: a.log(), k // 4, repeat), per_call(lambda: A.log(), 3, repeat)),
+        ("point sandwich apply", per_call(lambda: a.apply(x), k // 4, repeat), per_call(lambda: A.apply(X), 3, repeat)),
+    ]  # fmt: skip
+    return [(name, s * 1e6, bt / n * 1e9) for name, s, bt in rows]
+
+
+def report(rows: list[tuple[str, float, float]], n: int, repeat: int, ref: float | None) -> str:
+    lines = [
+        "## Algebra",
+        "",
+        "Command: `.venv/bin/python bench/algebra.py --write docs/benchmarks.md` "
+        f"(n = {n:,}, median of {repeat} runs; Python {platform.python_version()}, "
+        f"numpy {np.__version__}, load average {os.getloadavg()[0]:.2f} at the start).",
+        "",
+        "| operation | single motor [us/call] | batched [ns/motor] |",
+        "|---|---:|---:|",
+    ]
+    for name, s, b in rows:
+        lines.append(f"| {name} | {s:.2f} | {'-' if np.isnan(b) else f'{b:.1f}'} |")
+    if ref is not None:
+        lines.append(f"| kingdon even product (reference) | - | {ref / n * 1e9:.1f} |")
+    single, batch = rows[0][1], rows[0][2]
+    lines += [
+        "",
+        f"Targets: single product <= {TARGET_SINGLE_US} us: "
+        f"{'met' if single <= TARGET_SINGLE_US else 'NOT met'}; "
+        f"batched product <= {TARGET_BATCH_NS:.0f} ns/motor: "
+        f"{'met' if batch <= TARGET_BATCH_NS else 'NOT met'}. The machine is shared (2 cores, "
+        "other work running): figures are upper bounds and vary by +-30 % between runs.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def write_section(path: Path, section: str) -> None:
+    """Replace (or append) the ``## Algebra`` section of ``path``; re-read right before."""
+    text = path.read_text() if path.exists() else "# Benchmarks\n"
+    lines = text.splitlines()
+    start = next((i for i, ln in enumerate(lines) if ln.strip() == "## Algebra"), None)
+    if start is None:
+        new = text.rstrip("\n") + "\n\n" + section
+    else:
+        end = next(
+            (i for i in range(start + 1, len(lines)) if lines[i].startswith("## ")), len(lines)
+        )
+        tail = "\n".join(lines[end:])
+        new = "\n".join(lines[:start]) + "\n" + section + ("\n" + tail if tail else "")
+    path.write_text(new.rstrip("\n") + "\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--n", type=int, default=100_000, help="batch size")
+    p.add_argument("--repeat", type=int, default=15, help="timing runs per figure")
+    p.add_argument("--write", type=Path, help="markdown file whose ## Algebra section to replace")
+    args = p.parse_args(argv)
+    rows = measure(args.n, args.repeat)
+    text = report(rows, args.n, args.repeat, kingdon_product(args.n, args.repeat))
+    print(text)
+    if args.write:
+        write_section(args.write, text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
