@@ -1,0 +1,133 @@
+"""Speed of one controller step: state in, setpoint out, trajectory reference included.
+
+    .venv/bin/python bench/controller.py [--controllers se3,pid] [--steps 2500] [--repeat 5]
+                                         [--write docs/benchmarks.md]
+
+For each controller the states come from its own closed-loop flight of the paper scenario
+(``configs/scenarios/paper_square.yaml``, the first ``--steps`` controller instants, so the
+states and the law's internal state are realistic); the timed call is
+``ctrl.update(state, trajectory.reference(t))`` for that sequence, replayed ``--repeat``
+times after a reset. Figures: median and 90th percentile of the per-call times [us] (each
+call timed with ``perf_counter_ns``). ``--write`` replaces the ``## Controller`` section
+of the given markdown file (the rest is left as it is).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from mcopter_offboard.config import load_scenario, load_vehicle_file
+from mcopter_offboard.control.interface import VehicleState
+from mcopter_offboard.control.registry import controller_names, make_controller
+from mcopter_offboard.harness import run_closed_loop
+from mcopter_offboard.trajectory import make_trajectory
+
+TARGET_US = 100.0
+VEHICLE = "configs/paper_quad.yaml"
+SCENARIO = "configs/scenarios/paper_square.yaml"
+SECTION = "## Controller"
+
+
+def recorded_states(name: str, steps: int) -> list[VehicleState]:
+    """The measured states of ``name``'s own flight of the paper scenario (first ``steps``)."""
+    vf = load_vehicle_file(VEHICLE)
+    sc = load_scenario(SCENARIO)
+    sc = sc.model_copy(update={"duration_s": steps / sc.controller_rate_hz})
+    log = run_closed_loop(vf, sc, make_controller(name, vf))
+    return [
+        VehicleState(
+            float(t), log.meas_p_enu[k], log.meas_v_enu[k], log.meas_q_enu_flu[k], log.meas_w_flu[k]
+        )
+        for k, t in enumerate(log.t_s)
+    ]
+
+
+def time_steps(name: str, states: list[VehicleState], repeat: int) -> np.ndarray:
+    """Per-call times [us] of update(state, reference(t)) over ``repeat`` replays."""
+    vf = load_vehicle_file(VEHICLE)
+    trajectory = make_trajectory(load_scenario(SCENARIO).trajectory)
+    ctrl = make_controller(name, vf)
+    clock = time.perf_counter_ns
+    out = []
+    for _ in range(repeat):
+        ctrl.reset()
+        for state in states:
+            t0 = clock()
+            ctrl.update(state, trajectory.reference(state.t_s))
+            out.append(clock() - t0)
+    return np.array(out) / 1000.0
+
+
+def report(rows: list[tuple[str, float, float]], steps: int, repeat: int) -> str:
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    lines = [
+        SECTION,
+        "",
+        "One controller step in CPython (state in, setpoint out, trajectory reference",
+        f"included): {steps} states of each controller's own paper_square flight replayed",
+        f"{repeat} times; median and 90th percentile per call. Target for motor_sta:",
+        f"<= {TARGET_US:g} us median (RotorPy's SE(3) controller + trajectory: ~190 us here).",
+        "",
+        "    .venv/bin/python bench/controller.py --write docs/benchmarks.md",
+        "",
+        "| controller | median [us] | p90 [us] |",
+        "|---|---:|---:|",
+    ]
+    lines += [f"| {name} | {med:.1f} | {p90:.1f} |" for name, med, p90 in rows]
+    lines += [
+        "",
+        f"Python {platform.python_version()}, numpy {np.__version__}, "
+        f"1-min load average {load:.2f} when measured" + (" (loaded)." if load > 1.0 else "."),
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def write_section(path: Path, section: str) -> None:
+    """Replace (or append) the ``## Controller`` section of ``path``; re-read right before."""
+    text = path.read_text() if path.exists() else "# Benchmarks\n"
+    lines = text.splitlines()
+    start = next((i for i, ln in enumerate(lines) if ln.strip() == SECTION), None)
+    if start is None:
+        new = text.rstrip("\n") + "\n\n" + section
+    else:
+        end = next(
+            (i for i in range(start + 1, len(lines)) if lines[i].startswith("## ")), len(lines)
+        )
+        tail = "\n".join(lines[end:])
+        new = "\n".join(lines[:start]) + "\n" + section + ("\n" + tail if tail else "")
+    path.write_text(new.rstrip("\n") + "\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--controllers", default=",".join(controller_names()), help="comma list")
+    p.add_argument("--steps", type=int, default=2500, help="states per replay")
+    p.add_argument("--repeat", type=int, default=5, help="replays per controller")
+    p.add_argument(
+        "--write", type=Path, help="markdown file whose ## Controller section to replace"
+    )
+    args = p.parse_args(argv)
+    rows = []
+    for name in args.controllers.split(","):
+        times = time_steps(name, recorded_states(name, args.steps), args.repeat)
+        rows.append((name, float(statistics.median(times)), float(np.percentile(times, 90))))
+        print(f"{name}: median {rows[-1][1]:.1f} us, p90 {rows[-1][2]:.1f} us", file=sys.stderr)
+    text = report(rows, args.steps, args.repeat)
+    print(text)
+    if args.write:
+        write_section(args.write, text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
