@@ -36,6 +36,7 @@ class Metrics:
     recovery_time_s: float
     recovered: bool
     rmse_yaw_rad: float
+    mean_offset_m: float
     max_rotor_speed_rad_s: float
     saturation_fraction: float
     control_total_variation: float
@@ -98,13 +99,20 @@ def total_variation(commands: np.ndarray) -> float:
     return float(np.abs(np.diff(commands, axis=0)).sum())
 
 
+def _mean_offset(log: FlightLog, window: np.ndarray) -> float:
+    if not window.any():
+        return math.nan
+    return float(np.linalg.norm(np.mean(log.true_p_enu[window] - log.ref_p_enu[window], axis=0)))
+
+
 def compute_metrics(log: FlightLog) -> Metrics:
     """The issue's metrics of one flight (see the module docstring for the windows).
 
-    ``control_total_variation`` is the total variation of the commanded rotor speeds over
-    the whole flight, summed over the rotors [rad/s]; ``max_rotor_speed_rad_s`` the largest
-    commanded rotor speed; ``saturation_fraction`` the share of controller steps whose
-    allocation clipped.
+    ``mean_offset_m`` is |mean(p_true - p_ref)| over t >= 2 s, the steady offset (bias) a
+    constant wind leaves; ``control_total_variation`` is the total variation of the
+    commanded rotor speeds over the whole flight, summed over the rotors [rad/s];
+    ``max_rotor_speed_rad_s`` the largest commanded rotor speed; ``saturation_fraction`` the
+    share of controller steps whose allocation clipped.
     """
     t = log.t_s
     err = position_error_m(log)
@@ -118,6 +126,7 @@ def compute_metrics(log: FlightLog) -> Metrics:
         recovery_time_s=recovery,
         recovered=math.isfinite(recovery),
         rmse_yaw_rad=_rms(yaw_err[settled]),
+        mean_offset_m=_mean_offset(log, settled),
         max_rotor_speed_rad_s=float(np.max(log.cmd_rotor_speeds_rad_s)),
         saturation_fraction=float(np.mean(log.saturated)),
         control_total_variation=total_variation(log.cmd_rotor_speeds_rad_s),

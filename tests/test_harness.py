@@ -140,6 +140,7 @@ def test_metrics_values_on_a_synthetic_log():
     assert m.recovery_time_s == pytest.approx(0.25)
     assert m.recovered
     assert m.rmse_yaw_rad == pytest.approx(0.1)
+    assert m.mean_offset_m == pytest.approx(np.mean(in_window))  # error along +x only
     assert m.max_rotor_speed_rad_s == 850.0
     assert m.saturation_fraction == pytest.approx(20 / t.size)
     assert m.control_total_variation == pytest.approx(2 * 250.0)
