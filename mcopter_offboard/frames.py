@@ -47,6 +47,20 @@ def quat_conjugate(q: np.ndarray) -> np.ndarray:
     return np.asarray(q, dtype=float) * np.array([1.0, -1.0, -1.0, -1.0])
 
 
+def quat_rotate(q_a_b: np.ndarray, v_b: np.ndarray) -> np.ndarray:
+    """Rotate vectors from frame ``b`` to frame ``a``: ``v_a = q_a_b v_b q_a_b*``, (..., 3).
+
+    E.g. an ODOMETRY velocity in BODY_FRD to LOCAL_NED with ``q_ned_frd``; the inverse is
+    ``quat_rotate(quat_conjugate(q_a_b), v_a)``.
+    """
+    q = np.asarray(q_a_b, dtype=float)
+    v = np.asarray(v_b, dtype=float)
+    w = q[..., :1]
+    u = q[..., 1:]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
 def _canonical(q: np.ndarray) -> np.ndarray:
     """The sign of ``q`` with w >= 0 (q and -q are the same rotation)."""
     return np.where(q[..., :1] < 0, -q, q)

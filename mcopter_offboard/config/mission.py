@@ -1,0 +1,206 @@
+"""Mission YAML of ``mcopter-offboard fly``: take-off, trajectory, land, safety limits.
+
+World frame ENU (z up), metres, seconds, radians unless a key says otherwise; positions are
+in the vehicle's local frame (its LOCAL_NED origin, converted to ENU). Example:
+``configs/missions/paper_square.yaml``. Load with :func:`load_mission`.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from pydantic import Field, model_validator
+
+from .trajectory import (
+    CircleTrajectory,
+    FigureEightTrajectory,
+    HoverTrajectory,
+    TrajectoryConfig,
+    WaypointsTrajectory,
+)
+from .types import Frozen, NonNegative, Positive, Vec3
+
+
+class TakeoffConfig(Frozen):
+    """Vertical climb from the ground to the trajectory's start height, then transit."""
+
+    climb_speed_m_s: Positive = Field(default=0.5, description="mean climb speed [m/s]")
+    transit_speed_m_s: Positive = Field(
+        default=0.5, description="mean horizontal speed to the trajectory start [m/s]"
+    )
+    settle_s: NonNegative = Field(
+        default=1.0, description="hover at the start point before the trajectory [s]"
+    )
+
+
+class LandConfig(Frozen):
+    """Vertical descent from where the trajectory ends, touchdown detection, disarm."""
+
+    descent_speed_m_s: Positive = Field(default=0.4, description="mean descent speed [m/s]")
+    below_ground_m: NonNegative = Field(
+        default=0.2, description="the descent aims this far below the take-off height [m]"
+    )
+    touchdown_height_m: Positive = Field(
+        default=0.05, description="landed: within this height of the take-off point [m]"
+    )
+    touchdown_speed_m_s: Positive = Field(
+        default=0.1, description="landed: vertical speed below this [m/s]"
+    )
+    touchdown_s: Positive = Field(default=0.3, description="landed for this long [s]")
+    timeout_s: Positive = Field(
+        default=30.0, description="give up and hand the landing to the autopilot [s]"
+    )
+
+
+class GeofenceConfig(Frozen):
+    """An axis-aligned box in the local frame, ENU [m]."""
+
+    min_m: Vec3 = Field(description="lower corner (x east, y north, z up) [m]")
+    max_m: Vec3 = Field(description="upper corner [m]")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> GeofenceConfig:
+        for axis, lo, hi in zip("xyz", self.min_m, self.max_m, strict=True):
+            if not lo < hi:
+                raise ValueError(f"geofence {axis}: min_m {lo} must be below max_m {hi}")
+        return self
+
+    def contains(self, p: tuple[float, float, float] | list[float]) -> bool:
+        return all(lo <= c <= hi for c, lo, hi in zip(p, self.min_m, self.max_m, strict=True))
+
+
+class SafetyConfig(Frozen):
+    """Limits whose violation ends the mission (hold, then land)."""
+
+    geofence: GeofenceConfig = Field(description="box the vehicle must stay in")
+    max_state_age_s: Positive = Field(
+        default=0.1, description="older state: hold (open loop), then autopilot landing [s]"
+    )
+    link_timeout_s: Positive = Field(
+        default=1.5, description="nothing from the vehicle for this long: link lost [s]"
+    )
+    max_tilt_deg: float = Field(
+        default=45.0, gt=0, lt=90, strict=True, description="measured tilt limit [deg]"
+    )
+    max_rate_rad_s: Positive = Field(
+        default=5.0, description="measured body-rate limit, each axis [rad/s]"
+    )
+    max_thrust_fraction: float = Field(
+        default=0.95,
+        gt=0,
+        le=1,
+        strict=True,
+        description="commanded thrust is clipped to this fraction of the maximum",
+    )
+    thrust_limit_s: NonNegative = Field(
+        default=0.25, description="clipped that long without a break: a thrust fault [s]"
+    )
+    hold_s: NonNegative = Field(default=2.0, description="hold before landing on a fault [s]")
+
+    @property
+    def max_tilt_rad(self) -> float:
+        return math.radians(self.max_tilt_deg)
+
+
+class OffboardConfig(Frozen):
+    """How the link is driven (the rate and output mode come from the command line)."""
+
+    heartbeat_timeout_s: Positive = Field(
+        default=10.0, description="wait this long for the vehicle's first HEARTBEAT [s]"
+    )
+    prestream_s: float = Field(
+        default=1.2,
+        ge=1.0,
+        strict=True,
+        description="setpoints stream this long (vehicle clock) before the mode switch [s]",
+    )
+    command_timeout_s: Positive = Field(default=0.5, description="COMMAND_ACK wait [s]")
+    command_retries: int = Field(default=3, ge=0, le=10, description="resends of a command")
+    deadline_factor: float = Field(
+        default=1.5,
+        gt=1,
+        le=10,
+        strict=True,
+        description="no fresh state this many periods after the last cycle: a missed deadline",
+    )
+    thrust_model_factor: float | None = Field(
+        default=None,
+        ge=0,
+        le=1,
+        description="f of T/T_max = f u^2 + (1 - f) u; null: read THR_MDL_FAC (PX4) or "
+        "MOT_THST_EXPO (ArduPilot) from the vehicle",
+    )
+    default_thrust_model_factor: float = Field(
+        default=1.0,
+        ge=0,
+        le=1,
+        strict=True,
+        description="f used when the vehicle does not answer the parameter request",
+    )
+    hover_correction: bool = Field(
+        default=False,
+        description="scale commanded thrust by the online hover-thrust estimate",
+    )
+    attitude_gain: Vec3 = Field(
+        default=(6.5, 6.5, 2.8),
+        description="rates output: body-rate command per attitude error (FLU x, y, z) [1/s]",
+    )
+
+
+class MissionConfig(Frozen):
+    """One flight: take-off, a trajectory for ``trajectory_duration_s``, land, disarm."""
+
+    name: str = Field(description="label in logs and figures")
+    takeoff: TakeoffConfig = Field(default_factory=TakeoffConfig, description="take-off")
+    trajectory: TrajectoryConfig = Field(description="the reference to fly (ENU)")
+    trajectory_duration_s: Positive | None = Field(
+        default=None,
+        description="how long the trajectory is flown [s]; null: its own duration "
+        "(required for circle and figure_eight)",
+    )
+    land: LandConfig = Field(default_factory=LandConfig, description="landing")
+    safety: SafetyConfig = Field(description="limits and failsafes")
+    offboard: OffboardConfig = Field(default_factory=OffboardConfig, description="link use")
+
+    @model_validator(mode="after")
+    def _consistent(self) -> MissionConfig:
+        periodic = isinstance(self.trajectory, CircleTrajectory | FigureEightTrajectory)
+        if periodic and self.trajectory_duration_s is None:
+            raise ValueError(
+                f"trajectory_duration_s: required for a {self.trajectory.kind} trajectory"
+            )
+        fence = self.safety.geofence
+        for where, point in _trajectory_extremes(self.trajectory):
+            if not fence.contains(point):
+                raise ValueError(
+                    f"trajectory.{where} {tuple(point)} lies outside safety.geofence "
+                    f"{fence.min_m} .. {fence.max_m}"
+                )
+        return self
+
+
+def _trajectory_extremes(cfg: object) -> list[tuple[str, tuple[float, float, float]]]:
+    """Points that bound a trajectory (key path, ENU point), for the geofence check."""
+    if isinstance(cfg, WaypointsTrajectory):
+        return [(f"points_m[{i}]", tuple(p)) for i, p in enumerate(cfg.points_m)]
+    if isinstance(cfg, HoverTrajectory):
+        return [("position_m", tuple(cfg.position_m))]
+    if isinstance(cfg, CircleTrajectory):
+        cx, cy, cz = cfg.center_m
+        r = cfg.radius_m
+        corners = [(cx + sx * r, cy + sy * r, cz) for sx in (-1, 1) for sy in (-1, 1)]
+        return [("radius_m", c) for c in corners]
+    if isinstance(cfg, FigureEightTrajectory):
+        cx, cy, cz = cfg.center_m
+        ax, ay = cfg.amplitude_m[0], 0.5 * cfg.amplitude_m[1]
+        corners = [(cx + sx * ax, cy + sy * ay, cz) for sx in (-1, 1) for sy in (-1, 1)]
+        return [("amplitude_m", c) for c in corners]
+    return []
+
+
+def load_mission(path: str | Path) -> MissionConfig:
+    """Load and validate a mission YAML; raises ConfigError naming file, key and reason."""
+    from . import load_model
+
+    return load_model(path, MissionConfig)

@@ -1,0 +1,302 @@
+"""The MAVLink link of the offboard process: always MAVLink 2, never blocking.
+
+pymavlink speaks MAVLink 1 unless ``MAVLINK20=1`` is set before it is imported (v1 drops
+extension fields and cannot sign), so this module sets it and re-selects the dialect if
+pymavlink was imported earlier. :class:`Link` wraps one pymavlink connection: it drains
+received frames without blocking (``select`` with a timeout is the only wait), stamps each
+message with the monotonic time of its receipt, writes every frame in both directions to a
+``.tlog`` and optionally signs (MAVLink 2 signing, key from a file or an environment
+variable, never from the command line).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import os
+import re
+import select
+import socket
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+os.environ["MAVLINK20"] = "1"
+
+from pymavlink import mavutil
+
+if mavutil.mavlink.WIRE_PROTOCOL_VERSION != "2.0":  # imported before us, as MAVLink 1
+    mavutil.set_dialect("ardupilotmega")
+
+from .errors import ConnectionStringError, LinkError
+from .tlog import TlogWriter
+
+#: The pymavlink dialect module in use (ardupilotmega: common plus ArduPilot's messages).
+mavlink = mavutil.mavlink
+
+#: Our identity on the link: a companion computer (MAV_COMP_ID_ONBOARD_COMPUTER).
+DEFAULT_SOURCE_SYSTEM = 255
+DEFAULT_SOURCE_COMPONENT = 191
+
+_HOST_PORT = re.compile(r"^(?P<host>[A-Za-z0-9_.\-]+):(?P<port>\d{1,5})$")
+_FORMS = (
+    "udpin:HOST:PORT (listen), udpout:HOST:PORT, udp:HOST:PORT (= udpin), tcp:HOST:PORT, "
+    "tcpin:HOST:PORT, or a serial device /dev/ttyX[,BAUD] / serial:/dev/ttyX:BAUD"
+)
+
+
+@dataclass(frozen=True, slots=True)
+class ConnectionSpec:
+    """A validated connection string: ``kind`` and either host/port or device/baud."""
+
+    kind: str
+    host: str = ""
+    port: int = 0
+    device: str = ""
+    baud: int = 0
+
+    @property
+    def url(self) -> str:
+        """The string handed to ``mavutil.mavlink_connection``."""
+        if self.kind == "serial":
+            return self.device
+        return f"{self.kind}:{self.host}:{self.port}"
+
+
+def parse_connection(text: str) -> ConnectionSpec:
+    """Validate a pymavlink connection string; raise :class:`ConnectionStringError` if bad."""
+    text = text.strip()
+    for prefix in ("udpin", "udpout", "udp", "tcpin", "tcp"):
+        if text.startswith(prefix + ":"):
+            rest = text[len(prefix) + 1 :]
+            match = _HOST_PORT.match(rest)
+            if match is None:
+                raise ConnectionStringError(
+                    f"bad connection string {text!r}: expected {prefix}:HOST:PORT"
+                )
+            port = int(match["port"])
+            if port > 65535 or (port == 0 and prefix not in ("udpin", "udp")):
+                raise ConnectionStringError(
+                    f"bad connection string {text!r}: port {port} out of range"
+                )
+            kind = "udpin" if prefix == "udp" else prefix
+            return ConnectionSpec(kind, host=match["host"], port=port)
+    device, baud = _split_serial(text)
+    if device is None:
+        raise ConnectionStringError(f"bad connection string {text!r}: expected {_FORMS}")
+    return ConnectionSpec("serial", device=device, baud=baud)
+
+
+def _split_serial(text: str) -> tuple[str | None, int]:
+    """``/dev/ttyX``, ``/dev/ttyX,BAUD``, ``serial:/dev/ttyX:BAUD``, ``COMn[,BAUD]``."""
+    body = text.removeprefix("serial:")
+    baud = 115200
+    for sep in (",", ":"):
+        head, _, tail = body.rpartition(sep)
+        if head and tail.isdigit():
+            body, baud = head, int(tail)
+            break
+    if not (body.startswith("/dev/") or re.fullmatch(r"COM\d+", body)):
+        return None, 0
+    if baud <= 0:
+        return None, 0
+    return body, baud
+
+
+def load_signing_key(*, key_file: str | None = None, key_env: str | None = None) -> bytes | None:
+    """The 32-byte MAVLink 2 signing key, from a file or an environment variable.
+
+    The source holds either 64 hexadecimal digits (the key itself), 32 raw bytes (file only)
+    or a passphrase, whose SHA-256 is the key (as MAVProxy's ``signing setup``). Raises
+    :class:`LinkError` if the named source is missing or empty.
+    """
+    if key_file is not None and key_env is not None:
+        raise LinkError("give the signing key by file or by environment variable, not both")
+    if key_file is not None:
+        try:
+            raw = Path(key_file).read_bytes()
+        except OSError as exc:
+            raise LinkError(f"signing key file {key_file}: {exc.strerror or exc}") from None
+        if len(raw) == 32:
+            return raw
+        text = raw.decode("utf-8", errors="replace").strip()
+        source = f"signing key file {key_file}"
+    elif key_env is not None:
+        text = os.environ.get(key_env, "").strip()
+        source = f"environment variable {key_env}"
+    else:
+        return None
+    if not text:
+        raise LinkError(f"{source} is empty or unset")
+    if re.fullmatch(r"[0-9a-fA-F]{64}", text):
+        return bytes.fromhex(text)
+    return hashlib.sha256(text.encode("utf-8")).digest()
+
+
+@dataclass(slots=True)
+class LinkStats:
+    """Counters of one link."""
+
+    rx_messages: int = 0
+    tx_messages: int = 0
+    bad_data: int = 0
+    rejected_signatures: int = 0
+
+
+class Link:
+    """One pymavlink connection, MAVLink 2, non-blocking, logged to a ``.tlog``.
+
+    ``recv()`` returns ``(rx_mono_s, message)`` pairs already waiting (never waits);
+    ``wait(timeout_s)`` is the only wait (``select``). ``send(msg)`` packs, signs and writes
+    an encoded message (``link.mav.<name>_encode(...)``). Monotonic times are
+    ``time.monotonic()`` seconds.
+    """
+
+    def __init__(
+        self,
+        spec: ConnectionSpec,
+        *,
+        source_system: int = DEFAULT_SOURCE_SYSTEM,
+        source_component: int = DEFAULT_SOURCE_COMPONENT,
+        signing_key: bytes | None = None,
+        tlog: TlogWriter | None = None,
+    ) -> None:
+        self.spec = spec
+        self.stats = LinkStats()
+        self.closed_by_peer = False
+        self._tlog = tlog
+        self._conn = _open(spec, source_system, source_component)
+        self._patch_tcp_prints()
+        self.mav = self._conn.mav
+        self.mav.set_send_callback(self._on_send)
+        if signing_key is not None:
+            self._conn.setup_signing(
+                signing_key, sign_outgoing=True, allow_unsigned_callback=self._allow_unsigned
+            )
+        self.signed = signing_key is not None
+
+    # -- identity -----------------------------------------------------------------------
+    @property
+    def local_address(self) -> tuple[str, int] | None:
+        """The bound (host, port) of a UDP/TCP socket, e.g. for ``udpin:127.0.0.1:0``."""
+        sock = getattr(self._conn, "port", None)
+        if isinstance(sock, socket.socket):
+            try:
+                return sock.getsockname()[:2]
+            except OSError:
+                return None
+        return None
+
+    def fileno(self) -> int | None:
+        fd = getattr(self._conn, "fd", None)
+        return fd if isinstance(fd, int) and fd >= 0 else None
+
+    # -- I/O ------------------------------------------------------------------------------
+    def wait(self, timeout_s: float) -> bool:
+        """Wait up to ``timeout_s`` [s] for data; True if something is readable."""
+        fd = self.fileno()
+        timeout_s = max(0.0, timeout_s)
+        if fd is None:
+            time.sleep(min(timeout_s, 0.001))
+            return True
+        try:
+            readable, _, _ = select.select([fd], [], [], timeout_s)
+        except (OSError, ValueError):
+            return False
+        return bool(readable)
+
+    def recv(self, max_messages: int = 256) -> list[tuple[float, object]]:
+        """Every message already received (at most ``max_messages``), without waiting."""
+        out: list[tuple[float, object]] = []
+        for _ in range(max_messages):
+            t_rx = time.monotonic()
+            try:
+                msg = self._conn.recv_msg()
+            except mavlink.MAVError:
+                self.stats.bad_data += 1
+                continue
+            except OSError:
+                self.closed_by_peer = True
+                break
+            if msg is None:
+                if not self.wait(0.0) or self.closed_by_peer:
+                    break
+                continue
+            if msg.get_type() == "BAD_DATA":
+                self.stats.bad_data += 1
+                if "signature" in str(getattr(msg, "reason", "")).lower():
+                    self.stats.rejected_signatures += 1
+                continue
+            self.stats.rx_messages += 1
+            if self._tlog is not None:
+                self._tlog.write(msg.get_msgbuf())
+            out.append((t_rx, msg))
+        return out
+
+    def send(self, msg: object) -> None:
+        """Pack (and sign) one encoded message and write it to the link."""
+        self.mav.send(msg)
+
+    def close(self) -> None:
+        with contextlib.suppress(OSError):
+            self._conn.close()
+        if self._tlog is not None:
+            self._tlog.close()
+
+    # -- internals ------------------------------------------------------------------------
+    def _on_send(self, msg: object) -> None:
+        self.stats.tx_messages += 1
+        if self._tlog is not None:
+            self._tlog.write(msg.get_msgbuf())
+
+    def _allow_unsigned(self, _mav: object, msg_id: int) -> bool:
+        """With signing on, only RADIO_STATUS (from the local radio) may come unsigned."""
+        return msg_id == mavlink.MAVLINK_MSG_ID_RADIO_STATUS
+
+    def _patch_tcp_prints(self) -> None:
+        """pymavlink's TCP classes print and retry on EOF: turn that into a flag instead."""
+
+        def peer_closed() -> None:
+            self.closed_by_peer = True
+
+        for name in ("handle_eof", "handle_disconnect"):
+            if hasattr(self._conn, name):
+                setattr(self._conn, name, peer_closed)
+
+
+def _open(spec: ConnectionSpec, source_system: int, source_component: int) -> object:
+    """Open the pymavlink connection; every failure becomes a :class:`LinkError`."""
+    kwargs: dict[str, object] = {
+        "source_system": source_system,
+        "source_component": source_component,
+        "dialect": "ardupilotmega",
+        "autoreconnect": False,
+    }
+    if spec.kind == "serial":
+        try:
+            import serial  # noqa: F401
+        except ImportError:
+            raise LinkError(
+                f"cannot open {spec.device}: serial links need pyserial (pip install pyserial)"
+            ) from None
+        kwargs["baud"] = spec.baud
+    if spec.kind == "tcp":
+        kwargs["retries"] = 0
+    try:
+        conn = mavutil.mavlink_connection(spec.url, **kwargs)
+    except (OSError, ValueError) as exc:
+        raise LinkError(
+            f"cannot open {spec.url}: {getattr(exc, 'strerror', None) or exc}"
+        ) from None
+    except Exception as exc:  # pyserial's SerialException and friends
+        raise LinkError(f"cannot open {spec.url}: {exc}") from None
+    return conn
+
+
+def is_signed_frame(frame: bytes | bytearray) -> bool:
+    """True for a MAVLink 2 frame with the signed flag (incompat_flags bit 0)."""
+    return len(frame) > 2 and frame[0] == 0xFD and bool(frame[2] & 0x01)
+
+
+MessageHandler = Callable[[float, object], None]

@@ -1,0 +1,180 @@
+"""A controller :class:`~mcopter_offboard.control.interface.Setpoint` as a MAVLink message.
+
+Output modes (``--output``):
+
+- ``attitude``: SET_ATTITUDE_TARGET, type_mask 7 (body rates ignored): desired attitude
+  ``q_ned_frd`` + normalised thrust. PX4 and ArduPilot (GUIDED_NOGPS).
+- ``rates``: SET_ATTITUDE_TARGET, type_mask 128 (attitude ignored): body rates FRD +
+  normalised thrust. The rate command is the law's rate feedforward plus a proportional
+  attitude loop, ``w = w_ff + K e`` with ``e`` the rotation vector of ``q^-1 q_d`` (body
+  FLU) and K = ``offboard.attitude_gain`` (PX4's MC_*_P defaults), clipped to the rate limit.
+- ``thrust_torque`` and ``rotors``: see :mod:`~mcopter_offboard.offboard.actuators`.
+
+The commanded tilt is clipped to ``safety.max_tilt_deg`` keeping the heading; the thrust
+arrives already clipped (safety monitor) and is normalised by the thrust model.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from .. import frames
+from ..control.interface import Setpoint
+from .state import level_attitude
+from .thrust import ThrustModel
+
+OUTPUT_MODES = ("attitude", "rates", "thrust_torque", "rotors")
+#: SET_ATTITUDE_TARGET type_mask bits.
+MASK_IGNORE_RATES = 0b0000_0111
+MASK_IGNORE_ATTITUDE = 0b1000_0000
+NO_CONTROLS = np.full(8, np.nan)
+
+
+@dataclass(frozen=True, slots=True)
+class SentOutput:
+    """What one cycle sent, for the log: normalised thrust, attitude, body rates (FLU),
+    actuator controls (8 values, NaN where unused)."""
+
+    thrust_norm: float
+    q_enu_flu: np.ndarray
+    w_flu: np.ndarray
+    controls: np.ndarray
+
+
+class Output(Protocol):
+    """One output mode: builds the message of each kind of cycle."""
+
+    mode: str
+    #: whether the autopilot stabilises attitude (an open-loop level hold is possible)
+    stabilised: bool
+
+    def setpoint(
+        self, sp: Setpoint, thrust_n: float, q_enu_flu: np.ndarray, time_ms: int
+    ) -> tuple[object, SentOutput]:
+        """The message for a controller setpoint with the safety-clipped thrust [N]."""
+
+    def idle(self, yaw_enu_rad: float, time_ms: int) -> tuple[object, SentOutput]:
+        """On the ground before take-off and after touchdown: level, no thrust."""
+
+    def level_hold(
+        self, yaw_enu_rad: float, thrust_norm: float, time_ms: int
+    ) -> tuple[object, SentOutput]:
+        """Open-loop hold without state: level attitude (or zero rates) and hover thrust."""
+
+
+def clip_tilt(q_enu_flu: np.ndarray, max_tilt_rad: float) -> tuple[np.ndarray, bool]:
+    """Limit the tilt of an attitude to ``max_tilt_rad`` keeping its heading.
+
+    ``q = q_t q_h`` with ``q_t`` the smallest world rotation taking +z to the body z axis
+    and ``q_h`` a pure heading; the tilt angle of ``q_t`` is reduced. Returns (q, clipped).
+    """
+    q = np.asarray(q_enu_flu, dtype=float)
+    w, x, y, z = q
+    zb = np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+    tilt = math.acos(float(np.clip(zb[2], -1.0, 1.0)))
+    if tilt <= max_tilt_rad:
+        return q, False
+    axis = np.array([-zb[1], zb[0], 0.0])  # e3 x zb
+    n = float(np.linalg.norm(axis))
+    if n < 1e-9:  # upside down: any horizontal axis
+        axis, n = np.array([1.0, 0.0, 0.0]), 1.0
+    axis /= n
+    q_t = np.concatenate([[math.cos(tilt / 2)], math.sin(tilt / 2) * axis])
+    q_h = frames.quat_multiply(frames.quat_conjugate(q_t), q)
+    q_t2 = np.concatenate([[math.cos(max_tilt_rad / 2)], math.sin(max_tilt_rad / 2) * axis])
+    return frames.quat_multiply(q_t2, q_h), True
+
+
+def attitude_error_flu(q_enu_flu: np.ndarray, q_enu_flu_d: np.ndarray) -> np.ndarray:
+    """Rotation vector [rad] of ``q^-1 q_d`` (body FLU): the rotation still to be made."""
+    q_e = frames.quat_multiply(frames.quat_conjugate(q_enu_flu), q_enu_flu_d)
+    if q_e[0] < 0:
+        q_e = -q_e
+    s = float(np.linalg.norm(q_e[1:]))
+    if s < 1e-12:
+        return 2.0 * q_e[1:]
+    return (2.0 * math.atan2(s, float(q_e[0])) / s) * q_e[1:]
+
+
+class AttitudeOutput:
+    """SET_ATTITUDE_TARGET in attitude (type_mask 7) or rates (type_mask 128) form."""
+
+    stabilised = True
+
+    def __init__(
+        self,
+        mode: str,
+        mav: object,
+        target: tuple[int, int],
+        thrust_model: ThrustModel,
+        *,
+        max_tilt_rad: float,
+        max_rate_rad_s: float,
+        attitude_gain: tuple[float, float, float],
+    ) -> None:
+        if mode not in ("attitude", "rates"):
+            raise ValueError(f"AttitudeOutput does not encode {mode!r}")
+        self.mode = mode
+        self.thrust_model = thrust_model
+        self._mav = mav
+        self._target = target
+        self._max_tilt = max_tilt_rad
+        self._max_rate = max_rate_rad_s
+        self._k_att = np.asarray(attitude_gain, dtype=float)
+        self.tilt_clips = 0
+
+    def setpoint(
+        self, sp: Setpoint, thrust_n: float, q_enu_flu: np.ndarray, time_ms: int
+    ) -> tuple[object, SentOutput]:
+        u = self.thrust_model.normalise(thrust_n)
+        return self.attitude_target(time_ms, sp.q_enu_flu_d, sp.w_flu_d, u, q_enu_flu)
+
+    def idle(self, yaw_enu_rad: float, time_ms: int) -> tuple[object, SentOutput]:
+        return self.attitude_target(time_ms, level_attitude(yaw_enu_rad), np.zeros(3), 0.0, None)
+
+    def level_hold(
+        self, yaw_enu_rad: float, thrust_norm: float, time_ms: int
+    ) -> tuple[object, SentOutput]:
+        q = level_attitude(yaw_enu_rad)
+        return self.attitude_target(time_ms, q, np.zeros(3), thrust_norm, None)
+
+    def attitude_target(
+        self,
+        time_ms: int,
+        q_enu_flu_d: np.ndarray,
+        w_flu_d: np.ndarray,
+        thrust_norm: float,
+        q_enu_flu: np.ndarray | None,
+    ) -> tuple[object, SentOutput]:
+        """SET_ATTITUDE_TARGET from a desired attitude, rate feedforward, thrust in [0, 1];
+        ``q_enu_flu`` (measured) closes the attitude loop of the rates form (None: open)."""
+        q_d, clipped = clip_tilt(q_enu_flu_d, self._max_tilt)
+        self.tilt_clips += int(clipped)
+        u = float(min(max(thrust_norm, 0.0), 1.0))
+        if self.mode == "attitude":
+            w_cmd = np.zeros(3)
+            mask = MASK_IGNORE_RATES
+        else:
+            w_cmd = np.asarray(w_flu_d, dtype=float)
+            if q_enu_flu is not None:
+                w_cmd = w_cmd + self._k_att * attitude_error_flu(q_enu_flu, q_d)
+            w_cmd = np.clip(w_cmd, -self._max_rate, self._max_rate)
+            mask = MASK_IGNORE_ATTITUDE
+        q_ned_frd = frames.q_ned_frd_from_enu_flu(q_d)
+        w_frd = frames.flu_to_frd(w_cmd)
+        msg = self._mav.set_attitude_target_encode(
+            time_ms & 0xFFFFFFFF,
+            self._target[0],
+            self._target[1],
+            mask,
+            [float(c) for c in q_ned_frd],
+            float(w_frd[0]),
+            float(w_frd[1]),
+            float(w_frd[2]),
+            u,
+        )
+        return msg, SentOutput(u, q_d, w_cmd, NO_CONTROLS)

@@ -1,0 +1,105 @@
+"""Safety monitor: every check that can end a mission, as pure functions of what it sees.
+
+Checks (limits from :class:`~mcopter_offboard.config.mission.SafetyConfig`):
+
+- state age > ``max_state_age_s`` -> ``stale``;
+- measured tilt > ``max_tilt_deg`` -> ``tilt``; any body rate > ``max_rate_rad_s`` -> ``rate``;
+- position outside the geofence box -> ``geofence``;
+- a setpoint with a non-finite value, or a controller exception -> ``controller``;
+- commanded thrust above ``max_thrust_fraction`` of the maximum (it is clipped) for longer
+  than ``thrust_limit_s`` -> ``thrust``.
+
+The monitor only reports a :class:`Fault`; :mod:`~mcopter_offboard.offboard.supervisor`
+decides what to do (hold, land, hand over to the autopilot).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config.mission import GeofenceConfig, SafetyConfig
+from ..control.interface import Setpoint, VehicleState
+from .state import tilt_cos
+
+
+@dataclass(frozen=True, slots=True)
+class Fault:
+    """What went wrong: ``kind`` (stale, tilt, rate, geofence, controller, thrust) and a
+    one-line ``detail`` with the numbers."""
+
+    kind: str
+    detail: str
+
+    def __str__(self) -> str:
+        return f"{self.kind}: {self.detail}"
+
+
+def setpoint_is_finite(sp: Setpoint) -> bool:
+    """Every number of a setpoint is finite."""
+    return bool(
+        math.isfinite(sp.thrust_n)
+        and np.all(np.isfinite(sp.rotor_speeds_rad_s))
+        and np.all(np.isfinite(sp.torque_flu_nm))
+        and np.all(np.isfinite(sp.q_enu_flu_d))
+        and np.all(np.isfinite(sp.w_flu_d))
+    )
+
+
+def clamp_into_fence(p_enu: np.ndarray, fence: GeofenceConfig, margin_m: float) -> np.ndarray:
+    """The point of the box shrunk by ``margin_m`` (at most half its size) nearest ``p_enu``."""
+    lo = np.asarray(fence.min_m, dtype=float)
+    hi = np.asarray(fence.max_m, dtype=float)
+    m = np.minimum(margin_m, 0.5 * (hi - lo))
+    return np.clip(np.asarray(p_enu, dtype=float), lo + m, hi - m)
+
+
+class SafetyMonitor:
+    """Stateful only for the thrust-clip timer; everything else is a pure check."""
+
+    def __init__(self, cfg: SafetyConfig, max_thrust_n: float) -> None:
+        self.cfg = cfg
+        self.thrust_cap_n = cfg.max_thrust_fraction * max_thrust_n
+        self._cos_tilt_max = math.cos(cfg.max_tilt_rad)
+        self._clipped_since: float | None = None
+
+    def reset(self) -> None:
+        self._clipped_since = None
+
+    def check_age(self, age_s: float) -> Fault | None:
+        limit = self.cfg.max_state_age_s
+        if age_s > limit:
+            return Fault("stale", f"state is {age_s * 1e3:.0f} ms old (limit {limit * 1e3:.0f} ms)")
+        return None
+
+    def check_state(self, state: VehicleState) -> Fault | None:
+        """Tilt, body rates and geofence of a measured state."""
+        c = tilt_cos(state.q_enu_flu)
+        if c < self._cos_tilt_max:
+            tilt = math.degrees(math.acos(max(-1.0, min(1.0, c))))
+            return Fault("tilt", f"tilt {tilt:.1f} deg > {self.cfg.max_tilt_deg:g} deg")
+        w_max = float(np.max(np.abs(state.w_flu)))
+        if w_max > self.cfg.max_rate_rad_s:
+            return Fault("rate", f"body rate {w_max:.2f} rad/s > {self.cfg.max_rate_rad_s:g} rad/s")
+        fence = self.cfg.geofence
+        if not fence.contains(state.p_enu):
+            p = ", ".join(f"{c:.2f}" for c in state.p_enu)
+            return Fault("geofence", f"position ({p}) m outside {fence.min_m} .. {fence.max_m}")
+        return None
+
+    def limit_thrust(self, thrust_n: float, t_s: float) -> tuple[float, Fault | None]:
+        """Clip a commanded thrust [N] to the cap; a fault if clipped for too long."""
+        if thrust_n <= self.thrust_cap_n:
+            self._clipped_since = None
+            return max(thrust_n, 0.0), None
+        if self._clipped_since is None:
+            self._clipped_since = t_s
+        if t_s - self._clipped_since > self.cfg.thrust_limit_s:
+            return self.thrust_cap_n, Fault(
+                "thrust",
+                f"thrust demand {thrust_n:.1f} N above the {self.thrust_cap_n:.1f} N cap for "
+                f"{t_s - self._clipped_since:.2f} s",
+            )
+        return self.thrust_cap_n, None

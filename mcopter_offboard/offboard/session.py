@@ -1,0 +1,76 @@
+"""Open the link, fly, save the logs, close: the whole of one ``fly`` run as a function."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+from ..config import VehicleFile
+from ..config.mission import MissionConfig
+from ..control.interface import Controller
+from .errors import OffboardError
+from .flight import Flight, FlightResult, FlyOptions
+from .flightlog import save_log
+from .mav import Link, parse_connection
+from .tlog import TlogWriter
+
+TLOG_NAME = "mavlink.tlog"
+
+
+def open_link(connect: str, *, signing_key: bytes | None, log_dir: Path | None) -> Link:
+    """Validate the connection string and open it, logging to ``log_dir/mavlink.tlog``."""
+    spec = parse_connection(connect)
+    tlog = TlogWriter(Path(log_dir) / TLOG_NAME) if log_dir is not None else None
+    try:
+        return Link(spec, signing_key=signing_key, tlog=tlog)
+    except OffboardError:
+        if tlog is not None:
+            tlog.close()
+        raise
+
+
+def fly_on_link(
+    link: Link,
+    vehicle_file: VehicleFile,
+    mission: MissionConfig,
+    controller: Controller,
+    options: FlyOptions,
+) -> FlightResult:
+    """Fly on an open link; the flight log is written even if set-up fails half-way."""
+    flight = Flight(link, vehicle_file, mission, controller, options)
+    result: FlightResult | None = None
+    try:
+        result = flight.run()
+        return result
+    except OffboardError as exc:
+        result = FlightResult(exc.exit_code, "setup_failed", str(exc))
+        raise
+    finally:
+        if options.log_dir is not None:
+            final = result if result is not None and result.columns else flight._result()
+            if result is not None and not result.columns:
+                final = dataclasses.replace(
+                    final,
+                    exit_code=result.exit_code,
+                    outcome=result.outcome,
+                    message=result.message,
+                )
+                final.meta.update(
+                    exit_code=result.exit_code, outcome=result.outcome, message=result.message
+                )
+            save_log(options.log_dir, final.columns, final.meta)
+        link.close()
+
+
+def fly(
+    connect: str,
+    vehicle_file: VehicleFile,
+    mission: MissionConfig,
+    controller: Controller,
+    options: FlyOptions,
+    *,
+    signing_key: bytes | None = None,
+) -> FlightResult:
+    """Open ``connect`` (a pymavlink connection string) and fly ``mission`` on it."""
+    link = open_link(connect, signing_key=signing_key, log_dir=options.log_dir)
+    return fly_on_link(link, vehicle_file, mission, controller, options)

@@ -1,0 +1,176 @@
+"""Vehicle state from MAVLink telemetry, in the controller's frames (ENU / FLU).
+
+Two sources, chosen by what the vehicle sends:
+
+- ``ODOMETRY`` (preferred: one atomic sample of pose, velocity and body rates). Pose in
+  LOCAL_NED; velocity in the frame its ``child_frame_id`` names (PX4 sends LOCAL_NED;
+  BODY_FRD is rotated with the sample's attitude); rates in body FRD.
+- ``ATTITUDE_QUATERNION`` (attitude, body rates) + ``LOCAL_POSITION_NED`` (position,
+  velocity): a sample is made on each attitude message with the newest position; its
+  stamp is the older of the two.
+
+Every conversion goes through :mod:`mcopter_offboard.frames`. A message with a non-finite
+value or a quaternion far from unit norm is counted in ``rejected`` and gives no sample:
+the state then ages, and the safety monitor acts on its age.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import frames
+from ..control.interface import VehicleState
+from .mav import mavlink
+
+ODOMETRY = "ODOMETRY"
+PAIR = "ATTITUDE_QUATERNION+LOCAL_POSITION_NED"
+
+_FRAME_LOCAL_NED = mavlink.MAV_FRAME_LOCAL_NED
+_FRAME_BODY_FRD = mavlink.MAV_FRAME_BODY_FRD
+_FRAME_LOCAL_FRD = mavlink.MAV_FRAME_LOCAL_FRD
+
+
+@dataclass(frozen=True, slots=True)
+class StateSample:
+    """One state sample.
+
+    ``state.t_s`` = ``stamp_s``, the vehicle clock at the measurement [s]; ``rx_mono_s`` the
+    companion monotonic time the triggering message was read [s]; ``oldest_rx_mono_s`` the
+    receipt time of its oldest part; ``source`` ODOMETRY or PAIR; ``seq`` counts samples.
+    """
+
+    state: VehicleState
+    stamp_s: float
+    rx_mono_s: float
+    oldest_rx_mono_s: float
+    source: str
+    seq: int
+
+
+def _finite(*values: float) -> bool:
+    return all(math.isfinite(v) for v in values)
+
+
+def _unit_quat(q: tuple[float, ...]) -> np.ndarray | None:
+    arr = np.asarray(q, dtype=float)
+    if arr.shape != (4,) or not np.all(np.isfinite(arr)):
+        return None
+    n = float(np.linalg.norm(arr))
+    if abs(n - 1.0) > 0.05:
+        return None
+    return arr / n
+
+
+class StateAssembler:
+    """Turns telemetry messages into :class:`StateSample` values (ENU/FLU)."""
+
+    def __init__(self) -> None:
+        self.source: str | None = None
+        self.latest: StateSample | None = None
+        self.samples = 0
+        self.rejected = 0
+        self._position: tuple[float, float, np.ndarray, np.ndarray] | None = None
+
+    def on_message(self, msg: object, rx_mono_s: float) -> StateSample | None:
+        """Feed one message; returns a new sample when this message completes one."""
+        kind = msg.get_type()
+        if kind == "ODOMETRY":
+            return self._odometry(msg, rx_mono_s)
+        if kind == "LOCAL_POSITION_NED":
+            self._local_position(msg, rx_mono_s)
+            return None
+        if kind == "ATTITUDE_QUATERNION" and self.source != ODOMETRY:
+            return self._attitude(msg, rx_mono_s)
+        return None
+
+    # -- sources ----------------------------------------------------------------------------
+    def _odometry(self, m: object, rx: float) -> StateSample | None:
+        q_ned_frd = _unit_quat(tuple(m.q))
+        values = (m.x, m.y, m.z, m.vx, m.vy, m.vz, m.rollspeed, m.pitchspeed, m.yawspeed)
+        if (
+            q_ned_frd is None
+            or not _finite(*values)
+            or m.frame_id
+            not in (
+                _FRAME_LOCAL_NED,
+                _FRAME_LOCAL_FRD,
+            )
+        ):
+            self.rejected += 1
+            return None
+        v = np.array([m.vx, m.vy, m.vz])
+        if m.child_frame_id == _FRAME_BODY_FRD:
+            v_ned = frames.quat_rotate(q_ned_frd, v)
+        elif m.child_frame_id in (_FRAME_LOCAL_NED, _FRAME_LOCAL_FRD):
+            v_ned = v
+        else:
+            self.rejected += 1
+            return None
+        self.source = ODOMETRY
+        stamp = m.time_usec * 1.0e-6
+        p_ned = np.array([m.x, m.y, m.z])
+        w_frd = np.array([m.rollspeed, m.pitchspeed, m.yawspeed])
+        return self._emit(stamp, p_ned, v_ned, q_ned_frd, w_frd, rx, rx, ODOMETRY)
+
+    def _local_position(self, m: object, rx: float) -> None:
+        if not _finite(m.x, m.y, m.z, m.vx, m.vy, m.vz):
+            self.rejected += 1
+            return
+        p = np.array([m.x, m.y, m.z])
+        v = np.array([m.vx, m.vy, m.vz])
+        self._position = (m.time_boot_ms * 1.0e-3, rx, p, v)
+
+    def _attitude(self, m: object, rx: float) -> StateSample | None:
+        q_ned_frd = _unit_quat((m.q1, m.q2, m.q3, m.q4))
+        if q_ned_frd is None or not _finite(m.rollspeed, m.pitchspeed, m.yawspeed):
+            self.rejected += 1
+            return None
+        if self._position is None:
+            return None
+        self.source = PAIR
+        pos_stamp, pos_rx, p_ned, v_ned = self._position
+        stamp = min(m.time_boot_ms * 1.0e-3, pos_stamp)
+        w_frd = np.array([m.rollspeed, m.pitchspeed, m.yawspeed])
+        return self._emit(stamp, p_ned, v_ned, q_ned_frd, w_frd, rx, min(rx, pos_rx), PAIR)
+
+    def _emit(
+        self,
+        stamp: float,
+        p_ned: np.ndarray,
+        v_ned: np.ndarray,
+        q_ned_frd: np.ndarray,
+        w_frd: np.ndarray,
+        rx: float,
+        oldest_rx: float,
+        source: str,
+    ) -> StateSample:
+        state = VehicleState(
+            t_s=stamp,
+            p_enu=frames.ned_to_enu(p_ned),
+            v_enu=frames.ned_to_enu(v_ned),
+            q_enu_flu=frames.q_enu_flu_from_ned_frd(q_ned_frd),
+            w_flu=frames.frd_to_flu(w_frd),
+        )
+        self.samples += 1
+        sample = StateSample(state, stamp, rx, oldest_rx, source, self.samples)
+        self.latest = sample
+        return sample
+
+
+def tilt_cos(q_enu_flu: np.ndarray) -> float:
+    """cos(tilt): the world-z component of the body z axis, 1 - 2 (x^2 + y^2)."""
+    return float(1.0 - 2.0 * (q_enu_flu[1] ** 2 + q_enu_flu[2] ** 2))
+
+
+def yaw_of(q_enu_flu: np.ndarray) -> float:
+    """Heading of the body x axis in ENU (from east, counter-clockwise) [rad]."""
+    w, x, y, z = (float(c) for c in q_enu_flu)
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def level_attitude(yaw_enu_rad: float) -> np.ndarray:
+    """``q_enu_flu`` of a level vehicle heading ``yaw_enu_rad`` [rad]."""
+    return np.array([math.cos(0.5 * yaw_enu_rad), 0.0, 0.0, math.sin(0.5 * yaw_enu_rad)])

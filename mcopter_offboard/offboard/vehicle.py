@@ -1,0 +1,175 @@
+"""What the companion knows of the vehicle (HEARTBEAT, landed state, parameters, texts) and
+the command protocol (COMMAND_LONG -> COMMAND_ACK with time-outs and resends).
+
+Nothing here waits: commands are :class:`PendingCommand` objects polled by the loop, so
+the setpoint stream never pauses while the vehicle answers.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+from .autopilot import Personality, is_vehicle_heartbeat
+from .mav import mavlink
+
+PENDING, ACCEPTED, REJECTED, TIMED_OUT = "pending", "accepted", "rejected", "timed out"
+
+
+def result_name(result: int) -> str:
+    """MAV_RESULT value -> name, e.g. 1 -> TEMPORARILY_REJECTED."""
+    entry = mavlink.enums["MAV_RESULT"].get(result)
+    return entry.name.removeprefix("MAV_RESULT_") if entry is not None else f"RESULT_{result}"
+
+
+def command_name(command: int) -> str:
+    entry = mavlink.enums["MAV_CMD"].get(command)
+    return entry.name if entry is not None else f"MAV_CMD {command}"
+
+
+@dataclass
+class PendingCommand:
+    """A COMMAND_LONG waiting for its COMMAND_ACK; resent with confirmation + 1."""
+
+    command: int
+    params: tuple[float, ...]
+    timeout_s: float
+    retries: int
+    sent_mono_s: float = -math.inf
+    attempts: int = 0
+    status: str = PENDING
+    result: int | None = None
+
+    @property
+    def done(self) -> bool:
+        return self.status != PENDING
+
+    def describe(self) -> str:
+        name = command_name(self.command)
+        if self.status == REJECTED and self.result is not None:
+            return f"{name} {self.status} ({result_name(self.result)})"
+        if self.status == TIMED_OUT:
+            return f"{name} not acknowledged after {self.attempts} attempts"
+        return f"{name} {self.status}"
+
+
+@dataclass
+class VehicleView:
+    """The vehicle as seen from its messages; times are companion monotonic [s]."""
+
+    system: int = 0
+    component: int = 0
+    personality: Personality | None = None
+    autopilot: int = 0
+    mav_type: int = 0
+    base_mode: int = 0
+    custom_mode: int = 0
+    system_status: int = 0
+    heartbeats: int = 0
+    last_heartbeat_mono_s: float = -math.inf
+    last_message_mono_s: float = -math.inf
+    landed_state: int = 0
+    params: dict[str, float] = field(default_factory=dict)
+    texts: deque = field(default_factory=lambda: deque(maxlen=20))
+    version: object | None = None
+
+    @property
+    def armed(self) -> bool:
+        return bool(self.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+
+    @property
+    def in_offboard(self) -> bool:
+        return self.personality is not None and self.personality.is_offboard(self.custom_mode)
+
+    @property
+    def mode_name(self) -> str:
+        if self.personality is None:
+            return f"mode {self.custom_mode}"
+        return self.personality.mode_name(self.custom_mode)
+
+    @property
+    def on_ground(self) -> bool:
+        return self.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND
+
+    def last_text(self) -> str:
+        return self.texts[-1] if self.texts else ""
+
+
+class Commander:
+    """Sends commands to one target and matches their acknowledgements."""
+
+    def __init__(self, link: object, view: VehicleView, timeout_s: float, retries: int) -> None:
+        self._link = link
+        self._view = view
+        self._timeout_s = timeout_s
+        self._retries = retries
+        self._pending: dict[int, PendingCommand] = {}
+
+    def send(self, command: int, *params: float, now_mono_s: float) -> PendingCommand:
+        """Start a command (7 params, missing ones 0); replaces one of the same id."""
+        p = tuple(float(x) for x in params) + (0.0,) * (7 - len(params))
+        pc = PendingCommand(command, p, self._timeout_s, self._retries)
+        self._pending[command] = pc
+        self._transmit(pc, now_mono_s)
+        return pc
+
+    def poll(self, now_mono_s: float) -> None:
+        """Resend or time out every pending command."""
+        for pc in list(self._pending.values()):
+            if pc.done or now_mono_s - pc.sent_mono_s < pc.timeout_s:
+                continue
+            if pc.attempts > pc.retries:
+                pc.status = TIMED_OUT
+                del self._pending[pc.command]
+            else:
+                self._transmit(pc, now_mono_s)
+
+    def on_ack(self, msg: object, now_mono_s: float) -> None:
+        pc = self._pending.get(msg.command)
+        if pc is None:
+            return
+        if msg.result == mavlink.MAV_RESULT_IN_PROGRESS:
+            pc.sent_mono_s = now_mono_s  # keep waiting for the final answer
+            return
+        pc.result = msg.result
+        pc.status = ACCEPTED if msg.result == mavlink.MAV_RESULT_ACCEPTED else REJECTED
+        del self._pending[pc.command]
+
+    def _transmit(self, pc: PendingCommand, now_mono_s: float) -> None:
+        msg = self._link.mav.command_long_encode(
+            self._view.system, self._view.component, pc.command, min(pc.attempts, 255), *pc.params
+        )
+        self._link.send(msg)
+        pc.attempts += 1
+        pc.sent_mono_s = now_mono_s
+
+
+def update_view(view: VehicleView, msg: object, rx_mono_s: float) -> None:
+    """Fold one received message of the target vehicle into the view."""
+    if msg.get_srcSystem() != view.system:
+        return
+    view.last_message_mono_s = rx_mono_s
+    kind = msg.get_type()
+    if kind == "HEARTBEAT" and msg.get_srcComponent() == view.component:
+        if not is_vehicle_heartbeat(msg):
+            return
+        view.base_mode = msg.base_mode
+        view.custom_mode = msg.custom_mode
+        view.system_status = msg.system_status
+        view.heartbeats += 1
+        view.last_heartbeat_mono_s = rx_mono_s
+    elif kind == "EXTENDED_SYS_STATE":
+        view.landed_state = msg.landed_state
+    elif kind == "PARAM_VALUE":
+        view.params[_param_id(msg.param_id)] = float(msg.param_value)
+    elif kind == "STATUSTEXT":
+        view.texts.append(str(msg.text).rstrip("\x00"))
+    elif kind == "AUTOPILOT_VERSION":
+        view.version = msg
+
+
+def _param_id(raw: object) -> str:
+    if isinstance(raw, bytes | bytearray):
+        raw = raw.decode("ascii", errors="replace")
+    return str(raw).rstrip("\x00")

@@ -1,0 +1,341 @@
+"""The flight loop against the scripted vehicle: PX4 and ArduPilot sequences, and every
+safety reaction (link loss, stale state, limits, controller fault, interrupts, consent)."""
+
+from __future__ import annotations
+
+import math
+import signal
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_offboard_support import (
+    AP_GUIDED_NOGPS,
+    MASS_KG,
+    MAX_THRUST_N,
+    FakeVehicle,
+    PDController,
+    free_udp_port,
+)
+
+from mcopter_offboard.config import load_vehicle_file
+from mcopter_offboard.config.mission import MissionConfig
+from mcopter_offboard.offboard import errors
+from mcopter_offboard.offboard.errors import (
+    ArmingNotConfirmedError,
+    LinkError,
+    VehicleRefusedError,
+)
+from mcopter_offboard.offboard.flight import FlightResult, FlyOptions
+from mcopter_offboard.offboard.flightlog import load_log
+from mcopter_offboard.offboard.mav import mavlink
+from mcopter_offboard.offboard.plan import Phase
+from mcopter_offboard.offboard.session import fly_on_link, open_link
+
+ROOT = Path(__file__).resolve().parents[1]
+VEHICLE = load_vehicle_file(ROOT / "configs/paper_quad.yaml")
+CMD = mavlink
+
+
+def mission(**over: object) -> MissionConfig:
+    data: dict = {
+        "name": "short_hover",
+        "takeoff": {"climb_speed_m_s": 1.0, "settle_s": 0.3},
+        "trajectory": {"kind": "hover", "position_m": [0.0, 0.0, 1.0]},
+        "trajectory_duration_s": 1.5,
+        "land": {"descent_speed_m_s": 1.0},
+        "safety": {
+            "geofence": {"min_m": [-2, -2, -1], "max_m": [2, 2, 3]},
+            "link_timeout_s": 0.6,
+            "hold_s": 0.5,
+        },
+        "offboard": {"heartbeat_timeout_s": 3.0},
+    }
+    data.update(over)
+    return MissionConfig.model_validate(data)
+
+
+class Rig:
+    """A link, a fake vehicle on it, and watchers that act when a condition holds."""
+
+    def __init__(self, tmp_path: Path, **fake_kwargs: object) -> None:
+        self.log_dir = tmp_path / "log"
+        self.link = open_link("udpin:127.0.0.1:0", signing_key=None, log_dir=self.log_dir)
+        self.fake = FakeVehicle(self.link.local_address[1], **fake_kwargs)
+        self.controller = PDController()
+        self._watchers: list[threading.Thread] = []
+        self._done = threading.Event()
+        self.fired: dict[str, float] = {}
+
+    def when(self, name: str, predicate: Callable[[], bool], action: Callable[[], None]) -> None:
+        def watch() -> None:
+            while not self._done.is_set():
+                if predicate():
+                    self.fired[name] = time.monotonic()
+                    action()
+                    return
+                time.sleep(0.002)
+
+        self._watchers.append(threading.Thread(target=watch, daemon=True))
+
+    def fly(self, m: MissionConfig | None = None, **options: object) -> FlightResult:
+        opts = {"arm": True, "log_dir": self.log_dir, "install_signal_handlers": False}
+        opts.update(options)
+        self.fake.start()
+        for w in self._watchers:
+            w.start()
+        try:
+            self.result = fly_on_link(
+                self.link, VEHICLE, m or mission(), self.controller, FlyOptions(**opts)
+            )
+            self.returned = time.monotonic()
+            return self.result
+        finally:
+            self._done.set()
+            time.sleep(0.05)
+            self.fake.stop()
+
+    def commands(self, command: int) -> list[tuple]:
+        return [p for c, p in self.fake.rec.commands if c == command]
+
+
+def traj_time(rig: Rig, t_s: float) -> Callable[[], bool]:
+    """True about ``t_s`` into the trajectory: the first setpoint + 1.2 s pre-stream + 1 s
+    climb + 0.3 s settle (mode switch and arming take a few cycles)."""
+    return lambda: (
+        rig.fake.armed
+        and rig.fake.first_setpoint_t is not None
+        and (rig.fake.t > rig.fake.first_setpoint_t + 2.5 + t_s)
+    )
+
+
+# -- nominal flights -------------------------------------------------------------------------------
+def test_px4_flight_sequence_and_tracking(tmp_path: Path) -> None:
+    rig = Rig(tmp_path)
+    t0 = time.monotonic()
+    r = rig.fly()
+    wall = time.monotonic() - t0
+    assert (r.exit_code, r.outcome) == (errors.EXIT_OK, "landed"), r.message
+    assert rig.fake.rec.intervals[CMD.MAVLINK_MSG_ID_ODOMETRY] == pytest.approx(4000.0)
+    modes = rig.commands(CMD.MAV_CMD_DO_SET_MODE)
+    assert len(modes) == 1 and modes[0][:2] == (1.0, 6.0)  # the fake's 1 s stream rule held
+    arms = rig.commands(CMD.MAV_CMD_COMPONENT_ARM_DISARM)
+    assert [a[0] for a in arms] == [1.0, 0.0] and not rig.fake.armed
+    setpoints = [m for _, _, m in rig.fake.rec.setpoints]
+    assert {m.type_mask for m in setpoints} == {7}
+    assert all(abs(math.fsum(c * c for c in m.q) - 1.0) < 1e-5 for m in setpoints)
+    c, meta = load_log(rig.log_dir)
+    traj = c["phase"] == Phase.TRAJECTORY
+    err = np.linalg.norm(c["p_enu"][traj] - c["ref_p_enu"][traj], axis=1)
+    assert err.max() < 0.02  # the PD law holds the hover point within 2 cm
+    assert c["p_enu"][:, 2].max() == pytest.approx(1.0, abs=0.05)
+    hover = MASS_KG * 9.81 / MAX_THRUST_N
+    assert np.median(c["out_thrust_norm"][traj]) == pytest.approx(math.sqrt(hover), abs=0.01)
+    assert meta["exit_code"] == 0 and meta["state_source"] == "ODOMETRY"
+    assert "diag_e_p" in c and c["diag_e_p"].shape[1] == 3
+    # lockstep: the vehicle clock ran faster than the wall, without any flag
+    assert rig.fake.t / wall > 1.5
+    timing = meta["timing"]
+    assert timing["state_cycles"] > 0.95 * timing["cycles"]
+
+
+def test_ardupilot_guided_nogps(tmp_path: Path) -> None:
+    rig = Rig(tmp_path, autopilot="ardupilot", params={"GUID_OPTIONS": 8 | 1})
+    r = rig.fly(output="rates")
+    assert r.exit_code == 0, r.message
+    assert rig.commands(CMD.MAV_CMD_DO_SET_MODE)[0][1] == float(AP_GUIDED_NOGPS)
+    masks = {m.type_mask for _, _, m in rig.fake.rec.setpoints}
+    assert masks == {128}
+
+
+def test_ardupilot_without_guid_options_bit_3_is_refused(tmp_path: Path) -> None:
+    rig = Rig(tmp_path, autopilot="ardupilot", params={"GUID_OPTIONS": 0})
+    with pytest.raises(
+        VehicleRefusedError, match=r"GUID_OPTIONS = 0 lacks bit 3.*GUID_OPTIONS = 8"
+    ):
+        rig.fly()
+    assert rig.fake.rec.setpoints == [] and not rig.commands(CMD.MAV_CMD_COMPONENT_ARM_DISARM)
+
+
+def test_ardupilot_cannot_take_thrust_torque(tmp_path: Path) -> None:
+    rig = Rig(tmp_path, autopilot="ardupilot", params={"GUID_OPTIONS": 8})
+    with pytest.raises(VehicleRefusedError, match="'thrust_torque' is not possible with ArduPilot"):
+        rig.fly(output="thrust_torque")
+
+
+def test_no_vehicle_is_a_clear_error() -> None:
+    link = open_link(f"udpin:127.0.0.1:{free_udp_port()}", signing_key=None, log_dir=None)
+    m = mission(offboard={"heartbeat_timeout_s": 0.5})
+    t0 = time.monotonic()
+    with pytest.raises(
+        LinkError, match=r"no HEARTBEAT from a vehicle on udpin:127\.0\.0\.1:\d+ within 0\.5 s"
+    ):
+        fly_on_link(link, VEHICLE, m, PDController(), FlyOptions(arm=True))
+    assert 0.45 < time.monotonic() - t0 < 2.0
+
+
+def test_no_consent_no_arming(tmp_path: Path) -> None:
+    rig = Rig(tmp_path)
+    asked: list[str] = []
+
+    def refuse(question: str) -> bool:
+        asked.append(question)
+        return False
+
+    with pytest.raises(ArmingNotConfirmedError, match="pass --arm"):
+        rig.fly(arm=False, confirm=refuse)
+    assert asked and "Arm PX4 vehicle 1" in asked[0]
+    assert rig.fake.rec.setpoints == [] and not rig.commands(CMD.MAV_CMD_COMPONENT_ARM_DISARM)
+
+
+def test_refused_offboard_aborts_on_the_ground(tmp_path: Path) -> None:
+    rig = Rig(tmp_path)
+    rig.fake.knobs.refuse_mode = True
+    r = rig.fly()
+    assert r.exit_code == errors.EXIT_SETUP and "TEMPORARILY_REJECTED" in r.message
+    assert not rig.commands(CMD.MAV_CMD_COMPONENT_ARM_DISARM) and not rig.fake.armed
+
+
+# -- failsafes -----------------------------------------------------------------------------------
+def test_link_loss_stops_streaming(tmp_path: Path) -> None:
+    rig = Rig(tmp_path)
+    rig.when("silent", traj_time(rig, 0.5), lambda: setattr(rig.fake.knobs, "silent", True))
+    r = rig.fly()
+    assert r.exit_code == errors.EXIT_LINK_LOST and "link lost" in r.message
+    assert "failsafe" in r.message
+    delay = rig.returned - rig.fired["silent"]
+    assert 0.55 < delay < 1.5  # link_timeout_s = 0.6
+    last_setpoint = rig.fake.rec.setpoints[-1][0]
+    assert last_setpoint < rig.returned  # nothing streamed after giving up
+
+
+def test_stale_state_holds_level_then_hands_landing_to_px4(tmp_path: Path) -> None:
+    rig = Rig(tmp_path)
+    rig.when("drop", traj_time(rig, 0.5), lambda: setattr(rig.fake.knobs, "drop_state", True))
+    r = rig.fly()
+    assert r.exit_code == errors.EXIT_AUTOPILOT_LAND and "stale" in r.message, r.message
+    assert len(rig.commands(CMD.MAV_CMD_NAV_LAND)) >= 1 and not rig.fake.armed
+    c, _ = load_log(rig.log_dir)
+    blind = c["phase"] == Phase.BLIND_HOLD
+    assert blind.any()
+    # the open-loop hold: level attitude and the hover thrust
+    np.testing.assert_allclose(c["out_q_enu_flu"][blind][:, 1:3], 0.0, atol=1e-12)
+    u_hover = math.sqrt(MASS_KG * 9.81 / MAX_THRUST_N)
+    assert np.nanmedian(c["out_thrust_norm"][blind]) == pytest.approx(u_hover, abs=0.02)
+    first_blind = np.argmax(blind)
+    assert c["state_age_s"][first_blind] > 0.1 and c["state_age_s"][first_blind - 1] <= 0.1
+
+
+def test_controller_fault_resets_holds_and_lands(tmp_path: Path) -> None:
+    rig = Rig(tmp_path)
+    fault = {"armed": False}
+
+    def arm_fault() -> None:
+        rig.controller.fault_at_s = rig.fake.t
+        fault["armed"] = True
+
+    def clear_fault() -> None:
+        rig.controller.fault_at_s = None
+
+    rig.when("fault", traj_time(rig, 0.5), arm_fault)
+    rig.controller_reset_hook = None
+    original_reset = rig.controller.reset
+
+    def reset() -> None:
+        original_reset()
+        if fault["armed"]:
+            clear_fault()
+
+    rig.controller.reset = reset
+    r = rig.fly()
+    assert (r.exit_code, r.outcome) == (errors.EXIT_FAULT_LANDED, "fault_controller"), r.message
+    assert rig.controller.resets >= 2 and not rig.fake.armed
+    c, _ = load_log(rig.log_dir)
+    assert (c["phase"] == Phase.HOLD).any() and (c["phase"] == Phase.FAULT_LAND).any()
+
+
+def test_persistent_nan_hands_over_to_the_autopilot(tmp_path: Path) -> None:
+    rig = Rig(tmp_path)
+    rig.when("nan", traj_time(rig, 0.5), lambda: setattr(rig.controller, "nan_at_s", 0.0))
+    r = rig.fly()
+    assert r.exit_code == errors.EXIT_AUTOPILOT_LAND and "non-finite" in r.message
+    assert len(rig.commands(CMD.MAV_CMD_NAV_LAND)) >= 1
+    assert all(math.isfinite(m.thrust) for _, _, m in rig.fake.rec.setpoints)
+
+
+def test_geofence_breach_holds_inside_and_lands(tmp_path: Path) -> None:
+    m = mission(
+        safety={
+            "geofence": {"min_m": [-1, -1, -1], "max_m": [1, 1, 1.5]},
+            "link_timeout_s": 0.6,
+            "hold_s": 0.5,
+        },
+        trajectory={
+            "kind": "waypoints",
+            "points_m": [[0, 0, 1], [0.9, 0, 1]],
+            "segment_time_s": 1.0,
+        },
+    )
+    rig = Rig(tmp_path)
+    push = lambda: setattr(rig.fake, "v", rig.fake.v + np.array([6.0, 0, 0]))  # noqa: E731
+    rig.when("push", traj_time(rig, 1.2), push)
+    r = rig.fly(m)
+    assert (r.exit_code, r.outcome) == (errors.EXIT_FAULT_LANDED, "fault_geofence"), r.message
+    c, _ = load_log(rig.log_dir)
+    hold = c["phase"] == Phase.HOLD
+    assert hold.any() and np.all(c["ref_p_enu"][hold][:, 0] <= 0.8 + 1e-9)
+    assert not rig.fake.armed
+
+
+def test_first_interrupt_lands_and_disarms(tmp_path: Path) -> None:
+    rig = Rig(tmp_path)
+    rig.when("int", traj_time(rig, 0.3), lambda: rig.flight_interrupt())
+    _capture_flight(rig)
+    r = rig.fly()
+    assert (r.exit_code, r.outcome) == (errors.EXIT_SIGINT, "interrupted"), r.message
+    assert not rig.fake.armed and rig.fake.p[2] == 0.0
+    c, _ = load_log(rig.log_dir)
+    assert (c["phase"] == Phase.LAND).any() and c["phase"][-1] in (Phase.DISARM, Phase.DONE)
+
+
+def test_second_interrupt_stops_streaming_at_once(tmp_path: Path) -> None:
+    rig = Rig(tmp_path)
+    rig.when("int", traj_time(rig, 0.3), lambda: rig.flight_interrupt(signal.SIGTERM, times=2))
+    _capture_flight(rig)
+    r = rig.fly()
+    assert (r.exit_code, r.outcome) == (errors.EXIT_SIGTERM, "stopped")
+    assert rig.returned - rig.fired["int"] < 0.5
+    assert rig.fake.armed  # we stopped streaming; the autopilot's failsafe takes over
+
+
+def _capture_flight(rig: Rig) -> None:
+    """Give the rig a way to interrupt the Flight object fly_on_link creates."""
+    import mcopter_offboard.offboard.session as session
+
+    flights: list = []
+    original = session.Flight
+
+    class Recording(original):  # type: ignore[misc, valid-type]
+        def __init__(self, *a: object, **k: object) -> None:
+            super().__init__(*a, **k)
+            flights.append(self)
+
+    def interrupt(signum: int = signal.SIGINT, times: int = 1) -> None:
+        for _ in range(times):
+            flights[0].request_interrupt(signum)
+
+    session.Flight = Recording
+    rig.flight_interrupt = interrupt
+    rig._restore = lambda: setattr(session, "Flight", original)
+    rig_fly = rig.fly
+
+    def fly(*a: object, **k: object) -> FlightResult:
+        try:
+            return rig_fly(*a, **k)
+        finally:
+            rig._restore()
+
+    rig.fly = fly

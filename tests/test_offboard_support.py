@@ -1,0 +1,365 @@
+"""A scripted MAVLink vehicle (pymavlink, 127.0.0.1) and a small controller for the offboard
+tests, plus the tests of the fake itself.
+
+:class:`FakeVehicle` is a thread that behaves like the parts of PX4 / ArduPilot the offboard
+process relies on: HEARTBEAT (autopilot 12 or 3, custom modes), COMMAND_ACK for every
+COMMAND_LONG (SET_MESSAGE_INTERVAL, DO_SET_MODE with PX4's "setpoints must stream first"
+rule, arm / disarm, NAV_LAND), PARAM_VALUE, TIMESYNC answers, and ODOMETRY. Its physics is
+a point mass whose attitude follows the SET_ATTITUDE_TARGET attitude at once (or integrates
+the commanded rates), with thrust ``T_max (f u^2 + (1 - f) u)`` and a ground at z = 0. It
+runs in lockstep: one 4 ms step per setpoint, or the wall time elapsed when none comes for
+20 ms. Knobs let a test drop state, go silent or corrupt values. The real simulator is
+``mcopter-sim``; this fake only exists so that link-layer tests need nothing else.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import socket
+import threading
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+os.environ["MAVLINK20"] = "1"
+from mcopter_offboard import frames
+from mcopter_offboard.control.interface import Reference, Setpoint, VehicleState
+from mcopter_offboard.offboard.mav import mavlink, mavutil
+
+PX4_OFFBOARD_MODE = 6 << 16
+PX4_POSCTL_MODE = 3 << 16
+PX4_LAND_MODE = (4 << 16) | (6 << 24)
+AP_GUIDED_NOGPS, AP_LAND, AP_STABILIZE = 20, 9, 0
+MAX_THRUST_N = 2.98e-5 * 900.0**2 * 4  # paper_quad: b w_max^2 n
+MASS_KG = 4.9
+G = 9.81
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@dataclass
+class Knobs:
+    """What a test can change while the fake runs."""
+
+    drop_state: bool = False  # stop ODOMETRY, keep HEARTBEAT
+    silent: bool = False  # send nothing at all
+    nan_state: bool = False  # ODOMETRY with NaN position
+    refuse_mode: bool = False
+    refuse_arm: bool = False
+    ignore_commands: bool = False
+
+
+@dataclass
+class Record:
+    """What the fake received, for assertions."""
+
+    setpoints: list = field(default_factory=list)  # (wall mono, sim t, msg)
+    commands: list = field(default_factory=list)  # (command, params)
+    intervals: dict = field(default_factory=dict)  # msg id -> interval us
+    signed_frames: int = 0
+    unsigned_frames: int = 0
+    heartbeats_from_client: int = 0
+
+
+class FakeVehicle(threading.Thread):
+    """Scripted vehicle sending to ``udpout:127.0.0.1:port`` (the client listens)."""
+
+    def __init__(
+        self,
+        port: int,
+        *,
+        autopilot: str = "px4",
+        params: dict[str, float] | None = None,
+        thrust_factor: float = 1.0,
+        dt_s: float = 0.004,
+        signing_key: bytes | None = None,
+        clock_offset_s: float = 0.0,
+    ) -> None:
+        super().__init__(daemon=True)
+        self.conn = mavutil.mavlink_connection(
+            f"udpout:127.0.0.1:{port}", source_system=1, source_component=1, dialect="ardupilotmega"
+        )
+        if signing_key is not None:
+            self.conn.setup_signing(signing_key, sign_outgoing=True)
+        self.px4 = autopilot == "px4"
+        self.f = thrust_factor
+        self.params = {"THR_MDL_FAC": thrust_factor, "MOT_THST_EXPO": thrust_factor}
+        self.params.update(params or {})
+        self.dt = dt_s
+        self.clock_offset_s = clock_offset_s
+        self.knobs = Knobs()
+        self.rec = Record()
+        self.custom_mode = PX4_POSCTL_MODE if self.px4 else AP_STABILIZE
+        self.armed = False
+        self.t = 0.0
+        self.p = np.zeros(3)
+        self.v = np.zeros(3)
+        self.q = np.array([1.0, 0.0, 0.0, 0.0])  # q_enu_flu
+        self.w = np.zeros(3)
+        self.u = 0.0
+        self.first_setpoint_t: float | None = None
+        self.last_setpoint_t = -math.inf
+        self.odo_interval = 1.0 / 30.0
+        self.next_odo = 0.0
+        self.landing = False
+        self._halt = threading.Event()
+        self._last_hb = -math.inf
+        self._last_step_wall = time.monotonic()
+
+    # -- control ------------------------------------------------------------------------------
+    def stop(self) -> None:
+        self._halt.set()
+        self.join(timeout=2.0)
+        self.conn.close()
+
+    def run(self) -> None:
+        while not self._halt.is_set():
+            now = time.monotonic()
+            if now - self._last_hb >= 0.2:
+                self._last_hb = now
+                self._heartbeat()
+            stepped = False
+            if self.conn.select(0.005):
+                while True:
+                    m = self.conn.recv_msg()
+                    if m is None:
+                        break
+                    stepped |= self._handle(m)
+            now = time.monotonic()
+            if not stepped and now - self._last_step_wall > 0.02:
+                self._step(min(now - self._last_step_wall, 0.05))
+
+    # -- messages -----------------------------------------------------------------------------
+    def _send(self, msg: object) -> None:
+        if not self.knobs.silent:
+            self.conn.mav.send(msg)
+
+    def _heartbeat(self) -> None:
+        base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        if self.armed:
+            base |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+        ap = mavlink.MAV_AUTOPILOT_PX4 if self.px4 else mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
+        self._send(
+            self.conn.mav.heartbeat_encode(
+                mavlink.MAV_TYPE_QUADROTOR, ap, base, self.custom_mode, mavlink.MAV_STATE_STANDBY
+            )
+        )
+
+    def _handle(self, m: object) -> bool:
+        kind = m.get_type()
+        if kind == "BAD_DATA":
+            return False
+        if m.get_signed():
+            self.rec.signed_frames += 1
+        else:
+            self.rec.unsigned_frames += 1
+        if kind == "HEARTBEAT":
+            self.rec.heartbeats_from_client += 1
+        elif kind == "COMMAND_LONG":
+            self._command(m)
+        elif kind == "PARAM_REQUEST_READ":
+            name = m.param_id if isinstance(m.param_id, str) else m.param_id.decode()
+            if name in self.params:
+                self._send(
+                    self.conn.mav.param_value_encode(
+                        name.encode(), self.params[name], mavlink.MAV_PARAM_TYPE_REAL32, 1, 0
+                    )
+                )
+        elif kind == "TIMESYNC" and m.tc1 == 0:
+            self._send(
+                self.conn.mav.timesync_encode(int((self.t + self.clock_offset_s) * 1e9), m.ts1)
+            )
+        elif kind == "SET_ATTITUDE_TARGET":
+            self._setpoint(m)
+            return True
+        return False
+
+    def _ack(self, command: int, result: int) -> None:
+        self._send(self.conn.mav.command_ack_encode(command, result, 0, 0, 255, 191))
+
+    def _command(self, m: object) -> None:
+        params = (m.param1, m.param2, m.param3, m.param4, m.param5, m.param6, m.param7)
+        self.rec.commands.append((m.command, params))
+        if self.knobs.ignore_commands:
+            return
+        ok, rej = mavlink.MAV_RESULT_ACCEPTED, mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+        if m.command == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
+            self.rec.intervals[int(m.param1)] = m.param2
+            if int(m.param1) == mavlink.MAVLINK_MSG_ID_ODOMETRY and m.param2 > 0:
+                self.odo_interval = m.param2 * 1e-6
+            self._ack(m.command, ok)
+        elif m.command == mavlink.MAV_CMD_DO_SET_MODE:
+            self._ack(m.command, self._set_mode(int(m.param2), int(m.param3)))
+        elif m.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
+            if m.param1 == 1.0 and self.knobs.refuse_arm:
+                self._ack(m.command, mavlink.MAV_RESULT_DENIED)
+                return
+            self.armed = m.param1 == 1.0
+            self._ack(m.command, ok)
+            self._heartbeat()
+        elif m.command == mavlink.MAV_CMD_NAV_LAND:
+            self.custom_mode, self.landing = PX4_LAND_MODE, True
+            self._ack(m.command, ok)
+        else:
+            self._ack(m.command, rej)
+
+    def _set_mode(self, main: int, sub: int) -> int:
+        if self.knobs.refuse_mode:
+            return mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+        if self.px4:
+            streamed = self.first_setpoint_t is not None and self.t - self.first_setpoint_t >= 1.0
+            if main == 6 and not (streamed and self.t - self.last_setpoint_t < 0.5):
+                return mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+            self.custom_mode = (main << 16) | (sub << 24)
+        else:
+            self.custom_mode = main
+            self.landing = main == AP_LAND
+        self._heartbeat()
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def in_offboard(self) -> bool:
+        return self.custom_mode == (PX4_OFFBOARD_MODE if self.px4 else AP_GUIDED_NOGPS)
+
+    def _setpoint(self, m: object) -> None:
+        self.rec.setpoints.append((time.monotonic(), self.t, m))
+        if self.first_setpoint_t is None:
+            self.first_setpoint_t = self.t
+        self.last_setpoint_t = self.t
+        if self.in_offboard():
+            self.u = float(m.thrust)
+            if m.type_mask & 128:  # rates
+                self.w = frames.frd_to_flu([m.body_roll_rate, m.body_pitch_rate, m.body_yaw_rate])
+            else:
+                self.q = frames.q_enu_flu_from_ned_frd(np.array(m.q))
+                self.w = np.zeros(3)
+        self._step(self.dt)
+
+    # -- physics --------------------------------------------------------------------------------
+    def _step(self, dt: float) -> None:
+        self._last_step_wall = time.monotonic()
+        if np.any(self.w):
+            half = 0.5 * dt * self.w
+            dq = np.concatenate([[1.0], half])
+            self.q = frames.quat_multiply(self.q, dq / np.linalg.norm(dq))
+        if self.landing:
+            thrust_acc = np.zeros(3)
+            self.v = np.array([0.0, 0.0, -0.5])
+        else:
+            rel = self.f * self.u**2 + (1 - self.f) * self.u if self.armed else 0.0
+            zb = frames.quat_rotate(self.q, [0.0, 0.0, 1.0])
+            thrust_acc = MAX_THRUST_N * rel / MASS_KG * zb - np.array([0.0, 0.0, G])
+            self.v = self.v + thrust_acc * dt
+        self.p = self.p + self.v * dt
+        if self.p[2] <= 0.0:
+            self.p[2] = 0.0
+            self.v = np.zeros(3)
+            if self.landing:
+                self.armed, self.landing = False, False
+        self.t += dt
+        if self.t + 1e-9 >= self.next_odo:
+            self.next_odo = self.t + self.odo_interval - 1e-9
+            self._odometry()
+
+    def _odometry(self) -> None:
+        if self.knobs.drop_state:
+            return
+        p = frames.enu_to_ned(self.p)
+        if self.knobs.nan_state:
+            p = np.full(3, np.nan)
+        v = frames.enu_to_ned(self.v)
+        q = frames.q_ned_frd_from_enu_flu(self.q)
+        w = frames.flu_to_frd(self.w)
+        nan21 = [float("nan")] * 21
+        self._send(
+            self.conn.mav.odometry_encode(
+                int((self.t + self.clock_offset_s) * 1e6),
+                mavlink.MAV_FRAME_LOCAL_NED,
+                mavlink.MAV_FRAME_LOCAL_NED,
+                *map(float, p),
+                [float(c) for c in q],
+                *map(float, v),
+                *map(float, w),
+                nan21,
+                nan21,
+            )
+        )
+
+
+class PDController:
+    """Position PD with gravity feed-forward -> attitude + thrust (test controller)."""
+
+    name = "pd_test"
+
+    def __init__(self, mass_kg: float = MASS_KG, kp: float = 6.0, kd: float = 4.0) -> None:
+        self.m, self.kp, self.kd = mass_kg, kp, kd
+        self.fault_at_s: float | None = None  # raise from this vehicle time on
+        self.nan_at_s: float | None = None
+        self.resets = 0
+        self._last = None
+
+    def reset(self) -> None:
+        self.resets += 1
+
+    def diagnostics(self) -> PDDiagnostics | None:
+        return self._last
+
+    def update(self, state: VehicleState, ref: Reference) -> Setpoint:
+        if self.fault_at_s is not None and state.t_s >= self.fault_at_s:
+            raise RuntimeError("injected controller fault")
+        e_p = ref.p_enu - state.p_enu
+        a = ref.a_enu + self.kp * e_p + self.kd * (ref.v_enu - state.v_enu) + [0.0, 0.0, G]
+        thrust = self.m * float(np.linalg.norm(a))
+        zb = a / np.linalg.norm(a)
+        xc = np.array([math.cos(ref.yaw_rad), math.sin(ref.yaw_rad), 0.0])
+        yb = np.cross(zb, xc)
+        yb /= np.linalg.norm(yb)
+        rot = np.column_stack([np.cross(yb, zb), yb, zb])
+        x, y, z, w = Rotation.from_matrix(rot).as_quat()
+        self._last = PDDiagnostics(e_p=e_p, thrust_n=thrust)
+        if self.nan_at_s is not None and state.t_s >= self.nan_at_s:
+            thrust = float("nan")
+        omega = math.sqrt(max(thrust, 0.0) / (4 * 2.98e-5)) if math.isfinite(thrust) else thrust
+        return Setpoint(
+            rotor_speeds_rad_s=np.full(4, omega),
+            thrust_n=thrust,
+            torque_flu_nm=np.zeros(3),
+            q_enu_flu_d=np.array([w, x, y, z]),
+            w_flu_d=np.zeros(3),
+        )
+
+
+@dataclass(frozen=True)
+class PDDiagnostics:
+    e_p: np.ndarray
+    thrust_n: float
+
+
+# -- tests of the fake itself ---------------------------------------------------------------------
+def test_fake_hovers_at_the_modelled_hover_thrust() -> None:
+    """The fake's thrust model is the one the offboard process inverts."""
+    fake = FakeVehicle(free_udp_port(), thrust_factor=0.5)
+    fake.armed, fake.custom_mode = True, PX4_OFFBOARD_MODE
+    rel = MASS_KG * G / MAX_THRUST_N
+    f = 0.5
+    fake.u = (-(1 - f) + math.sqrt((1 - f) ** 2 + 4 * f * rel)) / (2 * f)
+    fake.p = np.array([0.0, 0.0, 1.0])
+    for _ in range(250):
+        fake._step(0.004)
+    assert abs(fake.p[2] - 1.0) < 1e-9
+    fake.conn.close()
+
+
+def test_fake_refuses_offboard_without_a_stream() -> None:
+    fake = FakeVehicle(free_udp_port())
+    assert fake._set_mode(6, 0) == mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+    fake.first_setpoint_t, fake.t, fake.last_setpoint_t = 0.0, 1.2, 1.19
+    assert fake._set_mode(6, 0) == mavlink.MAV_RESULT_ACCEPTED
+    assert fake.in_offboard()
+    fake.conn.close()

@@ -1,0 +1,346 @@
+"""Offboard building blocks with numbers: thrust model, hover-thrust estimate, timesync,
+state assembly, setpoint encoding, safety checks, mission schema and plan."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mcopter_offboard import frames
+from mcopter_offboard.config import ConfigError
+from mcopter_offboard.config.mission import MissionConfig, load_mission
+from mcopter_offboard.control.interface import Setpoint, VehicleState
+from mcopter_offboard.offboard.mav import mavlink
+from mcopter_offboard.offboard.outputs import (
+    MASK_IGNORE_ATTITUDE,
+    MASK_IGNORE_RATES,
+    AttitudeOutput,
+    attitude_error_flu,
+    clip_tilt,
+)
+from mcopter_offboard.offboard.plan import Phase, Plan
+from mcopter_offboard.offboard.safety import SafetyMonitor, clamp_into_fence, setpoint_is_finite
+from mcopter_offboard.offboard.state import ODOMETRY, PAIR, StateAssembler, tilt_cos, yaw_of
+from mcopter_offboard.offboard.thrust import HoverThrustEstimator, ThrustModel
+from mcopter_offboard.offboard.timesync import Timesync, TimesyncSample
+
+ROOT = Path(__file__).resolve().parents[1]
+MAV = mavlink.MAVLink(None, srcSystem=255, srcComponent=191)
+
+
+def _mission(**over: object) -> MissionConfig:
+    data: dict = {
+        "name": "unit",
+        "trajectory": {"kind": "hover", "position_m": [1.0, 0.5, 1.5]},
+        "trajectory_duration_s": 3.0,
+        "safety": {"geofence": {"min_m": [-2, -2, -1], "max_m": [3, 3, 3]}},
+    }
+    data.update(over)
+    return MissionConfig.model_validate(data)
+
+
+def _decode(msg: object) -> object:
+    buf = msg.pack(MAV)
+    return mavlink.MAVLink(None).decode(bytearray(buf))
+
+
+# -- thrust model ------------------------------------------------------------------------------
+@pytest.mark.parametrize("f", [0.0, 0.3, 0.65, 1.0])
+def test_thrust_model_inverts_exactly(f: float) -> None:
+    model = ThrustModel(100.0, f)
+    for u in np.linspace(0.0, 1.0, 41):
+        assert model.normalise(model.newtons(u)) == pytest.approx(u, abs=1e-12)
+    assert model.newtons(1.0) == pytest.approx(100.0)
+    assert model.normalise(250.0) == 1.0 and model.normalise(-3.0) == 0.0
+    assert model.normalise(float("nan")) == 0.0
+
+
+def test_thrust_model_known_values() -> None:
+    # f = 1: thrust ~ u^2 (F = b w^2 with u = w / w_max): 25 % thrust at half throttle
+    assert ThrustModel(80.0, 1.0).newtons(0.5) == pytest.approx(20.0)
+    assert ThrustModel(80.0, 1.0).normalise(20.0) == pytest.approx(0.5)
+    # f = 0: linear
+    assert ThrustModel(80.0, 0.0).normalise(20.0) == pytest.approx(0.25)
+    # paper quad: hover 48.069 N of 96.552 N max with f = 1 -> u = sqrt(0.497856) = 0.705589
+    assert ThrustModel(96.552, 1.0).normalise(4.9 * 9.81) == pytest.approx(0.705589, abs=1e-6)
+    with pytest.raises(ValueError):
+        ThrustModel(10.0, 1.5)
+
+
+def test_hover_estimator_learns_a_weak_motor_set() -> None:
+    """The vehicle makes only 80 % of the modelled thrust: k -> 0.8 within 2 %, hover thrust
+    rises accordingly."""
+    model = ThrustModel(96.552, 1.0)
+    est = HoverThrustEstimator(model, 4.9, 9.81)
+    rng = np.random.default_rng(0)
+    k_true, m, g, dt = 0.8, 4.9, 9.81, 0.004
+    v, t = 0.0, 0.0
+    for i in range(2500):
+        thrust_cmd = m * g * (1.0 + 0.2 * math.sin(0.5 * i * dt))  # some manoeuvring
+        a = k_true * thrust_cmd / m - g
+        v += a * dt
+        t += dt
+        est.update(t, v + rng.normal(0.0, 0.002), thrust_cmd, 1.0, airborne=True)
+    assert est.scale == pytest.approx(k_true, rel=0.02)
+    assert est.hover_thrust == pytest.approx(model.normalise(m * g / k_true), rel=0.02)
+    assert est.corrected_thrust_n(40.0) == pytest.approx(40.0 / est.scale)
+
+
+def test_hover_estimator_ignores_the_ground() -> None:
+    est = HoverThrustEstimator(ThrustModel(96.552, 1.0), 4.9, 9.81)
+    for i in range(500):
+        est.update(i * 0.004, 0.0, 20.0, 1.0, airborne=False)
+    assert est.scale == 1.0 and est.updates == 0
+
+
+# -- timesync ----------------------------------------------------------------------------------
+def test_timesync_recovers_a_constant_offset() -> None:
+    ts = Timesync()
+    offset = 1234.5678
+    t = 10.0
+    for i in range(8):
+        tc1, ts1 = ts.request(t)
+        assert tc1 == 0
+        rtt = 0.002 + 0.001 * (i % 3)
+        vehicle_ns = int((t + rtt / 2 + offset) * 1e9)
+        assert ts.on_timesync(vehicle_ns, ts1, t + rtt) is None
+        t += 0.5
+    assert ts.synced
+    assert ts.offset_s == pytest.approx(offset, abs=1e-6)
+    assert ts.rtt_s == pytest.approx(0.002, abs=1e-6)
+    # a sample stamped 30 ms before the vehicle's "now", received 10 ms ago: 30 ms old
+    now = 20.0
+    assert ts.sample_age_s(now, now - 0.010, now + offset - 0.030) == pytest.approx(0.030)
+
+
+def test_timesync_answers_the_vehicle_and_ignores_foreign_answers() -> None:
+    ts = Timesync()
+    assert ts.on_timesync(0, 777, 2.0) == (2_000_000_000, 777)
+    assert ts.on_timesync(5, 123456, 2.0) is None  # not our request
+    assert ts.offset_s is None
+
+
+def test_timesync_lockstep_clock_is_not_synchronised() -> None:
+    """A simulator clock running 4x the wall: skew ~3, so ages fall back to receipt time."""
+    ts = Timesync()
+    for i in range(10):
+        t = 1.0 + 0.5 * i
+        ts.add_sample(TimesyncSample(t, 0.001, 3.0 * t))
+    assert not ts.synced and ts.skew == pytest.approx(3.0)
+    assert ts.sample_age_s(10.0, 9.95, 1.0e6) == pytest.approx(0.05)
+
+
+# -- state -------------------------------------------------------------------------------------
+def _odometry(child_frame: int, v: tuple[float, float, float], q_ned_frd: np.ndarray) -> object:
+    nan21 = [math.nan] * 21
+    msg = MAV.odometry_encode(
+        2_500_000, mavlink.MAV_FRAME_LOCAL_NED, child_frame, 1.0, 2.0, -3.0,
+        [float(c) for c in q_ned_frd], *v, 0.1, 0.2, 0.3, nan21, nan21,
+    )  # fmt: skip
+    return _decode(msg)
+
+
+def test_odometry_ned_to_enu() -> None:
+    q_ned_frd = frames.q_ned_frd_from_enu_flu(np.array([1.0, 0, 0, 0]))  # level, facing east
+    s = StateAssembler().on_message(
+        _odometry(mavlink.MAV_FRAME_LOCAL_NED, (0.5, -1.0, 2.0), q_ned_frd), 7.0
+    )
+    assert s.source == ODOMETRY and s.stamp_s == pytest.approx(2.5) and s.rx_mono_s == 7.0
+    np.testing.assert_allclose(s.state.p_enu, [2.0, 1.0, 3.0], atol=1e-6)  # north 1 east 2 up 3
+    np.testing.assert_allclose(s.state.v_enu, [-1.0, 0.5, -2.0], atol=1e-6)
+    np.testing.assert_allclose(s.state.w_flu, [0.1, -0.2, -0.3], atol=1e-6)
+    np.testing.assert_allclose(s.state.q_enu_flu, [1, 0, 0, 0], atol=1e-6)
+
+
+def test_odometry_body_velocity_is_rotated() -> None:
+    """Facing east, 1 m/s forward in BODY_FRD is 1 m/s east."""
+    q_ned_frd = frames.q_ned_frd_from_enu_flu(np.array([1.0, 0, 0, 0]))
+    s = StateAssembler().on_message(
+        _odometry(mavlink.MAV_FRAME_BODY_FRD, (1.0, 0.0, 0.0), q_ned_frd), 0.0
+    )
+    np.testing.assert_allclose(s.state.v_enu, [1.0, 0.0, 0.0], atol=1e-6)
+
+
+def test_non_finite_or_non_unit_state_is_rejected() -> None:
+    asm = StateAssembler()
+    q = np.array([1.0, 0, 0, 0])
+    bad = _odometry(mavlink.MAV_FRAME_LOCAL_NED, (math.nan, 0.0, 0.0), q)
+    assert asm.on_message(bad, 0.0) is None
+    assert asm.on_message(_odometry(mavlink.MAV_FRAME_LOCAL_NED, (0, 0, 0), 2 * q), 0.0) is None
+    assert asm.rejected == 2 and asm.latest is None
+
+
+def test_attitude_plus_local_position_pair() -> None:
+    asm = StateAssembler()
+    att = _decode(MAV.attitude_quaternion_encode(1500, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5))
+    assert asm.on_message(att, 1.0) is None  # no position yet
+    pos = _decode(MAV.local_position_ned_encode(1480, 1.0, 0.0, -2.0, 0.0, 0.0, -0.1))
+    assert asm.on_message(pos, 1.1) is None
+    s = asm.on_message(att, 1.2)
+    assert s.source == PAIR and s.stamp_s == pytest.approx(1.48)
+    assert s.oldest_rx_mono_s == pytest.approx(1.1) and s.rx_mono_s == pytest.approx(1.2)
+    np.testing.assert_allclose(s.state.p_enu, [0.0, 1.0, 2.0], atol=1e-6)
+    np.testing.assert_allclose(s.state.w_flu, [0.0, 0.0, -0.5], atol=1e-6)
+
+
+def test_tilt_and_yaw_of_attitudes() -> None:
+    q = np.array([math.cos(0.3), math.sin(0.3), 0.0, 0.0])  # 0.6 rad roll
+    assert tilt_cos(q) == pytest.approx(math.cos(0.6))
+    q_yaw = np.array([math.cos(0.4), 0.0, 0.0, math.sin(0.4)])
+    assert yaw_of(q_yaw) == pytest.approx(0.8)
+
+
+# -- outputs -----------------------------------------------------------------------------------
+def _encoder(mode: str) -> AttitudeOutput:
+    return AttitudeOutput(
+        mode, MAV, (1, 1), ThrustModel(96.552, 1.0),
+        max_tilt_rad=math.radians(30), max_rate_rad_s=4.0, attitude_gain=(6.5, 6.5, 2.8),
+    )  # fmt: skip
+
+
+def _sp(q: np.ndarray, thrust: float = 48.069) -> Setpoint:
+    return Setpoint(np.full(4, 635.0), thrust, np.zeros(3), q, np.array([0.1, 0.0, 0.0]))
+
+
+def test_attitude_output_message() -> None:
+    yaw = np.array([math.cos(0.25), 0.0, 0.0, math.sin(0.25)])  # 0.5 rad ENU yaw
+    msg, sent = _encoder("attitude").setpoint(_sp(yaw), 48.069, yaw, 1234)
+    m = _decode(msg)
+    assert m.type_mask == MASK_IGNORE_RATES == 7 and m.time_boot_ms == 1234
+    assert (m.target_system, m.target_component) == (1, 1)
+    np.testing.assert_allclose(m.q, frames.q_ned_frd_from_enu_flu(yaw), atol=1e-6)
+    assert m.thrust == pytest.approx(0.705589, abs=1e-6)
+    assert sent.thrust_norm == pytest.approx(m.thrust, abs=1e-7)
+
+
+def test_rates_output_closes_the_attitude_loop_in_frd() -> None:
+    """Desired 0.1 rad more roll (about FLU x) than measured: roll rate 0.1 ff + 6.5*0.1;
+    a pitch error about FLU +y becomes a negative FRD pitch rate."""
+    enc = _encoder("rates")
+    q_meas = np.array([1.0, 0.0, 0.0, 0.0])
+    q_d = np.array([math.cos(0.05), math.sin(0.05), 0.0, 0.0])
+    m = _decode(enc.setpoint(_sp(q_d), 40.0, q_meas, 0)[0])
+    assert m.type_mask == MASK_IGNORE_ATTITUDE == 128
+    assert m.body_roll_rate == pytest.approx(0.1 + 6.5 * 0.1, rel=1e-5)
+    q_d = np.array([math.cos(0.05), 0.0, math.sin(0.05), 0.0])
+    m = _decode(enc.attitude_target(0, q_d, np.zeros(3), 0.5, q_meas)[0])
+    assert m.body_pitch_rate == pytest.approx(-0.65, rel=1e-5)
+    q_d = np.array([math.cos(0.35), math.sin(0.35), 0.0, 0.0])  # 0.7 rad roll: tilt-clipped
+    m = _decode(enc.attitude_target(0, q_d, np.zeros(3), 0.5, q_meas)[0])
+    assert m.body_roll_rate == pytest.approx(6.5 * math.radians(30), rel=1e-5)
+    q_d = np.array([math.cos(1.0), 0.0, 0.0, math.sin(1.0)])  # 2 rad yaw: 5.6 -> 4 rad/s
+    m = _decode(enc.attitude_target(0, q_d, np.zeros(3), 0.5, q_meas)[0])
+    assert m.body_yaw_rate == pytest.approx(-4.0)  # FLU +z is FRD -z
+
+
+def test_attitude_error_is_the_rotation_vector() -> None:
+    axis = np.array([1.0, 2.0, -2.0]) / 3.0
+    angle = 0.7
+    q_d = np.concatenate([[math.cos(angle / 2)], math.sin(angle / 2) * axis])
+    np.testing.assert_allclose(attitude_error_flu(np.array([1.0, 0, 0, 0]), q_d), angle * axis)
+
+
+def test_tilt_clip_keeps_heading() -> None:
+    yaw = 1.1
+    q_yaw = np.array([math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)])
+    q_roll = np.array([math.cos(0.5), math.sin(0.5), 0, 0])  # 1 rad roll in body
+    q = frames.quat_multiply(q_yaw, q_roll)
+    clipped, did = clip_tilt(q, math.radians(30))
+    assert did
+    assert math.degrees(math.acos(tilt_cos(clipped))) == pytest.approx(30.0)
+    assert yaw_of(clipped) == pytest.approx(yaw, abs=1e-9)
+    same, did = clip_tilt(q_yaw, math.radians(30))
+    assert not did and np.array_equal(same, q_yaw)
+
+
+# -- safety ------------------------------------------------------------------------------------
+def _state(p=(0.0, 0.0, 1.0), q=(1.0, 0.0, 0.0, 0.0), w=(0.0, 0.0, 0.0)) -> VehicleState:
+    return VehicleState(0.0, np.array(p), np.zeros(3), np.array(q), np.array(w))
+
+
+def test_safety_limits() -> None:
+    cfg = _mission().safety
+    mon = SafetyMonitor(cfg, 96.552)
+    assert mon.check_state(_state()) is None
+    tilt = math.radians(46)
+    assert mon.check_state(_state(q=(math.cos(tilt / 2), math.sin(tilt / 2), 0, 0))).kind == "tilt"
+    assert mon.check_state(_state(q=(math.cos(0.39), math.sin(0.39), 0, 0))) is None  # 44.7 deg
+    assert mon.check_state(_state(w=(0, -5.1, 0))).kind == "rate"
+    assert mon.check_state(_state(p=(0, 3.01, 1))).kind == "geofence"
+    assert mon.check_age(0.099) is None and mon.check_age(0.101).kind == "stale"
+
+
+def test_thrust_is_clipped_and_faults_only_when_it_persists() -> None:
+    mon = SafetyMonitor(_mission().safety, 100.0)  # cap 95 N, 0.25 s
+    assert mon.limit_thrust(50.0, 0.0) == (50.0, None)
+    assert mon.limit_thrust(120.0, 1.0) == (95.0, None)
+    assert mon.limit_thrust(120.0, 1.2) == (95.0, None)
+    assert mon.limit_thrust(50.0, 1.21) == (50.0, None)  # a break restarts the timer
+    assert mon.limit_thrust(120.0, 1.3)[1] is None
+    thrust, fault = mon.limit_thrust(120.0, 1.56)
+    assert thrust == 95.0 and fault.kind == "thrust"
+
+
+def test_nan_setpoint_and_fence_clamp() -> None:
+    q = np.array([1.0, 0, 0, 0])
+    assert setpoint_is_finite(_sp(q))
+    assert not setpoint_is_finite(_sp(q, thrust=math.nan))
+    fence = _mission().safety.geofence
+    np.testing.assert_allclose(clamp_into_fence([5.0, -0.5, -3.0], fence, 0.2), [2.8, -0.5, -0.8])
+
+
+# -- mission schema and plan -------------------------------------------------------------------
+def test_paper_square_mission_loads() -> None:
+    m = load_mission(ROOT / "configs/missions/paper_square.yaml")
+    assert m.trajectory.kind == "waypoints" and m.trajectory.segment_time_s == 4.0
+    assert m.trajectory.points_m == ((0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1), (0, 0, 1))
+    assert m.safety.max_state_age_s == 0.1 and m.trajectory_duration_s == 20.0
+
+
+def test_bad_missions_name_file_key_and_reason(tmp_path: Path) -> None:
+    bad = tmp_path / "m.yaml"
+    bad.write_text(
+        "name: x\ntrajectory: {kind: hover, position_m: [0, 0, 1]}\n"
+        "safety: {geofence: {min_m: [-1, -1, -1], max_m: [1, 1, 2]}, max_tilt_deg: 120}\n"
+    )
+    with pytest.raises(ConfigError, match=r"m\.yaml: safety\.max_tilt_deg: .*less than 90"):
+        load_mission(bad)
+    bad.write_text(
+        "name: x\ntrajectory: {kind: waypoints, points_m: [[0, 0, 1], [5, 0, 1]], "
+        "segment_time_s: 2}\nsafety: {geofence: {min_m: [-1, -1, -1], max_m: [1, 1, 2]}}\n"
+    )
+    with pytest.raises(ConfigError, match=r"trajectory\.points_m\[1\].*outside safety\.geofence"):
+        load_mission(bad)
+    bad.write_text(
+        "name: x\ntrajectory: {kind: circle, center_m: [0, 0, 1], radius_m: 0.5, period_s: 5}\n"
+        "safety: {geofence: {min_m: [-1, -1, -1], max_m: [1, 1, 2]}}\n"
+    )
+    with pytest.raises(ConfigError, match="trajectory_duration_s: required for a circle"):
+        load_mission(bad)
+    bad.write_text("name: x\ntrajectory: {kind: hover, position_m: [0, 0, 1]}\nsafty: {}\n")
+    with pytest.raises(ConfigError, match=r"safty: unknown key"):
+        load_mission(bad)
+
+
+def test_plan_phases_and_reference() -> None:
+    m = _mission(takeoff={"climb_speed_m_s": 0.5, "transit_speed_m_s": 0.5, "settle_s": 1.0})
+    plan = Plan(m, np.array([0.0, 0.0, 0.0]), t0_s=100.0)
+    # climb 1.5 m at 0.5 m/s = 3 s; transit 1.118 m -> 2.236 s; settle 1 s; hover 3 s
+    phase, ref = plan.reference(101.5)
+    assert phase == Phase.TAKEOFF and ref.p_enu[2] == pytest.approx(0.75)
+    assert plan.trajectory_t0_s == pytest.approx(100 + 3 + math.sqrt(1.25) / 0.5 + 1.0)
+    phase, ref = plan.reference(plan.trajectory_t0_s + 1.0)
+    assert phase == Phase.TRAJECTORY
+    np.testing.assert_allclose(ref.p_enu, [1.0, 0.5, 1.5])
+    phase, ref = plan.reference(plan.trajectory_t0_s + 3.0 + 100.0)
+    assert phase == Phase.LAND
+    np.testing.assert_allclose(ref.p_enu, [1.0, 0.5, -0.2])  # aims below the ground
+    plan.hold_then_land(
+        plan.trajectory_t0_s + 1.0, np.array([0.9, 0.5, 1.4]), 2.0, Phase.FAULT_LAND
+    )
+    assert plan.reference(plan.trajectory_t0_s + 2.0)[0] == Phase.HOLD
+    phase, ref = plan.reference(plan.trajectory_t0_s + 3.0 + 1.4 / 0.4 / 2)
+    assert phase == Phase.FAULT_LAND and 0.0 < ref.p_enu[2] < 1.4
