@@ -34,7 +34,7 @@ unit motors (``M ~M = 1``); every constructor returns unit motors, ``normalized(
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -279,27 +279,52 @@ def _stack(comps: Sequence[Any], shape: tuple[int, ...]) -> FloatArray:
     return out
 
 
-def _product(a: Comps, b: Comps) -> Comps:
-    """``_mul`` for any mix of single and batch, chunked for large equal-shape batches."""
-    if type(a) is tuple and type(b) is tuple:
-        return _mul(a, b)
-    shape = np.broadcast_shapes(_batch_shape(a), _batch_shape(b))
+def _batched(f: Callable[..., Sequence[Any]], n_out: int, *operands: Comps) -> FloatArray:
+    """``f(*operands)`` -> array (n_out, *shape) for batches, in chunks of ``_CHUNK``.
+
+    ``operands`` are component sequences (tuples of floats or arrays, or (k, ...) arrays)
+    that broadcast together. Large equal-shape batches run in chunks so that the
+    temporaries stay in cache (and below malloc's mmap threshold: fresh pages cost a fault
+    each on this VM).
+    """
+    comps = [x for op in operands for x in op]
+    shape = np.broadcast_shapes(*(np.shape(x) for x in comps))
     n = math.prod(shape)
-    out = np.empty((8, *shape))
-    if n <= _CHUNK or any(type(x) is not tuple and x.shape[1:] != shape for x in (a, b)):
-        for i, x in enumerate(_mul(a, b)):
+    out = np.empty((n_out, *shape))
+    if n <= _CHUNK or any(np.shape(x) not in ((), shape) for x in comps):
+        for i, x in enumerate(f(*operands)):
             out[i] = x
         return out
-    af = a if type(a) is tuple else a.reshape(8, n)
-    bf = b if type(b) is tuple else b.reshape(8, n)
-    of = out.reshape(8, n)
+    flat = [tuple(x if np.ndim(x) == 0 else np.reshape(x, n) for x in op) for op in operands]
+    of = out.reshape(n_out, n)
     for s in range(0, n, _CHUNK):
         sl = slice(s, s + _CHUNK)
-        ca = af if type(af) is tuple else af[:, sl]
-        cb = bf if type(bf) is tuple else bf[:, sl]
-        for i, x in enumerate(_mul(ca, cb)):
+        part = [tuple(x if np.ndim(x) == 0 else x[sl] for x in op) for op in flat]
+        for i, x in enumerate(f(*part)):
             of[i, sl] = x
     return out
+
+
+def _product(a: Comps, b: Comps) -> Comps:
+    """``_mul`` for any mix of single and batch (chunked for large batches)."""
+    if type(a) is tuple and type(b) is tuple:
+        return _mul(a, b)
+    return _batched(_mul, 8, a, b)
+
+
+def _exp_np(bv: Comps) -> tuple:
+    return _exp(bv, np)
+
+
+def _log_np(c: Comps) -> tuple:
+    return _log(c, np)
+
+
+def _apply_point(c: Comps, p: Comps) -> tuple:
+    """R x + t of the point components ``p = (x, y, z)``."""
+    rx, ry, rz = _rotate(c, *p)
+    tx, ty, tz = _translation(c)
+    return rx + tx, ry + ty, rz + tz
 
 
 def _as_float_array(x: ArrayLike, last: int | None, name: str) -> FloatArray:
@@ -318,10 +343,6 @@ def _comps_of(arr: FloatArray) -> Comps:
 
 def _shape_tuple(shape: int | tuple[int, ...]) -> tuple[int, ...]:
     return (int(shape),) if np.ndim(shape) == 0 else tuple(int(n) for n in shape)
-
-
-def _xp(c: Comps) -> Any:
-    return _Floats if isinstance(c[0], float) else np
 
 
 def _to_last_axis(comps: Sequence[Any]) -> FloatArray:
@@ -481,7 +502,9 @@ class Motor:
         """
         b = _as_float_array(bivector, 6, "bivector")
         bv = _comps_of(b)
-        return cls._from_comps(_exp(bv, _xp(bv)))
+        if b.ndim == 1:
+            return cls._wrap(_exp(bv, _Floats))
+        return cls._wrap(_batched(_exp_np, 8, bv))
 
     @classmethod
     def from_bivector(cls, bivector: ArrayLike) -> Motor:
@@ -605,7 +628,10 @@ class Motor:
         For ``M = exp(B)`` with rotation half-angle ``|B_rot| < pi/2`` (rotation angle < pi)
         ``log(M) = B``. The sign of M with ``a0 >= 0`` is taken, so ``|log(M)_rot| <= pi/2``.
         """
-        return _to_last_axis(_log(self._c, _xp(self._c)))
+        c = self._c
+        if type(c) is tuple:
+            return np.array(_log(c, _Floats))
+        return np.moveaxis(_batched(_log_np, 6, c), 0, -1)
 
     def bivector(self) -> FloatArray:
         """The grade-2 part (..., 6) ``(e23, e31, e12 | e41, e42, e43)``."""
@@ -648,10 +674,9 @@ class Motor:
         if type(c) is tuple and p.ndim > 1:  # one motor, many points: BLAS
             m = self.to_matrix()
             return p @ m[:3, :3].T + m[:3, 3]
-        x, y, z = _comps_of(p)
-        rx, ry, rz = _rotate(c, x, y, z)
-        tx, ty, tz = _translation(c)
-        return _to_last_axis((rx + tx, ry + ty, rz + tz))
+        if type(c) is tuple:
+            return np.array(_apply_point(c, _comps_of(p)))
+        return np.moveaxis(_batched(_apply_point, 3, c, _comps_of(p)), 0, -1)
 
     def apply_lines(self, lines: ArrayLike) -> FloatArray:
         """``l -> M l ~M`` (eq. 34) on line 6-bivectors (..., 6), see
