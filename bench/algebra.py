@@ -24,20 +24,20 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from mcopter_offboard.algebra import Motor, _mul  # noqa: E402
+from mcopter_offboard.algebra import Motor, _mul
 
 TARGET_SINGLE_US = 2.5
 TARGET_BATCH_NS = 50.0
 
 
-def per_call(f: Callable[[], object], number: int, repeat: int) -> float:
-    """Median seconds per call of ``f`` over ``repeat`` runs of ``number`` calls."""
+def per_call(f: Callable[[], object], number: int, repeat: int) -> tuple[float, float]:
+    """(median, min) seconds per call of ``f`` over ``repeat`` runs of ``number`` calls."""
     f()  # warm up
     runs = timeit.repeat(f, number=number, repeat=repeat)
-    return statistics.median(runs) / number
+    return statistics.median(runs) / number, min(runs) / number
 
 
-def kingdon_product(n: int, repeat: int) -> float | None:
+def kingdon_product(n: int, repeat: int) -> tuple[float, float] | None:
     """Seconds per call of kingdon's batched even product of ``n`` motors (None if absent)."""
     try:
         from kingdon import Algebra
@@ -50,26 +50,38 @@ def kingdon_product(n: int, repeat: int) -> float | None:
     return per_call(lambda: a * b, 5, repeat)
 
 
-def measure(n: int, repeat: int) -> list[tuple[str, float, float]]:
-    """Rows (operation, single [us], batched [ns per motor])."""
+Row = tuple[str, tuple[float, float], tuple[float, float]]
+
+
+def measure(n: int, repeat: int) -> list[Row]:
+    """Rows (operation, single (median, min) [us], batched (median, min) [ns per motor])."""
     rng = np.random.default_rng(0)
     a, b = Motor.random((), rng), Motor.random((), rng)
     A, B = Motor.random(n, rng), Motor.random(n, rng)
     biv, Biv = a.log(), A.log()
     x, X = rng.normal(size=3), rng.normal(size=(n, 3))
     ta, tb = a._c, b._c
-    k = 20_000
-    rows = [
-        ("product A * B", per_call(lambda: a * b, k, repeat), per_call(lambda: A * B, 5, repeat)),
-        ("product, bare formula", per_call(lambda: _mul(ta, tb), k, repeat), float("nan")),
-        ("exp", per_call(lambda: Motor.exp(biv), k // 4, repeat), per_call(lambda: Motor.exp(Biv), 3, repeat)),
-        ("log", per_call(lambda: a.log(), k // 4, repeat), per_call(lambda: A.log(), 3, repeat)),
-        ("point sandwich apply", per_call(lambda: a.apply(x), k // 4, repeat), per_call(lambda: A.apply(X), 3, repeat)),
-    ]  # fmt: skip
-    return [(name, s * 1e6, bt / n * 1e9) for name, s, bt in rows]
+    k = 20_000  # calls per timing run of a single-motor operation
+    cases = [  # name, single call, calls per run, batched call (None: not timed)
+        ("product A * B", lambda: a * b, k, lambda: A * B),
+        ("product, bare formula", lambda: _mul(ta, tb), k, None),
+        ("exp", lambda: Motor.exp(biv), k // 4, lambda: Motor.exp(Biv)),
+        ("log", lambda: a.log(), k // 4, lambda: A.log()),
+        ("point sandwich apply", lambda: a.apply(x), k // 4, lambda: A.apply(X)),
+    ]
+    rows = []
+    for name, one, number, many in cases:
+        s = per_call(one, number, repeat)
+        bt = per_call(many, 5, repeat) if many is not None else (np.nan, np.nan)
+        rows.append((name, (s[0] * 1e6, s[1] * 1e6), (bt[0] / n * 1e9, bt[1] / n * 1e9)))
+    return rows
 
 
-def report(rows: list[tuple[str, float, float]], n: int, repeat: int, ref: float | None) -> str:
+def _fmt(x: tuple[float, float], digits: int) -> str:
+    return "-" if np.isnan(x[0]) else f"{x[0]:.{digits}f} ({x[1]:.{digits}f})"
+
+
+def report(rows: list[Row], n: int, repeat: int, ref: tuple[float, float] | None) -> str:
     lines = [
         "## Algebra",
         "",
@@ -77,14 +89,17 @@ def report(rows: list[tuple[str, float, float]], n: int, repeat: int, ref: float
         f"(n = {n:,}, median of {repeat} runs; Python {platform.python_version()}, "
         f"numpy {np.__version__}, load average {os.getloadavg()[0]:.2f} at the start).",
         "",
+        "Each cell: median (min) of the runs.",
+        "",
         "| operation | single motor [us/call] | batched [ns/motor] |",
         "|---|---:|---:|",
     ]
     for name, s, b in rows:
-        lines.append(f"| {name} | {s:.2f} | {'-' if np.isnan(b) else f'{b:.1f}'} |")
+        lines.append(f"| {name} | {_fmt(s, 2)} | {_fmt(b, 1)} |")
     if ref is not None:
-        lines.append(f"| kingdon even product (reference) | - | {ref / n * 1e9:.1f} |")
-    single, batch = rows[0][1], rows[0][2]
+        kref = (ref[0] / n * 1e9, ref[1] / n * 1e9)
+        lines.append(f"| kingdon even product (reference) | - | {_fmt(kref, 1)} |")
+    single, batch = rows[0][1][0], rows[0][2][0]
     lines += [
         "",
         f"Targets: single product <= {TARGET_SINGLE_US} us: "
