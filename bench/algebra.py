@@ -37,6 +37,17 @@ def per_call(f: Callable[[], object], number: int, repeat: int) -> tuple[float, 
     return statistics.median(runs) / number, min(runs) / number
 
 
+def _cayley() -> np.ndarray:
+    """Dense Cayley table (8, 8, 8): e_i e_j = sum_k table[i, j, k] e_k."""
+    eye = np.eye(8)
+    return np.array([[(Motor(eye[i]) * Motor(eye[j])).coeffs for j in range(8)] for i in range(8)])
+
+
+def einsum(a: np.ndarray, table: np.ndarray, b: np.ndarray, path: list) -> np.ndarray:
+    """The batched product (8, n) as one einsum over the Cayley table (the rejected way)."""
+    return np.einsum("in,ijk,jn->kn", a, table, b, optimize=path)
+
+
 def kingdon_product(n: int, repeat: int) -> tuple[float, float] | None:
     """Seconds per call of kingdon's batched even product of ``n`` motors (None if absent)."""
     try:
@@ -61,18 +72,23 @@ def measure(n: int, repeat: int) -> list[Row]:
     biv, Biv = a.log(), A.log()
     x, X = rng.normal(size=3), rng.normal(size=(n, 3))
     ta, tb = a._c, b._c
+    cayley = _cayley()
+    cA, cB = np.ascontiguousarray(A.coeffs.T), np.ascontiguousarray(B.coeffs.T)  # (8, n)
+    path = np.einsum_path("in,ijk,jn->kn", cA, cayley, cB, optimize="optimal")[0]
     k = 20_000  # calls per timing run of a single-motor operation
-    cases = [  # name, single call, calls per run, batched call (None: not timed)
-        ("product A * B", lambda: a * b, k, lambda: A * B),
-        ("product, bare formula", lambda: _mul(ta, tb), k, None),
-        ("exp", lambda: Motor.exp(biv), k // 4, lambda: Motor.exp(Biv)),
-        ("log", lambda: a.log(), k // 4, lambda: A.log()),
-        ("point sandwich apply", lambda: a.apply(x), k // 4, lambda: A.apply(X)),
+    cases = [  # name, single call, calls per run, batched call, calls per run (None: not timed)
+        ("product A * B", lambda: a * b, k, lambda: A * B, 5),
+        ("product, bare formula", lambda: _mul(ta, tb), k, None, 0),
+        ("product, einsum with the Cayley table", None, 0, lambda: einsum(cA, cayley, cB, path), 1),
+        ("exp", lambda: Motor.exp(biv), k // 4, lambda: Motor.exp(Biv), 5),
+        ("log", lambda: a.log(), k // 4, lambda: A.log(), 5),
+        ("point sandwich apply", lambda: a.apply(x), k // 4, lambda: A.apply(X), 5),
     ]
+    nan = (np.nan, np.nan)
     rows = []
-    for name, one, number, many in cases:
-        s = per_call(one, number, repeat)
-        bt = per_call(many, 5, repeat) if many is not None else (np.nan, np.nan)
+    for name, one, n_one, many, n_many in cases:
+        s = nan if one is None else per_call(one, n_one, repeat)
+        bt = nan if many is None else per_call(many, n_many, repeat if n_many > 1 else 3)
         rows.append((name, (s[0] * 1e6, s[1] * 1e6), (bt[0] / n * 1e9, bt[1] / n * 1e9)))
     return rows
 
@@ -87,7 +103,7 @@ def report(rows: list[Row], n: int, repeat: int, ref: tuple[float, float] | None
         "",
         "Command: `.venv/bin/python bench/algebra.py --write docs/benchmarks.md` "
         f"(n = {n:,}, median of {repeat} runs; Python {platform.python_version()}, "
-        f"numpy {np.__version__}, load average {os.getloadavg()[0]:.2f} at the start).",
+        f"numpy {np.__version__}; loaded: load average {os.getloadavg()[0]:.2f} at the start).",
         "",
         "Each cell: median (min) of the runs.",
         "",
