@@ -17,7 +17,14 @@ import numpy as np
 from mcopter_offboard.config import ScenarioConfig, VehicleConfig
 
 from .dynamics import ArrayOps
-from .plant import build_engine, initial_state, resolve_rate, scenario_vehicle, whole_steps
+from .plant import (
+    build_engine,
+    initial_state,
+    per_object,
+    resolve_rate,
+    scenario_vehicle,
+    whole_steps,
+)
 from .state import N_RIGID, POSITION, QUATERNION, RATES, ROTORS, VELOCITY, RigidBodyState
 
 
@@ -61,14 +68,14 @@ class BatchPlant:
             if n is None or n < 1:
                 raise ValueError("give n >= 1 with a single vehicle config")
             vehicles = [vehicles] * n
-        vehicles = [scenario_vehicle(v, scenario) for v in vehicles]
+        vehicles = per_object(lambda v: scenario_vehicle(v, scenario), vehicles)
         self.n = len(vehicles)
         self.nominal_vehicles = tuple(vehicles)
         self.seeds = tuple(seeds) if seeds is not None else tuple(seed + i for i in range(self.n))
         if len(self.seeds) != self.n:
             raise ValueError(f"{len(self.seeds)} seeds for {self.n} vehicles")
         if initial is None:
-            starts = [initial_state(v, scenario) for v in vehicles]
+            starts = per_object(lambda v: initial_state(v, scenario), vehicles)
         elif isinstance(initial, RigidBodyState):
             starts = [initial] * self.n
         else:

@@ -145,6 +145,8 @@ def _sym6(m: np.ndarray) -> tuple[float, ...]:
 def stack_params(params: Sequence[Params]) -> Params:
     """One :class:`Params` of ``(N,)`` arrays from N single-vehicle ones (same rotor count)."""
     first = params[0]
+    if all(p is first for p in params):
+        return first
     if any(len(p.rotors) != len(first.rotors) for p in params):
         raise ValueError("a batch needs the same number of rotors on every vehicle")
     if any(p.ideal_motors != first.ideal_motors for p in params):
@@ -194,6 +196,7 @@ def derivative(
     acc: list[Scalar] = [0.0] * 9  # fx fy fz tx ty tz hx hy hz
     domegas = []
     lagged, inv_tau = p.lagged, p.inv_tau
+    zero = None if lagged else 0.0 * omegas[0]  # ideal motors: w_i' = 0
     for w_i, c_i, (w2_terms, w_terms, dw_terms) in zip(omegas, cmd, p.rotor_terms, strict=True):
         w2 = w_i * w_i
         for j, c in w2_terms:
@@ -205,7 +208,7 @@ def derivative(
             for j, c in dw_terms:
                 acc[j] = acc[j] - c * dw_i
         else:
-            dw_i = 0.0 * w_i
+            dw_i = zero
         domegas.append(dw_i)
     fx, fy, fz, tx, ty, tz, hx, hy, hz = acc
 

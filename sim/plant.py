@@ -298,6 +298,18 @@ class Plant:
         return self.rotors.wrench_flu(omega, s.w_flu)
 
 
+def per_object(fn: Callable[[Any], Any], items: Sequence[Any]) -> list[Any]:
+    """``[fn(x) for x in items]`` computing ``fn`` once per distinct object (batches often
+    repeat one vehicle or one initial state N times)."""
+    memo: dict[int, Any] = {}
+    out = []
+    for x in items:
+        if id(x) not in memo:
+            memo[id(x)] = fn(x)
+        out.append(memo[id(x)])
+    return out
+
+
 def build_engine(
     vehicles: Sequence[VehicleConfig],
     scenario: ScenarioConfig | None,
@@ -315,13 +327,13 @@ def build_engine(
     ground = Ground.from_config(ground_cfg) if ground_cfg is not None else Ground()
 
     def make_params(mass_scale: float, inertia_scale: float) -> Params:
-        each = [
-            Params.from_vehicle(v, drag, mass_scale=mass_scale, inertia_scale=inertia_scale)
-            for v in vehicles
-        ]
+        def one(v: VehicleConfig) -> Params:
+            return Params.from_vehicle(v, drag, mass_scale=mass_scale, inertia_scale=inertia_scale)
+
+        each = per_object(one, vehicles)
         return each[0] if scalar else stack_params(each)
 
-    ys = [s.to_tuple() for s in starts]
+    ys = per_object(RigidBodyState.to_tuple, starts)
     landed_each = [ground.enabled and float(s.p_enu[2]) <= 0.0 for s in starts]
     lo_each = [v.omega_min_rad_s for v in vehicles]
     hi_each = [v.omega_max_rad_s for v in vehicles]

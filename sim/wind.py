@@ -7,12 +7,13 @@ Dryden (MIL-F-8785C) shaping filters driven by unit white noise are
     u:    sigma_u sqrt(2T) / (1 + T s)                     (first order)
     v, w: sigma sqrt(T) (1 + sqrt(3) T s) / (1 + T s)^2    (second order)
 
-both scaled so that the stationary variance is exactly sigma^2. They are discretised
-exactly at the physics step (zero-order hold of the white noise is not assumed: the
-discrete noise covariance is the integral of the continuous one over the step), start in
-their stationary distribution, and hold their value over each step. Each vehicle draws its
-white noise from its own generator seeded by ``(seed, stream)``, in blocks, so that one
-vehicle and the same vehicle in a batch see identical wind.
+both scaled so that the stationary variance is exactly sigma^2. The turbulence is advanced
+at ``update_rate_hz`` (100 Hz by default; 5 normal draws per vehicle per update are its
+cost) and held over the physics steps in between. The filters are discretised exactly over
+one update (transition matrix and integrated noise covariance, not Euler) and start in
+their stationary distribution. Each vehicle draws its white noise from its own generator
+seeded by ``(seed, stream)``, in blocks, so that one vehicle and the same vehicle in a
+batch see identical wind.
 """
 
 from __future__ import annotations
@@ -29,8 +30,8 @@ from .dynamics import Scalar
 
 #: SeedSequence spawn key of the turbulence stream (sensors use other keys).
 TURBULENCE_STREAM = 1
-#: Steps of white noise drawn at a time per vehicle.
-BLOCK = 1024
+#: Turbulence steps of white noise drawn at a time per vehicle.
+BLOCK = 256
 _SQRT3 = math.sqrt(3.0)
 
 
@@ -64,7 +65,7 @@ class _Axis2:
 
 
 class WindField:
-    """The wind seen by M vehicles, one sample per physics step.
+    """The wind seen by M vehicles, one value per physics step.
 
     ``scalar`` True (M = 1) returns floats, else ``(M,)`` arrays. ``next()`` gives the
     wind (x, y, z) world ENU [m/s] to hold over the coming step, then advances.
@@ -87,14 +88,17 @@ class WindField:
         self.turbulent = turbulence is not None
         heading = math.atan2(self.mean[1], self.mean[0]) if any(self.mean[:2]) else 0.0
         self._c, self._s = math.cos(heading), math.sin(heading)
+        self.every = 1
         if turbulence is not None:
             sigma, length = turbulence.resolved()
             t_const = [L / turbulence.airspeed_m_s for L in length]
+            self.every = max(1, round(1.0 / (turbulence.update_rate_hz * dt_s)))
+            h = self.every * dt_s
             self._sigma_u = float(sigma[0])
-            self._a_u = math.exp(-dt_s / t_const[0])
+            self._a_u = math.exp(-h / t_const[0])
             self._g_u = math.sqrt(1.0 - self._a_u * self._a_u)
-            self._v = _Axis2.build(float(sigma[1]), t_const[1], dt_s)
-            self._w = _Axis2.build(float(sigma[2]), t_const[2], dt_s)
+            self._v = _Axis2.build(float(sigma[1]), t_const[1], h)
+            self._w = _Axis2.build(float(sigma[2]), t_const[2], h)
         self.reset()
 
     def reset(self) -> None:
@@ -117,6 +121,8 @@ class WindField:
         )
         self._block: list = []
         self._j = BLOCK
+        self._held = 0
+        self._out: tuple[Scalar, Scalar, Scalar] = self.mean  # type: ignore[assignment]
 
     def _draw(self, k: int) -> list:
         """k steps of 5 white-noise numbers: floats (scalar) or (M,) arrays per entry."""
@@ -126,10 +132,19 @@ class WindField:
         return list(blocks)
 
     def next(self) -> tuple[Scalar, Scalar, Scalar]:
-        """Wind over the coming step, world ENU [m/s]; advances the turbulence."""
-        mx, my, mz = self.mean
+        """Wind over the coming physics step, world ENU [m/s]; advances the turbulence
+        every ``every`` steps (zero-order hold in between)."""
         if not self.turbulent:
-            return mx, my, mz
+            return self.mean  # type: ignore[return-value]
+        if self._held == 0:
+            self._out = self._advance()
+            self._held = self.every
+        self._held -= 1
+        return self._out
+
+    def _advance(self) -> tuple[Scalar, Scalar, Scalar]:
+        """The turbulent wind now, then one turbulence step."""
+        mx, my, mz = self.mean
         zu, z1v, z2v, z1w, z2w = self._z
         v_ax, w_ax = self._v, self._w
         u = self._sigma_u * zu

@@ -59,6 +59,9 @@ def test_turbulence_is_seeded():
     c = series(WindField((0, 0, 0), cfg, 0.001, [4], scalar=True), 3000)
     np.testing.assert_array_equal(a, b)
     assert np.abs(a - c).max() > 0.1
+    # advanced at 100 Hz, held over the 10 physics steps in between
+    steps = np.flatnonzero(np.any(np.diff(a, axis=0) != 0, axis=1)) + 1
+    np.testing.assert_array_equal(steps, np.arange(10, 3000, 10))
     batch = series(WindField((0, 0, 0), cfg, 0.001, [4, 3], scalar=False), 3000)
     np.testing.assert_array_equal(batch[:, :, 1], a)
     np.testing.assert_array_equal(batch[:, :, 0], c)

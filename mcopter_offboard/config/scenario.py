@@ -149,6 +149,11 @@ class DrydenConfig(Frozen):
         default=None, description="altitude of the low-altitude formulas [m]"
     )
     airspeed_m_s: Positive = Field(default=5.0, description="V of T = L / V [m/s]")
+    update_rate_hz: Positive = Field(
+        default=100.0,
+        description="the turbulence is advanced at this rate (at most the physics rate) and "
+        "held in between [Hz]",
+    )
 
     @model_validator(mode="after")
     def _one_form(self) -> DrydenConfig:
