@@ -20,6 +20,7 @@ N_RIGID = 13
 #: Slices of the flat state tuple.
 POSITION, VELOCITY, QUATERNION, RATES = slice(0, 3), slice(3, 6), slice(6, 10), slice(10, 13)
 ROTORS = slice(13, None)
+_FIELDS = ("p_enu", "v_enu", "q_enu_flu", "w_flu", "omega_rad_s")
 
 
 @dataclass(frozen=True, slots=True)
@@ -92,9 +93,16 @@ class RigidBodyState:
 
     @classmethod
     def from_tuple(cls, y: tuple[float, ...] | np.ndarray) -> RigidBodyState:
-        """Inverse of :meth:`to_tuple`."""
-        y = np.asarray(y, dtype=float)
-        return cls(y[POSITION], y[VELOCITY], y[QUATERNION], y[RATES], y[ROTORS])
+        """Inverse of :meth:`to_tuple`, trusting the integrator's state (no checks: it is
+        called every physics step). The fields are read-only views of one fresh array."""
+        a = np.array(y, dtype=float)
+        a.flags.writeable = False
+        obj = object.__new__(cls)
+        for name, part in zip(
+            _FIELDS, (POSITION, VELOCITY, QUATERNION, RATES, ROTORS), strict=True
+        ):
+            object.__setattr__(obj, name, a[part])
+        return obj
 
 
 def yaw_quaternion(yaw_rad: float) -> np.ndarray:
