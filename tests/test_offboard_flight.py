@@ -128,7 +128,7 @@ def test_px4_flight_sequence_and_tracking(tmp_path: Path) -> None:
     assert {m.type_mask for m in setpoints} == {7}
     assert all(abs(math.fsum(c * c for c in m.q) - 1.0) < 1e-5 for m in setpoints)
     c, meta = load_log(rig.log_dir)
-    traj = c["phase"] == Phase.TRAJECTORY
+    traj = (c["phase"] == Phase.TRAJECTORY) & (c["trigger"] == 0)  # watchdog rows: no ref
     err = np.linalg.norm(c["p_enu"][traj] - c["ref_p_enu"][traj], axis=1)
     assert err.max() < 0.02  # the PD law holds the hover point within 2 cm
     assert c["p_enu"][:, 2].max() == pytest.approx(1.0, abs=0.05)
@@ -285,7 +285,7 @@ def test_geofence_breach_holds_inside_and_lands(tmp_path: Path) -> None:
     r = rig.fly(m)
     assert (r.exit_code, r.outcome) == (errors.EXIT_FAULT_LANDED, "fault_geofence"), r.message
     c, _ = load_log(rig.log_dir)
-    hold = c["phase"] == Phase.HOLD
+    hold = (c["phase"] == Phase.HOLD) & (c["trigger"] == 0)
     assert hold.any() and np.all(c["ref_p_enu"][hold][:, 0] <= 0.8 + 1e-9)
     assert not rig.fake.armed
 

@@ -448,7 +448,7 @@ class Flight:
                 self._cycle(now, sample)
                 next_deadline = time.monotonic() + self.cfg.deadline_factor * self.period_s
             elif now >= next_deadline:
-                if self.phase in STREAMING:
+                if self.phase in STREAMING and self.timing.state_cycles > 0:
                     self.timing.missed_deadlines += 1
                 self._cycle(now, None)
                 next_deadline = time.monotonic() + self.period_s

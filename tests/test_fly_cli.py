@@ -1,0 +1,140 @@
+"""``mcopter-offboard fly`` as a user runs it (a subprocess): clear errors, exit codes, no
+traceback; a flight against the scripted vehicle; Ctrl-C lands."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from test_offboard_support import FakeVehicle, free_udp_port
+
+ROOT = Path(__file__).resolve().parents[1]
+EXE = str(Path(sys.executable).with_name("mcopter-offboard"))
+VEHICLE = str(ROOT / "configs/paper_quad.yaml")
+SHORT = """name: short
+takeoff: {climb_speed_m_s: 1.0, settle_s: 0.3}
+trajectory: {kind: hover, position_m: [0, 0, 1]}
+trajectory_duration_s: DURATION
+land: {descent_speed_m_s: 1.0}
+safety:
+  geofence: {min_m: [-2, -2, -1], max_m: [2, 2, 3]}
+offboard: {heartbeat_timeout_s: 1.0}
+"""
+
+
+def _mission(tmp_path: Path, duration: float = 1.5) -> str:
+    path = tmp_path / "short.yaml"
+    path.write_text(SHORT.replace("DURATION", str(duration)))
+    return str(path)
+
+
+def _fly(*args: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [EXE, "fly", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        stdin=subprocess.DEVNULL,
+    )
+
+
+def _assert_clean_error(p: subprocess.CompletedProcess, code: int, pattern: str) -> None:
+    assert p.returncode == code, p.stderr
+    assert "Traceback" not in p.stderr and "Traceback" not in p.stdout
+    assert pattern in p.stderr
+
+
+def test_bad_connection_string(tmp_path: Path) -> None:
+    p = _fly("--connect", "udpin:nowhere", "--config", VEHICLE, "--mission", _mission(tmp_path))
+    _assert_clean_error(p, 2, "bad connection string 'udpin:nowhere'")
+
+
+def test_bad_yaml_names_file_and_key(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(SHORT.replace("DURATION", "-1"))
+    p = _fly("--connect", "udpin:127.0.0.1:0", "--config", VEHICLE, "--mission", str(bad))
+    _assert_clean_error(p, 2, "bad.yaml: trajectory_duration_s:")
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("name: [unclosed\n")
+    p = _fly("--connect", "udpin:127.0.0.1:0", "--config", VEHICLE, "--mission", str(broken))
+    _assert_clean_error(p, 2, "broken.yaml: invalid YAML at line")
+
+
+def test_vehicle_that_never_answers(tmp_path: Path) -> None:
+    port = free_udp_port()
+    t0 = time.monotonic()
+    p = _fly("--connect", f"udpin:127.0.0.1:{port}", "--config", VEHICLE, "--mission",
+             _mission(tmp_path), "--arm", "--controller", "se3")  # fmt: skip
+    _assert_clean_error(p, 2, f"no HEARTBEAT from a vehicle on udpin:127.0.0.1:{port} within 1 s")
+    assert time.monotonic() - t0 < 20.0
+
+
+def test_unknown_controller_and_bad_rate(tmp_path: Path) -> None:
+    m = _mission(tmp_path)
+    p = _fly("--connect", "udpin:127.0.0.1:0", "--config", VEHICLE, "--mission", m,
+             "--controller", "nope")  # fmt: skip
+    _assert_clean_error(p, 2, "unknown controller 'nope'")
+    p = _fly("--connect", "udpin:127.0.0.1:0", "--config", VEHICLE, "--mission", m,
+             "--controller", "se3", "--rate", "0")  # fmt: skip
+    _assert_clean_error(p, 2, "--rate 0: must be within")
+
+
+def test_without_arm_and_without_a_terminal_nothing_is_armed(tmp_path: Path) -> None:
+    port = free_udp_port()
+    fake = FakeVehicle(port)
+    fake.start()
+    try:
+        p = _fly("--connect", f"udpin:127.0.0.1:{port}", "--config", VEHICLE, "--mission",
+                 _mission(tmp_path), "--controller", "se3")  # fmt: skip
+    finally:
+        fake.stop()
+    _assert_clean_error(p, 2, "arming not confirmed: pass --arm")
+    assert fake.rec.setpoints == [] and not fake.armed
+
+
+def test_fly_against_the_scripted_vehicle(tmp_path: Path) -> None:
+    port = free_udp_port()
+    fake = FakeVehicle(port)
+    fake.start()
+    try:
+        p = _fly("--connect", f"udpin:127.0.0.1:{port}", "--config", VEHICLE, "--mission",
+                 _mission(tmp_path), "--controller", "se3", "--arm", "--log",
+                 str(tmp_path / "log"))  # fmt: skip
+    finally:
+        fake.stop()
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.startswith("landed (exit 0)")
+    assert (tmp_path / "log/mavlink.tlog").stat().st_size > 10_000
+    assert (tmp_path / "log/flight.npz").exists() and (tmp_path / "log/meta.json").exists()
+    assert not fake.armed and fake.p[2] == 0.0
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_signal_lands_and_disarms(tmp_path: Path, sig: int, code: int) -> None:
+    port = free_udp_port()
+    fake = FakeVehicle(port)
+    fake.start()
+    proc = subprocess.Popen(
+        [EXE, "fly", "--connect", f"udpin:127.0.0.1:{port}", "--config", VEHICLE, "--mission",
+         _mission(tmp_path, duration=30.0), "--controller", "se3", "--arm"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL,
+    )  # fmt: skip
+    try:
+        deadline = time.monotonic() + 30.0
+        while time.monotonic() < deadline and not (fake.armed and fake.p[2] > 0.95):
+            time.sleep(0.01)
+        assert fake.armed and fake.p[2] > 0.95
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=30.0)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        fake.stop()
+    assert proc.returncode == code, err
+    assert "landed and disarmed" in err and "Traceback" not in err
+    assert not fake.armed and fake.p[2] == 0.0
