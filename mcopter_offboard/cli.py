@@ -12,7 +12,7 @@ import importlib
 import sys
 
 #: Sub-command modules, in the order ``--help`` lists them.
-COMMANDS = ("selfcheck", "demo", "simulate")
+COMMANDS = ("selfcheck", "demo", "simulate", "fly")
 
 
 def build_parser() -> argparse.ArgumentParser:
