@@ -339,3 +339,28 @@ def _capture_flight(rig: Rig) -> None:
             rig._restore()
 
     rig.fly = fly
+
+
+@pytest.mark.parametrize(
+    ("version", "custom", "mode", "ok"),
+    [
+        ((1, 14), b"", "thrust_torque", False),
+        ((1, 13), b"", "thrust_torque", True),
+        ((1, 13), b"", "rotors", False),
+        ((1, 14), b"mcopter", "rotors", True),
+        (None, b"", "thrust_torque", False),
+    ],
+)
+def test_actuator_outputs_need_a_vehicle_that_takes_them(
+    tmp_path: Path, version: tuple | None, custom: bytes, mode: str, ok: bool
+) -> None:
+    rig = Rig(tmp_path, version=version, custom_version=custom)
+    if not ok:
+        with pytest.raises(VehicleRefusedError, match=f"output '{mode}'"):
+            rig.fly(output=mode)
+        assert rig.fake.rec.setpoints == []
+        return
+    r = rig.fly(output=mode)
+    assert r.exit_code == 0, r.message
+    groups = {m.group_mlx for _, _, m in rig.fake.rec.setpoints}
+    assert groups == {0 if mode == "thrust_torque" else 1}

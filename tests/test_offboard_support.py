@@ -81,6 +81,8 @@ class FakeVehicle(threading.Thread):
         dt_s: float = 0.004,
         signing_key: bytes | None = None,
         clock_offset_s: float = 0.0,
+        version: tuple[int, int] | None = (1, 14),
+        custom_version: bytes = b"",
     ) -> None:
         super().__init__(daemon=True)
         self.conn = mavutil.mavlink_connection(
@@ -94,6 +96,8 @@ class FakeVehicle(threading.Thread):
         self.params.update(params or {})
         self.dt = dt_s
         self.clock_offset_s = clock_offset_s
+        self.version = version
+        self.custom_version = custom_version
         self.knobs = Knobs()
         self.rec = Record()
         self.custom_mode = PX4_POSCTL_MODE if self.px4 else AP_STABILIZE
@@ -179,6 +183,9 @@ class FakeVehicle(threading.Thread):
         elif kind == "SET_ATTITUDE_TARGET":
             self._setpoint(m)
             return True
+        elif kind == "SET_ACTUATOR_CONTROL_TARGET":
+            self._actuators(m)
+            return True
         return False
 
     def _ack(self, command: int, result: int) -> None:
@@ -204,6 +211,15 @@ class FakeVehicle(threading.Thread):
             self.armed = m.param1 == 1.0
             self._ack(m.command, ok)
             self._heartbeat()
+        elif m.command == mavlink.MAV_CMD_REQUEST_MESSAGE and self.version is not None:
+            self._ack(m.command, ok)
+            major, minor = self.version
+            custom = list(self.custom_version.ljust(8, b"\x00"))
+            self._send(
+                self.conn.mav.autopilot_version_encode(
+                    0, (major << 24) | (minor << 16), 0, 0, 0, custom, [0] * 8, [0] * 8, 0, 0, 0
+                )
+            )
         elif m.command == mavlink.MAV_CMD_NAV_LAND:
             self.custom_mode, self.landing = PX4_LAND_MODE, True
             self._ack(m.command, ok)
@@ -239,6 +255,19 @@ class FakeVehicle(threading.Thread):
             else:
                 self.q = frames.q_enu_flu_from_ned_frd(np.array(m.q))
                 self.w = np.zeros(3)
+        self._step(self.dt)
+
+    def _actuators(self, m: object) -> None:
+        """Group 0: thrust only (level flight); group 1: collective from the rotor speeds."""
+        self.rec.setpoints.append((time.monotonic(), self.t, m))
+        if self.first_setpoint_t is None:
+            self.first_setpoint_t = self.t
+        self.last_setpoint_t = self.t
+        if self.in_offboard():
+            if m.group_mlx == 0:
+                self.u = float(m.controls[3])
+            else:  # rel = mean (w / w_max)^2; invert the f = 1 model
+                self.u = math.sqrt(float(np.mean(np.square(m.controls[:4]))))
         self._step(self.dt)
 
     # -- physics --------------------------------------------------------------------------------

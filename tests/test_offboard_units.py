@@ -344,3 +344,47 @@ def test_plan_phases_and_reference() -> None:
     assert plan.reference(plan.trajectory_t0_s + 2.0)[0] == Phase.HOLD
     phase, ref = plan.reference(plan.trajectory_t0_s + 3.0 + 1.4 / 0.4 / 2)
     assert phase == Phase.FAULT_LAND and 0.0 < ref.p_enu[2] < 1.4
+
+
+# -- actuator outputs ---------------------------------------------------------------------------
+def test_px4_torque_normalisation_of_the_paper_quad() -> None:
+    """Roll/pitch: rotors 2 and 4 share the roll torque, pinv entries 1/(2 d F_max), PX4 scale
+    sqrt(2 m^2 / 1) -> one unit = sqrt(2) d F_max = 15.36 N m; yaw: 4 c/b F_max = 0.369 N m."""
+    from mcopter_offboard.config import load_vehicle_file
+    from mcopter_offboard.offboard.actuators import px4_torque_per_unit
+
+    v = load_vehicle_file(ROOT / "configs/paper_quad.yaml").vehicle
+    f_max = v.thrust_coefficient * v.omega_max_rad_s**2
+    tau = px4_torque_per_unit(v)
+    assert tau[0] == pytest.approx(math.sqrt(2) * 0.45 * f_max, rel=1e-9)
+    assert tau[1] == pytest.approx(tau[0])
+    assert tau[2] == pytest.approx(4 * v.drag_coefficient / v.thrust_coefficient * f_max)
+
+
+def test_actuator_messages() -> None:
+    from mcopter_offboard.config import load_vehicle_file
+    from mcopter_offboard.offboard.actuators import ActuatorOutput
+
+    v = load_vehicle_file(ROOT / "configs/paper_quad.yaml").vehicle
+    model = ThrustModel(v.max_thrust_n, 1.0)
+    tt = ActuatorOutput("thrust_torque", MAV, (1, 1), v, model)
+    sp = Setpoint(
+        np.array([600.0, 650.0, 700.0, 650.0]), 48.069, np.array([1.0, -2.0, 0.1]),
+        np.array([1.0, 0, 0, 0]), np.zeros(3),
+    )  # fmt: skip
+    m = _decode(tt.setpoint(sp, 48.069, sp.q_enu_flu_d, 5)[0])
+    assert m.group_mlx == 0 and m.time_usec == 5000
+    per = tt.torque_per_unit_nm
+    np.testing.assert_allclose(
+        m.controls[:3], [1.0 / per[0], 2.0 / per[1], -0.1 / per[2]], rtol=1e-6
+    )
+    assert m.controls[3] == pytest.approx(0.705589, abs=1e-6)
+    rot = ActuatorOutput("rotors", MAV, (1, 1), v, model)
+    m = _decode(rot.setpoint(sp, 48.069, sp.q_enu_flu_d, 0)[0])
+    assert m.group_mlx == 1
+    np.testing.assert_allclose(m.controls[:4], sp.rotor_speeds_rad_s / 900.0, rtol=1e-6)
+    assert list(m.controls[4:]) == [0.0] * 4
+    # thrust clipped to a quarter: speeds scale by sqrt(1/4)
+    m = _decode(rot.setpoint(sp, 48.069 / 4, sp.q_enu_flu_d, 0)[0])
+    np.testing.assert_allclose(m.controls[:4], sp.rotor_speeds_rad_s / 1800.0, rtol=1e-6)
+    assert not rot.stabilised and not tt.stabilised

@@ -65,6 +65,8 @@ FIRST_STATE_TIMEOUT_S = 5.0
 HEARTBEAT_PERIOD_S = 1.0
 TIMESYNC_PERIOD_S = 0.5
 EXIT_MODE_CHANGED = 6
+#: AUTOPILOT_VERSION.flight_custom_version of mcopter-sim.
+SIMULATOR_CUSTOM_VERSION = b"mcopter"
 
 
 def _log(text: str) -> None:
@@ -259,6 +261,8 @@ class Flight:
             )
         if p is ARDUPILOT:
             self._check_guid_options()
+        if mode in ("thrust_torque", "rotors"):
+            self._check_actuator_support(mode)
         self.thrust_model = ThrustModel(self.vehicle.max_thrust_n, self._thrust_factor())
         self.hover = HoverThrustEstimator(
             self.thrust_model, self.vehicle.mass_kg, self.vehicle.gravity_m_s2
@@ -280,6 +284,30 @@ class Flight:
                 f"ArduPilot GUID_OPTIONS = {options} lacks bit 3 (value 8): the "
                 "SET_ATTITUDE_TARGET thrust would be read as a climb rate. Set "
                 f"GUID_OPTIONS = {options | GUID_OPTIONS_THRUST_BIT} and reboot, then retry"
+            )
+
+    def _check_actuator_support(self, mode: str) -> None:
+        """SET_ACTUATOR_CONTROL_TARGET: PX4 up to 1.13 (group 0) and mcopter-sim only."""
+        self._command_blocking(
+            mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION
+        )
+        self._wait_for(lambda: self.view.version is not None, 2 * self.cfg.command_timeout_s)
+        version = self.view.version
+        if version is None:
+            raise VehicleRefusedError(
+                f"output {mode!r}: the vehicle did not send AUTOPILOT_VERSION, cannot tell "
+                "whether it still takes SET_ACTUATOR_CONTROL_TARGET"
+            )
+        sw = int(version.flight_sw_version)
+        major, minor = (sw >> 24) & 0xFF, (sw >> 16) & 0xFF
+        custom = bytes(int(c) & 0xFF for c in version.flight_custom_version)
+        simulator = custom.rstrip(b"\x00") == SIMULATOR_CUSTOM_VERSION
+        if mode == "rotors" and not simulator:
+            raise VehicleRefusedError("output 'rotors' exists only on mcopter-sim")
+        if (major, minor) >= (1, 14) and not simulator:
+            raise VehicleRefusedError(
+                f"output {mode!r}: PX4 {major}.{minor} no longer takes "
+                "SET_ACTUATOR_CONTROL_TARGET (removed in 1.14); use attitude or rates"
             )
 
     def _thrust_factor(self) -> float:
