@@ -1,0 +1,14 @@
+"""The simulated autopilot: what PX4 (or ArduPilot) does between MAVLink and the rotors.
+
+Modules, from the rotors up (all in world ENU / body FLU, SI units; MAVLink frames are
+converted at the endpoint with :mod:`mcopter_offboard.frames`):
+
+- :mod:`.thrust_model`: THR_MDL_FAC map from normalised thrust to force.
+- :mod:`.allocation`: PX4's control allocation (pseudo-inverse, normalisation,
+  sequential desaturation) for the rotor layout of the config.
+- :mod:`.rate_control`, :mod:`.attitude_control`, :mod:`.position_control`: PX4's
+  cascade (rate PID, quaternion attitude P, position P / velocity PID), PX4 default gains.
+- :mod:`.modes`: custom_mode encodings of PX4 and ArduPilot Copter.
+- :mod:`.commander`: arming, modes, offboard signal, failsafes, land detection.
+- :mod:`.autopilot`: all of it composed: measured state + setpoints -> rotor speeds.
+"""

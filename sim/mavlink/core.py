@@ -1,0 +1,540 @@
+"""The MAVLink vehicle as a step-driven value: bytes in, physics steps, frames out.
+
+:class:`VehicleCore` owns the plant, the sensor model, the autopilot, the parameters and
+the telemetry schedule, and knows nothing about sockets or wall-clock time: feed it
+received bytes with :meth:`receive`, advance it with :meth:`step` / :meth:`advance`, and
+collect the MAVLink 2 frames to send with :meth:`take_output`. The socket loop
+(:mod:`.server`) decides when simulated time advances (real time or lockstep).
+
+Order inside one physics step at time t: the autopilot computes the rotor command from
+the state at t and the setpoints received so far; the plant integrates to t + dt; the
+sensors are sampled at t + dt; the streams due at t + dt are sent; then STATUSTEXTs.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+from mcopter_offboard.config import ScenarioConfig, VehicleConfig
+
+from ..autopilot.autopilot import ACCEPTED, FAILED, Autopilot, Estimate
+from ..autopilot.modes import Personality
+from ..autopilot.params import ParamSpec, ParamStore, ardupilot_specs, px4_specs
+from ..plant import Plant
+from ..sensors import KINDS, Measurement, SensorModel
+from . import commands, decode
+from .dialect import COMPONENT_ID, SYSTEM_ID, decoder, encoder, mavlink, reset_parser
+from .params_proto import decode_value, param_value
+from .streams import ID_OF, NAME_OF, StreamScheduler
+from .telemetry import GeoOrigin, Telemetry
+
+M = mavlink
+SETPOINT_TYPES = (
+    "SET_ATTITUDE_TARGET",
+    "SET_POSITION_TARGET_LOCAL_NED",
+    "SET_ACTUATOR_CONTROL_TARGET",
+)
+
+
+@dataclass
+class Counters:
+    """What the endpoint received and how it dealt with it (exposed as SIM_ERR_* params)."""
+
+    frames: int = 0  # well-formed MAVLink frames
+    crc: int = 0  # bad CRC (BAD_DATA)
+    prefix: int = 0  # bytes that were not a frame (BAD_DATA "Bad prefix")
+    truncated: int = 0  # datagrams ending in a partial frame
+    malformed: int = 0  # other BAD_DATA (length, flags, signature)
+    unknown: int = 0  # valid frames of message ids this dialect does not know
+    wrong_target: int = 0  # commands / setpoints / params for another system or component
+    nonfinite: int = 0  # setpoints with NaN / Inf in a used field (dropped)
+    range: int = 0  # out-of-range values: dropped messages, clipped values, refused params
+    ignored: int = 0  # well-formed setpoints with nothing to follow, or not listened to
+    rejected: int = 0  # commands answered with a result other than ACCEPTED
+    own: int = 0  # frames carrying our own system/component id (ignored)
+    internal: int = 0  # exceptions while handling a message (should stay 0)
+    setpoints: int = 0  # setpoints that advanced lockstep time
+    commands: int = 0
+    sent: int = 0
+    by_type: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def bad_frames(self) -> int:
+        return self.crc + self.prefix + self.truncated + self.malformed
+
+
+class VehicleCore:
+    """One simulated vehicle behind a MAVLink 2 endpoint (system 1, component 1)."""
+
+    def __init__(
+        self,
+        vehicle: VehicleConfig,
+        scenario: ScenarioConfig | None = None,
+        *,
+        personality: Personality | str = Personality.PX4,
+        seed: int = 0,
+        physics_rate_hz: float | None = None,
+        control_rate_hz: float | None = None,
+        origin: GeoOrigin | None = None,
+        rate_loop_hz: float = 500.0,
+        position_loop_hz: float = 100.0,
+    ) -> None:
+        self.vehicle = vehicle
+        self.scenario = scenario
+        self.personality = Personality(personality)
+        self.origin = origin or GeoOrigin()
+        self.plant = Plant(vehicle, scenario, seed=seed, physics_rate_hz=physics_rate_hz)
+        self.counters = Counters()
+        self.lockstep = False
+        self._init_sensors(scenario, seed)
+        if control_rate_hz is None:
+            control_rate_hz = scenario.controller_rate_hz if scenario is not None else 250.0
+        self.params = self._make_params(float(control_rate_hz))
+        self.autopilot = Autopilot(
+            vehicle,
+            self.personality,
+            self.params,
+            self.plant.dt_s,
+            initial=self._estimate(),
+            rate_loop_hz=rate_loop_hz,
+            position_loop_hz=position_loop_hz,
+        )
+        hover = "MPC_THR_HOVER" if self.personality is Personality.PX4 else "MOT_THST_HOVER"
+        self._hover_param = hover
+        self._thrust_factor_seen = self.autopilot.thrust_factor
+        self.params.force(hover, self.autopilot.true_hover_thrust())
+        self.streams = StreamScheduler(self.plant.dt_s)
+        self.mav, self._sink = encoder()
+        self.rx = decoder()
+        self.telemetry = Telemetry(self)
+        self.boot_unix_us = int(time.time() * 1e6)
+        self._reported: set[str] = set()
+        self._handlers = {
+            "COMMAND_LONG": self._on_command_long,
+            "COMMAND_INT": self._on_command_int,
+            "SET_MODE": self._on_set_mode,
+            "SET_ATTITUDE_TARGET": self._on_attitude_target,
+            "SET_POSITION_TARGET_LOCAL_NED": self._on_position_target,
+            "SET_ACTUATOR_CONTROL_TARGET": self._on_actuator_target,
+            "PARAM_REQUEST_LIST": self._on_param_list,
+            "PARAM_REQUEST_READ": self._on_param_read,
+            "PARAM_SET": self._on_param_set,
+            "TIMESYNC": self._on_timesync,
+            "PING": self._on_ping,
+        }
+
+    # -- construction helpers --------------------------------------------------------
+    def _init_sensors(self, scenario: ScenarioConfig | None, seed: int) -> None:
+        cfg = scenario.sensors if scenario is not None else None
+        model = SensorModel(cfg, seed)
+        self.sensor_cfg = model.cfg
+        self.sensor_sigmas = {
+            "position": model.cfg.position.position_sigma_m,
+            "velocity": model.cfg.position.velocity_sigma_m_s,
+            "attitude": math.radians(model.cfg.attitude.attitude_sigma_deg),
+        }
+        self._eager: list[SensorModel] = []
+        self._lazy: dict[str, SensorModel] = {}
+        for kind in KINDS:
+            sub = getattr(model.cfg, kind)
+            one = SensorModel(cfg, seed, kinds=(kind,))
+            if sub.rate_hz is None and sub.latency_s == 0.0:
+                self._lazy[kind] = one
+            else:
+                self._eager.append(one)
+        self._latest: dict[str, Measurement] = {}
+        self._latest_k: dict[str, int] = {}
+        self._exact_initial()
+        self._poll_eager()
+
+    def _exact_initial(self) -> None:
+        """Noise-free samples at t = 0, reported until the sensors deliver their first."""
+        s, t = self.plant.state, self.plant.t_s
+        acc = self.plant.specific_force_flu()
+        self._latest = {
+            "position": Measurement("position", t, t, p_enu=s.p_enu, v_enu=s.v_enu),
+            "attitude": Measurement("attitude", t, t, q_enu_flu=s.q_enu_flu, w_flu=s.w_flu),
+            "imu": Measurement("imu", t, t, accel_flu=acc, gyro_flu=s.w_flu),
+        }
+
+    def _make_params(self, control_rate_hz: float) -> ParamStore:
+        v = self.vehicle
+        specs = (px4_specs if self.personality is Personality.PX4 else ardupilot_specs)(0.5)
+        c = self.counters
+        from ..autopilot.allocation import Allocation
+
+        alloc = Allocation.from_vehicle(v)
+        tau = alloc.torque_per_unit_nm
+
+        def ro(name: str, value: float, kind: str = "f", doc: str = "") -> ParamSpec:
+            return ParamSpec(name, value, kind, doc=doc, readonly=True)
+
+        def live(name: str, getter, doc: str) -> ParamSpec:
+            return ParamSpec(name, 0, "i", doc=doc, getter=getter)
+
+        sim = [
+            ParamSpec(
+                "SIM_CTRL_HZ",
+                control_rate_hz,
+                "f",
+                1.0,
+                5000.0,
+                "lockstep: each setpoint advances 1/SIM_CTRL_HZ of simulated time",
+            ),
+            ro("SIM_PHYS_HZ", 1.0 / self.plant.dt_s, doc="physics rate [Hz]"),
+            ro("SIM_T_MAX_N", v.max_thrust_n, doc="collective thrust at u = 1 [N]"),
+            ro("SIM_TAU_R_NM", float(tau[0]), doc="roll torque of normalised 1 [N m]"),
+            ro("SIM_TAU_P_NM", float(tau[1]), doc="pitch torque of normalised 1 [N m]"),
+            ro("SIM_TAU_Y_NM", float(tau[2]), doc="yaw torque of normalised 1 [N m]"),
+            ro("SIM_OMEGA_MAX", v.omega_max_rad_s, doc="rotor speed of control 1 [rad/s]"),
+            ro("SIM_OMEGA_MIN", v.omega_min_rad_s, doc="lowest rotor speed [rad/s]"),
+            ro("SIM_N_ROTORS", v.n_rotors, "i", "rotors (config order)"),
+            live("SIM_LOCKSTEP", lambda: int(self.lockstep), "1: lockstep mode"),
+            live("SIM_ERR_CRC", lambda: c.crc, "frames with a bad CRC"),
+            live("SIM_ERR_PREFIX", lambda: c.prefix, "garbage byte runs"),
+            live("SIM_ERR_TRUNC", lambda: c.truncated, "truncated frames"),
+            live("SIM_ERR_MALFORM", lambda: c.malformed, "other malformed frames"),
+            live("SIM_ERR_UNKNOWN", lambda: c.unknown, "unknown message ids"),
+            live("SIM_ERR_TARGET", lambda: c.wrong_target, "wrong target ids"),
+            live("SIM_ERR_NONFIN", lambda: c.nonfinite, "NaN/Inf setpoints"),
+            live("SIM_ERR_RANGE", lambda: c.range, "out-of-range values"),
+            live("SIM_ERR_IGNORED", lambda: c.ignored, "setpoints ignored"),
+            live("SIM_ERR_REJECT", lambda: c.rejected, "commands not accepted"),
+            live("SIM_ERR_INTERNAL", lambda: c.internal, "internal errors"),
+        ]
+        return ParamStore(specs + sim)
+
+    # -- time and state --------------------------------------------------------------
+    @property
+    def t_s(self) -> float:
+        """Simulated time since boot [s]."""
+        return self.plant.t_s
+
+    @property
+    def dt_s(self) -> float:
+        return self.plant.dt_s
+
+    @property
+    def control_period_s(self) -> float:
+        """Lockstep: simulated time one setpoint advances (1 / SIM_CTRL_HZ)."""
+        return 1.0 / self.params.get("SIM_CTRL_HZ")
+
+    def _estimate(self) -> Estimate:
+        s = self.plant.state
+        return Estimate(
+            tuple(s.p_enu.tolist()),
+            tuple(s.v_enu.tolist()),
+            tuple(s.q_enu_flu.tolist()),
+            tuple(s.w_flu.tolist()),
+        )
+
+    def measurement(self, kind: str) -> Measurement:
+        """The newest ``kind`` sample the vehicle has (lazy exact kinds sampled now)."""
+        lazy = self._lazy.get(kind)
+        k = self.plant.step_index
+        if lazy is not None and self._latest_k.get(kind) != k:
+            got = lazy.poll(self.plant.t_s, self.plant)
+            if got:
+                self._latest[kind] = got[-1]
+            self._latest_k[kind] = k
+        return self._latest[kind]
+
+    def _poll_eager(self) -> None:
+        for model in self._eager:
+            for m in model.poll(self.plant.t_s, self.plant):
+                self._latest[m.kind] = m
+
+    def step(self) -> None:
+        """One physics step (see the module docstring for the order)."""
+        ap, plant = self.autopilot, self.plant
+        self._watch_thrust_model()
+        omega = ap.step(plant.t_s, self._estimate(), plant.landed, plant.crashed)
+        plant.step(omega)
+        if self._eager:
+            self._poll_eager()
+        t = plant.t_s
+        for name in self.streams.due(t):
+            msg = self.telemetry.build(name)
+            if msg is not None:
+                self.send(msg)
+        if ap.events:
+            for event in ap.events:
+                self.say(event.severity, event.text)
+            ap.events.clear()
+
+    def advance(self, duration_s: float) -> None:
+        """Whole physics steps covering ``duration_s`` (rounded to the step)."""
+        for _ in range(round(duration_s / self.plant.dt_s)):
+            self.step()
+
+    def _watch_thrust_model(self) -> None:
+        """A new thrust model factor moves the hover thrust parameter with it."""
+        f = self.autopilot.thrust_factor
+        if f != self._thrust_factor_seen:
+            self._thrust_factor_seen = f
+            self.params.force(self._hover_param, self.autopilot.true_hover_thrust(f))
+
+    # -- output ----------------------------------------------------------------------
+    def send(self, msg) -> None:
+        self.mav.send(msg)
+        self.counters.sent += 1
+
+    def say(self, severity: int, text: str) -> None:
+        """STATUSTEXT (at most 50 characters)."""
+        self.send(self.mav.statustext_encode(severity, text[:50].encode("ascii", "replace")))
+
+    def take_output(self) -> list[bytes]:
+        """Frames produced since the last call, oldest first."""
+        frames, self._sink.frames = self._sink.frames, []
+        return frames
+
+    def send_requested(self, msg_id: int) -> bool:
+        """REQUEST_MESSAGE: send one instance of ``msg_id`` now; False if unavailable."""
+        if msg_id == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            self.send(self._autopilot_version())
+            return True
+        name = NAME_OF.get(msg_id)
+        if name is None:
+            return False
+        msg = self.telemetry.build(name)
+        if msg is None:
+            return False
+        self.send(msg)
+        return True
+
+    def _autopilot_version(self):
+        caps = (
+            M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+            | M.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
+            | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+            | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+        )
+        if self.personality is Personality.PX4:
+            caps |= M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+            version = (1 << 24) | (14 << 16) | (0 << 8) | M.FIRMWARE_VERSION_TYPE_OFFICIAL
+        else:
+            caps |= M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
+            version = (4 << 24) | (5 << 16) | (0 << 8) | M.FIRMWARE_VERSION_TYPE_OFFICIAL
+        return self.mav.autopilot_version_encode(
+            caps,
+            version,
+            0,
+            0,
+            0,
+            list(b"mcopter\x00"),
+            [0] * 8,
+            [0] * 8,
+            0,
+            0,
+            0x4D43_4F50_5445_5231,
+            [0] * 18,
+        )
+
+    # -- input -----------------------------------------------------------------------
+    def receive(self, data: bytes, *, datagram: bool = True) -> int:
+        """Parse and handle received bytes; returns how many valid setpoints they held.
+
+        ``datagram``: the bytes are one whole UDP datagram, so a partial frame at its end
+        is a truncated frame (dropped, counted) rather than the start of the next read.
+        """
+        msgs = self.rx.parse_buffer(data) or []
+        if datagram and reset_parser(self.rx):
+            self._count("truncated", "a truncated frame")
+        n = 0
+        for msg in msgs:
+            try:
+                n += self.handle(msg)
+            except Exception as exc:  # never let one message stop the vehicle
+                self.counters.internal += 1
+                self.say(M.MAV_SEVERITY_ERROR, f"sim: {type(exc).__name__} on {msg.get_type()}")
+        return n
+
+    def _count(self, what: str, text: str) -> None:
+        setattr(self.counters, what, getattr(self.counters, what) + 1)
+        if what not in self._reported:
+            self._reported.add(what)
+            self.say(M.MAV_SEVERITY_NOTICE, f"sim: ignored {text} (SIM_ERR_*)")
+
+    def handle(self, msg) -> int:
+        """Handle one decoded message; 1 if it was a setpoint that advances lockstep time."""
+        kind = msg.get_type()
+        if kind == "BAD_DATA":
+            reason = str(msg.reason)
+            if "CRC" in reason:
+                self._count("crc", "a frame with a bad CRC")
+            elif "prefix" in reason.lower():
+                self._count("prefix", "bytes that are not MAVLink")
+            else:
+                self._count("malformed", "a malformed frame")
+            return 0
+        if kind.startswith("UNKNOWN_"):
+            self._count("unknown", "an unknown message id")
+            return 0
+        c = self.counters
+        c.frames += 1
+        c.by_type[kind] = c.by_type.get(kind, 0) + 1
+        if (msg.get_srcSystem(), msg.get_srcComponent()) == (SYSTEM_ID, COMPONENT_ID):
+            c.own += 1
+            return 0
+        handler = self._handlers.get(kind)
+        return handler(msg) if handler is not None else 0
+
+    # -- commands --------------------------------------------------------------------
+    def _ack(self, msg, command: int, result: int) -> None:
+        self.send(
+            self.mav.command_ack_encode(
+                command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()
+            )
+        )
+        if result != ACCEPTED:
+            self.counters.rejected += 1
+
+    def _on_command(self, msg, cmd: commands.Command) -> int:
+        self.counters.commands += 1
+        if not commands.target_ok(
+            self.personality, cmd.command, msg.target_system, msg.target_component
+        ):
+            self.counters.wrong_target += 1
+            if self.personality is Personality.PX4:
+                self._ack(msg, cmd.command, FAILED)
+            return 0
+        self._ack(msg, cmd.command, commands.execute(self, cmd))
+        return 0
+
+    def _on_command_long(self, msg) -> int:
+        return self._on_command(msg, commands.Command.from_long(msg))
+
+    def _on_command_int(self, msg) -> int:
+        return self._on_command(msg, commands.Command.from_int(msg))
+
+    def _on_set_mode(self, msg) -> int:
+        if msg.target_system != SYSTEM_ID:
+            self.counters.wrong_target += 1
+            return 0
+        custom = int(msg.custom_mode)
+        if self.personality is Personality.PX4:
+            result = commands.set_custom_mode(self, (custom >> 16) & 0xFF, (custom >> 24) & 0xFF)
+            self._ack(msg, M.MAV_CMD_DO_SET_MODE, result)
+        else:
+            result = commands.set_custom_mode(self, custom, 0)
+            self._ack(msg, M.MAVLINK_MSG_ID_SET_MODE, result)
+        return 0
+
+    # -- setpoints -------------------------------------------------------------------
+    def _setpoint_target_ok(self, msg) -> bool:
+        ok = msg.target_system in (0, SYSTEM_ID) and msg.target_component in (0, COMPONENT_ID)
+        if not ok:
+            self.counters.wrong_target += 1
+        return ok
+
+    def _submit(self, decoded: decode.Decoded) -> int:
+        c = self.counters
+        if decoded.clipped:
+            c.range += 1
+        if decoded.status == "nonfinite":
+            self._count("nonfinite", "a setpoint with NaN/Inf")
+            return 0
+        if decoded.status == "range":
+            self._count("range", "an unsupported setpoint")
+            return 0
+        if decoded.status == "ignored":
+            c.ignored += 1
+            return 1
+        c.setpoints += 1
+        if decoded.status == "reinit":
+            self.autopilot.guided_reinit(self.t_s)
+            return 1
+        if not self.autopilot.submit(decoded.setpoint, self.t_s):
+            c.ignored += 1
+        return 1
+
+    def _on_attitude_target(self, msg) -> int:
+        if not self._setpoint_target_ok(msg):
+            return 0
+        return self._submit(decode.attitude_target(msg, self.personality, self.params))
+
+    def _on_position_target(self, msg) -> int:
+        if not self._setpoint_target_ok(msg):
+            return 0
+        s = self.plant.state
+        return self._submit(
+            decode.position_target(
+                msg, self.personality, tuple(s.q_enu_flu.tolist()), tuple(s.p_enu.tolist())
+            )
+        )
+
+    def _on_actuator_target(self, msg) -> int:
+        if not self._setpoint_target_ok(msg):
+            return 0
+        return self._submit(decode.actuator_control_target(msg, self.vehicle))
+
+    # -- parameters ------------------------------------------------------------------
+    def _param_target_ok(self, msg) -> bool:
+        systems = (SYSTEM_ID,) if self.personality is Personality.PX4 else (0, SYSTEM_ID)
+        ok = msg.target_system in systems and msg.target_component in (0, COMPONENT_ID)
+        if not ok:
+            self.counters.wrong_target += 1
+        return ok
+
+    def _send_param(self, name: str) -> None:
+        self.send(param_value(self.mav, self.params, name, self.personality))
+
+    def _on_param_list(self, msg) -> int:
+        if self._param_target_ok(msg):
+            for name in self.params.names:
+                self._send_param(name)
+        return 0
+
+    def _on_param_read(self, msg) -> int:
+        if not self._param_target_ok(msg):
+            return 0
+        if msg.param_index >= 0:
+            name = self.params.name_at(msg.param_index)
+        else:
+            name = _param_name(msg.param_id)
+            name = name if name in self.params else None
+        if name is None:
+            self._count("range", "a request for an unknown parameter")
+            return 0
+        self._send_param(name)
+        return 0
+
+    def _on_param_set(self, msg) -> int:
+        if not self._param_target_ok(msg):
+            return 0
+        name = _param_name(msg.param_id)
+        if name not in self.params:
+            self._count("range", "a PARAM_SET of an unknown parameter")
+            return 0
+        spec = self.params.spec(name)
+        value = decode_value(msg.param_value, spec.kind, self.personality)
+        if value is None or not self.params.set(name, value):
+            self._count("range", "a refused PARAM_SET")
+        self._send_param(name)
+        return 0
+
+    # -- time ------------------------------------------------------------------------
+    def _on_timesync(self, msg) -> int:
+        if msg.tc1 == 0:
+            self.send(self.mav.timesync_encode(round(self.t_s * 1e9), msg.ts1))
+        return 0
+
+    def _on_ping(self, msg) -> int:
+        if msg.target_system == 0 and msg.target_component == 0:
+            self.send(
+                self.mav.ping_encode(
+                    msg.time_usec, msg.seq, msg.get_srcSystem(), msg.get_srcComponent()
+                )
+            )
+        return 0
+
+
+def _param_name(raw) -> str:
+    if isinstance(raw, bytes):
+        raw = raw.decode("ascii", "replace")
+    return str(raw).rstrip("\x00")
+
+
+__all__ = ["ID_OF", "SETPOINT_TYPES", "Counters", "VehicleCore"]

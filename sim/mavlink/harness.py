@@ -1,0 +1,121 @@
+"""Client-side helpers for flying the simulator over loopback (tests, benchmarks, demos).
+
+:func:`free_udp_port` picks a free port on 127.0.0.1; :class:`MavClient` is a pymavlink
+``udpin`` client (MAVLink 2, system 255 / component 190 like a ground station) with
+bounded waits; :func:`serve` runs a :class:`~mcopter_sim.mavlink.server.SimServer` in a
+thread, sending to that client, and always stops it.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+
+os.environ["MAVLINK20"] = "1"
+
+from pymavlink import mavutil
+
+from .core import VehicleCore
+from .server import SimServer
+
+
+def free_udp_port() -> int:
+    """A UDP port on 127.0.0.1 that was free a moment ago."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+class MavClient:
+    """A MAVLink 2 client listening on ``udpin:127.0.0.1:port``."""
+
+    def __init__(self, port: int, source_system: int = 255, source_component: int = 190) -> None:
+        self.conn = mavutil.mavlink_connection(
+            f"udpin:127.0.0.1:{port}",
+            source_system=source_system,
+            source_component=source_component,
+        )
+        self.mav = self.conn.mav
+        self.target = (1, 1)
+
+    def close(self) -> None:
+        self.conn.close()
+
+    def recv(self, timeout_s: float = 0.1):
+        """The next message, or None after ``timeout_s``."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            msg = self.conn.recv_match(blocking=False)
+            if msg is not None:
+                return msg
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return None
+            time.sleep(min(left, 0.0005))
+
+    def wait(
+        self,
+        kind: str | tuple[str, ...],
+        timeout_s: float = 5.0,
+        condition: Callable[[object], bool] | None = None,
+        on_other: Callable[[object], None] | None = None,
+    ):
+        """The first message of ``kind`` (meeting ``condition``); TimeoutError otherwise."""
+        kinds = (kind,) if isinstance(kind, str) else kind
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            msg = self.recv(deadline - time.monotonic())
+            if msg is None:
+                break
+            if msg.get_type() in kinds and (condition is None or condition(msg)):
+                return msg
+            if on_other is not None:
+                on_other(msg)
+        raise TimeoutError(f"no {kinds} within {timeout_s} s")
+
+    def command(self, command: int, *params: float, timeout_s: float = 3.0, target=None):
+        """COMMAND_LONG with up to 7 params (default 0); the matching COMMAND_ACK."""
+        p = [float(x) for x in params] + [0.0] * (7 - len(params))
+        ts, tc = target if target is not None else self.target
+        self.mav.command_long_send(ts, tc, command, 0, *p)
+        return self.wait("COMMAND_ACK", timeout_s, lambda m: m.command == command)
+
+    def attitude_target(
+        self,
+        q_ned_frd=(1.0, 0.0, 0.0, 0.0),
+        thrust: float = 0.5,
+        type_mask: int = 7,
+        rates_frd=(0.0, 0.0, 0.0),
+    ) -> None:
+        """SET_ATTITUDE_TARGET (type_mask 7: attitude + thrust)."""
+        self.mav.set_attitude_target_send(
+            0, *self.target, type_mask, [float(c) for c in q_ned_frd], *rates_frd, thrust
+        )
+
+    def param(self, name: str, timeout_s: float = 3.0):
+        """PARAM_REQUEST_READ by name -> PARAM_VALUE."""
+        self.mav.param_request_read_send(*self.target, name.encode(), -1)
+        return self.wait("PARAM_VALUE", timeout_s, lambda m: m.param_id == name)
+
+
+@contextmanager
+def serve(
+    core: VehicleCore, *, lockstep: bool = False, speed: float = 1.0, **server_kwargs
+) -> Iterator[tuple[SimServer, MavClient]]:
+    """A server thread sending to a fresh client on a free port; both closed on exit."""
+    port = free_udp_port()
+    client = MavClient(port)
+    server = SimServer(
+        core, f"udpout:127.0.0.1:{port}", lockstep=lockstep, speed=speed, **server_kwargs
+    )
+    try:
+        server.start()
+        yield server, client
+    finally:
+        server.stop()
+        client.close()
+    if server.error is not None:
+        raise server.error
