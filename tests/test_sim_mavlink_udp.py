@@ -1,0 +1,277 @@
+"""The simulator over real UDP sockets on 127.0.0.1 (free ports): a pymavlink client flies
+it in lockstep, telemetry rates in real time, the offboard-loss failsafe timing, garbage
+datagrams, and the ``mcopter-sim`` command as a subprocess."""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+os.environ["MAVLINK20"] = "1"
+
+from mcopter_sim.mavlink import VehicleCore
+from mcopter_sim.mavlink.dialect import mavlink as M
+from mcopter_sim.mavlink.harness import MavClient, free_udp_port, serve
+
+from mcopter_offboard.config import load_vehicle_file
+
+#: q_ned_frd of the start heading: ENU yaw 0 (east) is NED yaw 90 deg.
+Q_EAST = (math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4))
+G = 9.81
+
+
+@pytest.fixture(scope="module")
+def vehicle():
+    return load_vehicle_file("configs/paper_quad.yaml").vehicle
+
+
+def as_int(param_value: float) -> int:
+    """PX4's bytewise INT32 parameter encoding."""
+    return struct.unpack("<i", struct.pack("<f", param_value))[0]
+
+
+class LockstepPilot:
+    """A 250 Hz client: one SET_ATTITUDE_TARGET per fresh LOCAL_POSITION_NED sample, with
+    an altitude PD (a = 2 (z_ref - z) - 2.8 climb, u = u_hover (g + a) / g)."""
+
+    def __init__(self, client: MavClient, hover_u: float) -> None:
+        self.c = client
+        self.hover_u = hover_u
+        self.last_ms = -1
+        self.z = 0.0
+        self.climb = 0.0
+        self.t_ms = 0
+        self.acks: dict[int, int] = {}
+        self.texts: list[tuple[int, str]] = []
+        self.heartbeat = None
+
+    def _other(self, msg) -> None:
+        kind = msg.get_type()
+        if kind == "COMMAND_ACK":
+            self.acks[msg.command] = msg.result
+        elif kind == "STATUSTEXT":
+            self.texts.append((self.t_ms, msg.text))
+        elif kind == "HEARTBEAT":
+            self.heartbeat = msg
+
+    def sample(self, timeout_s: float = 2.0):
+        """Wait for the next (newer) LOCAL_POSITION_NED."""
+        msg = self.c.wait(
+            "LOCAL_POSITION_NED", timeout_s, lambda m: m.time_boot_ms > self.last_ms, self._other
+        )
+        self.last_ms = self.t_ms = msg.time_boot_ms
+        self.z, self.climb = -msg.z, -msg.vz
+        return msg
+
+    def fly(self, seconds: float, z_ref: float | None, commands=()) -> None:
+        """``seconds`` of simulated time; ``commands`` = [(t_from_start_s, cmd, params)]."""
+        pending = sorted(commands)
+        t0 = self.t_ms
+        while self.t_ms - t0 < seconds * 1000:
+            while pending and self.t_ms - t0 >= pending[0][0] * 1000:
+                _, cmd, params = pending.pop(0)
+                p = list(params) + [0.0] * (7 - len(params))
+                self.c.mav.command_long_send(1, 1, cmd, 0, *p)
+            if z_ref is None:
+                u = 0.0
+            else:
+                a = max(min(2.0 * (z_ref - self.z) - 2.8 * self.climb, 3.0), -3.0)
+                u = self.hover_u * (G + a) / G
+            self.c.attitude_target(Q_EAST, thrust=u)
+            self.sample()
+
+
+def start_lockstep_flight(core, server, client) -> LockstepPilot:
+    client.wait("HEARTBEAT", 5.0)
+    hover = client.param("MPC_THR_HOVER").param_value
+    assert client.command(511, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 4000).result == 0
+    pilot = LockstepPilot(client, hover)
+    pilot.sample()
+    pilot.fly(0.3, None, [(0.1, 176, (1, 6, 0)), (0.2, 400, (1,))])
+    assert pilot.acks == {176: M.MAV_RESULT_ACCEPTED, 400: M.MAV_RESULT_ACCEPTED}
+    return pilot
+
+
+def test_pymavlink_client_hovers_and_climbs_to_1m_in_lockstep(vehicle):
+    core = VehicleCore(vehicle)
+    with serve(core, lockstep=True) as (server, client):
+        pilot = start_lockstep_flight(core, server, client)
+        t_sim0, t_wall0 = pilot.t_ms, time.monotonic()
+        pilot.fly(8.0, 1.0)
+        ratio = (pilot.t_ms - t_sim0) / 1000 / (time.monotonic() - t_wall0)
+        assert pilot.z == pytest.approx(1.0, abs=0.01) and abs(pilot.climb) < 0.01
+        hb = client.wait("HEARTBEAT", 2.0)
+        assert hb.custom_mode == 393216 and hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
+        steps = server.lockstep_steps
+    # one control period (4 ms) per setpoint: 8.3 s of flight = 2075 setpoints
+    assert steps >= 2075
+    assert core.counters.bad_frames == 0 and core.counters.internal == 0
+    print(f"lockstep: {ratio:.2f} simulated s per wall s (250 Hz client, 1 kHz physics)")
+    assert ratio > 1.0
+
+
+def test_offboard_loss_failsafe_fires_after_1s_over_udp(vehicle):
+    core = VehicleCore(vehicle)
+    with serve(core, lockstep=True) as (server, client):
+        pilot = start_lockstep_flight(core, server, client)
+        pilot.fly(2.5, 1.0)
+        t_last = pilot.t_ms  # the last setpoint was applied at this simulated time
+        pilot.c.attitude_target(Q_EAST, thrust=pilot.hover_u)
+        t_apply = pilot.sample().time_boot_ms - 4  # it advanced one period
+        assert t_apply == t_last
+        # no more setpoints: lockstep times out, time runs on in real time
+        t_detect = None
+        deadline = time.monotonic() + 5.0
+        while t_detect is None and time.monotonic() < deadline:
+            pilot.sample()
+            for t_ms, text in pilot.texts:
+                if "Failsafe activated" in text:
+                    t_detect = t_ms
+        assert t_detect is not None
+        # within one control period (4 ms) of COM_OF_LOSS_T = 1.0 s
+        assert abs((t_detect - t_apply) / 1000 - 1.0) <= 0.004 + 0.001
+        hb = client.wait("HEARTBEAT", 2.0)
+        assert hb.custom_mode == (4 << 16) | (3 << 24)  # AUTO.LOITER
+        assert hb.system_status == M.MAV_STATE_CRITICAL
+
+
+PX4_RATES = {
+    "ATTITUDE": 100.0,
+    "ATTITUDE_QUATERNION": 50.0,
+    "GLOBAL_POSITION_INT": 50.0,
+    "LOCAL_POSITION_NED": 30.0,
+    "ODOMETRY": 30.0,
+    "ATTITUDE_TARGET": 10.0,
+    "TIMESYNC": 10.0,
+    "SERVO_OUTPUT_RAW": 10.0,
+    "SYS_STATUS": 5.0,
+    "EXTENDED_SYS_STATE": 5.0,
+    "HIGHRES_IMU": 200.0,  # set below with SET_MESSAGE_INTERVAL
+}
+
+
+def test_telemetry_rates_in_real_time_within_10_percent(vehicle):
+    core = VehicleCore(vehicle)
+    with serve(core) as (server, client):
+        client.wait("HEARTBEAT", 5.0)
+        assert client.command(511, M.MAVLINK_MSG_ID_HIGHRES_IMU, 5000).result == 0
+        time.sleep(0.3)
+        while client.recv(0.0) is not None:
+            pass
+        counts: dict[str, int] = {}
+        first_ms = last_ms = None
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 3.0:
+            msg = client.recv(0.05)
+            if msg is None:
+                continue
+            kind = msg.get_type()
+            counts[kind] = counts.get(kind, 0) + 1
+            if kind == "ATTITUDE":
+                first_ms = msg.time_boot_ms if first_ms is None else first_ms
+                last_ms = msg.time_boot_ms
+        wall = time.monotonic() - t0
+        overruns = server.overruns
+    for name, rate in PX4_RATES.items():
+        measured = counts.get(name, 0) / wall
+        assert measured == pytest.approx(rate, rel=0.10), (name, measured)
+    assert 2 <= counts.get("HEARTBEAT", 0) <= 4
+    # the vehicle clock follows the wall clock
+    assert (last_ms - first_ms) / 1000 / wall == pytest.approx(1.0, rel=0.05)
+    print(f"real-time rates over {wall:.2f} s: "
+          + ", ".join(f"{k} {counts.get(k, 0) / wall:.1f}" for k in PX4_RATES)
+          + f"; overruns {overruns}")  # fmt: skip
+
+
+def test_garbage_datagrams_do_not_stop_the_vehicle(vehicle):
+    core = VehicleCore(vehicle)
+    with serve(core) as (server, client):
+        client.wait("HEARTBEAT", 5.0)
+        sim_addr = next(iter(client.conn.clients))
+        tx = M.MAVLink(None, srcSystem=255, srcComponent=190)
+        good = bytes(tx.set_attitude_target_encode(0, 1, 1, 7, [1, 0, 0, 0], 0, 0, 0, 0.5).pack(tx))
+        bad_crc = bytearray(good)
+        bad_crc[-2] ^= 0x5A
+        unknown = bytearray(good)
+        unknown[7:10] = (0xF0, 0xFF, 0x00)
+        nan = bytes(
+            tx.set_attitude_target_encode(0, 1, 1, 7, [math.nan] * 4, 0, 0, 0, 0.5).pack(tx)
+        )
+        rng = np.random.default_rng(7)
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as raw:
+            for k in range(300):
+                size = int(rng.integers(1, 300))
+                raw.sendto(rng.integers(0, 256, size, dtype=np.uint8).tobytes(), sim_addr)
+                if k % 50 == 0:
+                    for frame in (bytes(bad_crc), good[:20], bytes(unknown), nan, b"\xfd" * 7):
+                        raw.sendto(frame, sim_addr)
+                if k % 10 == 9:
+                    time.sleep(0.002)  # UDP: do not overflow the receive buffer
+        client.wait("HEARTBEAT", 2.5)  # the flood has been read by now
+        assert server.running, server.error
+        a = client.command(400, 1, target=(3, 1), timeout_s=5.0)
+        assert a.result == M.MAV_RESULT_FAILED, core.counters  # for another system: NACKed
+        assert client.command(511, M.MAVLINK_MSG_ID_ATTITUDE, 20000).result == 0
+        beats = [client.wait("HEARTBEAT", 2.5) for _ in range(2)]
+        assert len(beats) == 2
+        errs = {n: as_int(client.param(n).param_value) for n in
+                ("SIM_ERR_CRC", "SIM_ERR_PREFIX", "SIM_ERR_TRUNC", "SIM_ERR_UNKNOWN",
+                 "SIM_ERR_NONFIN", "SIM_ERR_TARGET", "SIM_ERR_INTERNAL")}  # fmt: skip
+        status = client.wait("SYS_STATUS", 1.0)
+    # (UDP may drop a datagram under load; in-process counting is exact, see the core tests)
+    assert errs["SIM_ERR_CRC"] >= 5 and errs["SIM_ERR_TRUNC"] >= 5
+    assert errs["SIM_ERR_UNKNOWN"] >= 5 and 5 <= errs["SIM_ERR_NONFIN"] <= 6
+    assert errs["SIM_ERR_PREFIX"] >= 100 and errs["SIM_ERR_TARGET"] == 1
+    assert errs["SIM_ERR_INTERNAL"] == 0 and status.errors_comm > 100
+    assert server.error is None
+
+
+def _mcopter_sim() -> list[str]:
+    exe = shutil.which("mcopter-sim", path=os.path.dirname(sys.executable))
+    return [exe] if exe else [sys.executable, "-m", "mcopter_sim.cli"]
+
+
+def test_mcopter_sim_command_as_a_subprocess():
+    port = free_udp_port()
+    client = MavClient(port)
+    cmd = [*_mcopter_sim(), "--mavlink", f"udpout:127.0.0.1:{port}", "--config",
+           "configs/paper_quad.yaml", "--personality", "ardupilot", "--lockstep"]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        hb = client.wait("HEARTBEAT", 20.0)
+        assert (hb.autopilot, hb.custom_mode, hb.type) == (3, 0, M.MAV_TYPE_QUADROTOR)
+        assert hb.get_srcSystem() == 1 and hb.get_srcComponent() == 1
+        assert client.param("SIM_LOCKSTEP").param_value == 1.0  # ArduPilot: c-cast int
+        assert client.param("GUID_TIMEOUT").param_value == 3.0
+        assert client.command(400, 1).result == M.MAV_RESULT_ACCEPTED
+        client.wait("HEARTBEAT", 2.5, lambda m: m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(5)
+        client.close()
+    assert proc.returncode == 0
+    assert "ardupilot vehicle paper_quad" in err and "stopped at t =" in err
+
+
+def test_mcopter_sim_bad_config_is_one_line_exit_2(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("vehicle: {mass_kg: -1}\n")
+    res = subprocess.run(
+        [*_mcopter_sim(), "--config", str(bad)], capture_output=True, text=True, timeout=60
+    )
+    assert res.returncode == 2
+    assert res.stderr.startswith("mcopter-sim: error: ") and "Traceback" not in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
