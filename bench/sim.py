@@ -2,11 +2,13 @@
 
     .venv/bin/python bench/sim.py [--repeats 5] [--n 1000]
 
-Each figure is the median over ``--repeats`` runs (the machine is shared). Single vehicle:
-20 s of flight (20,000 RK4 steps) per run, holding a hover command. Batched: 1 s of flight
-(1,000 steps) of N vehicles per run. Scenarios: ``paper_square`` (ideal motors, aero
-acceleration profile, parameter event), ``paper_square_realistic`` (+ 30 ms motor lag) and
-``figure_eight_wind`` (+ body drag, 2 m/s wind, Dryden turbulence).
+Each figure is the median over ``--repeats`` runs, by the wall clock and (in brackets) by
+the process's CPU time: the machine is shared, and the CPU figure is what the simulator
+itself costs. Single vehicle: 20 s of flight (20,000 RK4 steps) per run, holding a hover
+command. Batched: 1 s of flight (1,000 steps) of N vehicles per run. Building the plant is
+not timed. Scenarios: ``paper_square`` (ideal motors, aero acceleration profile, parameter
+event), ``paper_square_realistic`` (+ 30 ms motor lag) and ``figure_eight_wind`` (+ body
+drag, 2 m/s wind, Dryden turbulence).
 """
 
 from __future__ import annotations
@@ -27,19 +29,24 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ("paper_square", "paper_square_realistic", "figure_eight_wind")
 
 
-def _median_time(make, repeats: int) -> float:
-    """Median wall time of ``make()()`` over repeats; building the plant is not timed."""
-    times = []
+def _median_times(make, repeats: int) -> tuple[float, float]:
+    """Median wall and CPU (process) time of ``make()()``; building the plant is not timed.
+
+    The CPU time is what the simulator itself costs; the wall time also counts the waits
+    when other work shares the cores.
+    """
+    wall, cpu = [], []
     for _ in range(repeats):
         run = make()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         run()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return statistics.median(wall), statistics.median(cpu)
 
 
-def bench_single(vehicle, scenario, repeats: int, flight_s: float = 20.0) -> float:
-    """RK4 steps per wall second, one vehicle."""
+def bench_single(vehicle, scenario, repeats: int, flight_s: float = 20.0) -> tuple[float, float]:
+    """RK4 steps per second (wall, CPU), one vehicle."""
     cmd = [vehicle.omega_hover_rad_s] * vehicle.n_rotors
 
     def make():
@@ -47,11 +54,14 @@ def bench_single(vehicle, scenario, repeats: int, flight_s: float = 20.0) -> flo
         return lambda: plant.advance(flight_s, cmd)
 
     steps = round(flight_s * scenario.physics_rate_hz)
-    return steps / _median_time(make, repeats)
+    wall, cpu = _median_times(make, repeats)
+    return steps / wall, steps / cpu
 
 
-def bench_batch(vehicle, scenario, n: int, repeats: int, flight_s: float = 1.0) -> float:
-    """Vehicle-steps per wall second, N vehicles."""
+def bench_batch(
+    vehicle, scenario, n: int, repeats: int, flight_s: float = 1.0
+) -> tuple[float, float]:
+    """Vehicle-steps per second (wall, CPU), N vehicles."""
     rng = np.random.default_rng(0)
     cmd = vehicle.omega_hover_rad_s + rng.normal(0.0, 2.0, (n, vehicle.n_rotors))
 
@@ -60,7 +70,8 @@ def bench_batch(vehicle, scenario, n: int, repeats: int, flight_s: float = 1.0) 
         return lambda: plant.advance(flight_s, cmd)
 
     steps = round(flight_s * scenario.physics_rate_hz)
-    return n * steps / _median_time(make, repeats)
+    wall, cpu = _median_times(make, repeats)
+    return n * steps / wall, n * steps / cpu
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -72,18 +83,18 @@ def main(argv: list[str] | None = None) -> int:
     print(f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}")
     print(f"median of {args.repeats} runs; physics 1 kHz; batch N = {args.n}\n")
     print(
-        "| scenario | single: RK4 steps/s | single: sim s / wall s "
-        "| batched: vehicle-steps/s | batched: sim s / wall s |"
+        "| scenario | single: RK4 steps/s, wall (CPU) | single: sim s / wall s "
+        "| batched: vehicle-steps/s, wall (CPU) | batched: sim s / wall s |"
     )
     print("|---|---:|---:|---:|---:|")
     for name in SCENARIOS:
         sc = load_scenario(ROOT / f"configs/scenarios/{name}.yaml")
-        single = bench_single(vehicle, sc, args.repeats)
-        batch = bench_batch(vehicle, sc, args.n, args.repeats)
+        single, single_cpu = bench_single(vehicle, sc, args.repeats)
+        batch, batch_cpu = bench_batch(vehicle, sc, args.n, args.repeats)
         rate = sc.physics_rate_hz
         print(
-            f"| {name} | {single:,.0f} | {single / rate:.1f} "
-            f"| {batch:,.0f} | {batch / args.n / rate:.2f} |"
+            f"| {name} | {single:,.0f} ({single_cpu:,.0f}) | {single / rate:.1f} "
+            f"| {batch:,.0f} ({batch_cpu:,.0f}) | {batch / args.n / rate:.2f} |"
         )
         sys.stdout.flush()
     return 0
