@@ -3,12 +3,14 @@ traceback; a flight against the scripted vehicle; Ctrl-C lands."""
 
 from __future__ import annotations
 
+import json
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from test_offboard_support import FakeVehicle, free_udp_port
 
@@ -96,21 +98,32 @@ def test_without_arm_and_without_a_terminal_nothing_is_armed(tmp_path: Path) -> 
     assert fake.rec.setpoints == [] and not fake.armed
 
 
-def test_fly_against_the_scripted_vehicle(tmp_path: Path) -> None:
+def test_fly_against_the_scripted_vehicle_then_plot(tmp_path: Path) -> None:
     port = free_udp_port()
     fake = FakeVehicle(port)
     fake.start()
+    log = tmp_path / "log"
     try:
         p = _fly("--connect", f"udpin:127.0.0.1:{port}", "--config", VEHICLE, "--mission",
-                 _mission(tmp_path), "--controller", "se3", "--arm", "--log",
-                 str(tmp_path / "log"))  # fmt: skip
+                 _mission(tmp_path, duration=3.0), "--controller", "se3", "--arm", "--log",
+                 str(log))  # fmt: skip
     finally:
         fake.stop()
     assert p.returncode == 0, p.stderr
     assert p.stdout.startswith("landed (exit 0)")
-    assert (tmp_path / "log/mavlink.tlog").stat().st_size > 10_000
-    assert (tmp_path / "log/flight.npz").exists() and (tmp_path / "log/meta.json").exists()
+    assert (log / "mavlink.tlog").stat().st_size > 10_000
+    assert (log / "flight.npz").exists() and (log / "meta.json").exists()
     assert not fake.armed and fake.p[2] == 0.0
+    plot = subprocess.run([EXE, "plot", str(log)], capture_output=True, text=True, timeout=120)
+    assert plot.returncode == 0, plot.stderr
+    pngs = sorted(f.name for f in log.glob("*.png"))
+    assert len(pngs) == 6 and "fig4_position.png" in pngs and "fig8_loop_timing.png" in pngs
+    metrics = json.loads((log / "metrics.json").read_text())
+    with np.load(log / "flight.npz") as c:
+        rows = (c["trigger"] == 0) & (c["t_traj_s"] >= 2.0) & (c["t_traj_s"] <= 3.0)
+        err = np.linalg.norm(c["p_enu"][rows] - c["ref_p_enu"][rows], axis=1)
+    assert metrics["rmse_position_m"] == pytest.approx(float(np.sqrt(np.mean(err**2))), rel=1e-9)
+    assert metrics["rmse_position_m"] < 0.01
 
 
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])

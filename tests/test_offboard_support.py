@@ -93,6 +93,8 @@ class FakeVehicle(threading.Thread):
         self.px4 = autopilot == "px4"
         self.f = thrust_factor
         self.params = {"THR_MDL_FAC": thrust_factor, "MOT_THST_EXPO": thrust_factor}
+        self.params.update(MC_ROLL_P=6.5, MC_PITCH_P=6.5, MC_YAW_P=2.8)
+        self.params.update(ATC_ANG_RLL_P=4.5, ATC_ANG_PIT_P=4.5, ATC_ANG_YAW_P=4.5)
         self.params.update(params or {})
         self.dt = dt_s
         self.clock_offset_s = clock_offset_s

@@ -388,3 +388,47 @@ def test_actuator_messages() -> None:
     m = _decode(rot.setpoint(sp, 48.069 / 4, sp.q_enu_flu_d, 0)[0])
     np.testing.assert_allclose(m.controls[:4], sp.rotor_speeds_rad_s / 1800.0, rtol=1e-6)
     assert not rot.stabilised and not tt.stabilised
+
+
+def test_plan_waits_for_a_scheduled_trajectory_start() -> None:
+    m = _mission(takeoff={"climb_speed_m_s": 0.5, "settle_s": 1.0})
+    plan = Plan(m, np.array([1.0, 0.5, 0.0]), t0_s=2.0, trajectory_start_s=10.0)
+    assert plan.trajectory_t0_s == pytest.approx(10.0)  # climb 3 s, then hover until 10 s
+    assert plan.reference(9.9)[0] == Phase.SETTLE
+    late = Plan(m, np.array([1.0, 0.5, 0.0]), t0_s=2.0, trajectory_start_s=4.0)
+    assert late.trajectory_t0_s == pytest.approx(2.0 + 3.0 + 1.0)  # the settle is kept
+
+
+def test_lead_attitude_makes_a_p_loop_command_the_wanted_rates() -> None:
+    """PX4's attitude loop commands w = P 2 imag(q^-1 q_sp): with the lead setpoint that is
+    exactly the wanted rate; big requests are limited to a 60 deg step."""
+    from mcopter_offboard.offboard.outputs import lead_attitude
+
+    rng = np.random.default_rng(7)
+    p_gain = np.array([6.5, 6.5, 2.8])
+    for _ in range(20):
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        w = rng.uniform(-1.2, 1.2, size=3)  # |w / 2P| < 0.5: no limiting
+        q_sp = lead_attitude(q, w, p_gain)
+        q_e = frames.quat_multiply(frames.quat_conjugate(q), q_sp)
+        np.testing.assert_allclose(p_gain * 2.0 * q_e[1:], w, atol=1e-12)
+        assert q_e[0] > 0
+    q_e = frames.quat_multiply(
+        [1, 0, 0, 0], lead_attitude(np.array([1.0, 0, 0, 0]), [50, 0, 0], p_gain)
+    )
+    assert q_e[1] == pytest.approx(0.5)
+
+
+def test_attitude_output_with_lead() -> None:
+    enc = AttitudeOutput(
+        "attitude", MAV, (1, 1), ThrustModel(96.552, 1.0), max_tilt_rad=math.radians(45),
+        max_rate_rad_s=5.0, attitude_gain=(20.0, 20.0, 3.0), autopilot_p=(6.5, 6.5, 2.8),
+    )  # fmt: skip
+    q_meas = np.array([1.0, 0.0, 0.0, 0.0])
+    q_d = np.array([math.cos(0.025), math.sin(0.025), 0.0, 0.0])  # 0.05 rad more roll
+    m = _decode(enc.attitude_target(0, q_d, np.zeros(3), 0.5, q_meas)[0])
+    sent = frames.q_enu_flu_from_ned_frd(np.array(m.q))
+    # the autopilot's 6.5 x 2 imag(q_e) is then 20 x 0.05 rad/s = 1 rad/s
+    assert 6.5 * 2 * sent[1] == pytest.approx(20 * 0.05, rel=1e-3)
+    assert m.type_mask == MASK_IGNORE_RATES

@@ -1,16 +1,260 @@
-"""``mcopter-offboard demo``: the main job (until the flight demo lands: the self-check)."""
+"""``mcopter-offboard demo`` (``make demo``): the paper's scenario flown over loopback MAVLink.
+
+For each output mode (default ``attitude``, what PX4 and ArduPilot take today, and
+``rotors``, the paper's rotor-speed control): bind ``udpin:127.0.0.1:0`` (a free port),
+start ``mcopter-sim`` as a subprocess in lockstep sending to it, fly
+``configs/missions/paper_square.yaml`` with the real offboard process (take-off, the
+square, landing, disarm), stop the simulator, then write into ``out/demo/<output>/`` the
+flight log (``mavlink.tlog``, ``flight.npz``, ``meta.json``), the simulate command's
+figures and ``metrics.json``; ``out/demo/summary.json`` and a summary table at the end.
+
+The simulator runs ``configs/scenarios/paper_square.yaml`` turned into a flight from the
+ground: the vehicle starts at rest below the first waypoint and every timed term of the
+scenario (the sinusoids' phases, the 0.5 m/s^2 step at 6 s, the +30 % mass and inertia at
+10 s) is shifted by ``--start`` seconds, the vehicle-clock time at which the offboard
+process starts the trajectory (it hovers at the first waypoint until then). In trajectory
+time the disturbances are therefore exactly the in-process scenario's, and the metrics mean
+the same as ``mcopter-offboard simulate``'s.
+"""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import json
+import math
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+VEHICLE = ROOT / "configs/paper_quad.yaml"
+SCENARIO = ROOT / "configs/scenarios/paper_square.yaml"
+MISSION = ROOT / "configs/missions/paper_square.yaml"
+#: targets of issue 5 for motor_sta on paper_square (metric -> upper bound)
+TARGETS = {
+    "rmse_position_m": 0.005,
+    "max_error_after_perturbation_m": 0.015,
+    "recovery_time_s": 0.5,
+    "saturation_fraction": 0.01,
+}
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("demo", help="the main job: fly the paper scenario over loopback")
+    p = sub.add_parser("demo", help="the main job: fly the paper scenario over loopback MAVLink")
+    p.add_argument("--out", type=Path, default=Path("out"), help="output root (default out)")
+    p.add_argument(
+        "--outputs", default="attitude,rotors", help="comma-separated output modes to fly"
+    )
+    p.add_argument("--controller", help="control law (default motor_sta)")
+    p.add_argument("--personality", choices=("px4", "ardupilot"), default="px4")
+    p.add_argument(
+        "--start", type=float, default=12.0, metavar="S",
+        help="vehicle time at which the trajectory starts (default 12 s)",
+    )  # fmt: skip
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..selfcheck import run_selfcheck
+    from ..config import ConfigError, load_scenario, load_vehicle_file
+    from ..config.mission import load_mission
 
-    return run_selfcheck()
+    outputs = [o.strip() for o in args.outputs.split(",") if o.strip()]
+    bad = [o for o in outputs if o not in ("attitude", "rates", "thrust_torque", "rotors")]
+    if bad or not outputs:
+        print(f"mcopter-offboard demo: error: --outputs: unknown {bad or outputs}", file=sys.stderr)
+        return 2
+    try:
+        vehicle_file = load_vehicle_file(VEHICLE)
+        scenario = load_scenario(SCENARIO)
+        mission = load_mission(MISSION)
+    except ConfigError as exc:
+        print(f"mcopter-offboard demo: error: {exc}", file=sys.stderr)
+        return 2
+    controller_name = _controller_name(args.controller)
+    root = Path(args.out) / "demo"
+    root.mkdir(parents=True, exist_ok=True)
+    scenario_file = write_mavlink_scenario(scenario, args.start, root / "scenario_mavlink.yaml")
+    rows, code = [], 0
+    for output in outputs:
+        row = fly_once(
+            output, controller_name, vehicle_file, mission, scenario_file, args, root / output
+        )
+        rows.append(row)
+        code = code or row["exit_code"]
+    (root / "summary.json").write_text(json.dumps(rows, indent=2) + "\n")
+    print(summary_table(rows, controller_name, args.personality))
+    print(f"figures, metrics and logs: {root}/<output>/")
+    return code
+
+
+def _controller_name(requested: str | None) -> str:
+    from ..control.registry import controller_names
+
+    names = controller_names()
+    if requested:
+        return requested
+    if "motor_sta" in names:
+        return "motor_sta"
+    print(f"mcopter-offboard demo: motor_sta is not registered yet; flying {names[0]}")
+    return names[0]
+
+
+def write_mavlink_scenario(scenario: object, start_s: float, path: Path) -> Path:
+    """``scenario`` started from rest on the ground with every timed term shifted by
+    ``start_s`` [s]; written as YAML to ``path`` (validated by the scenario schema)."""
+    import yaml
+
+    from ..config import ScenarioConfig
+
+    d = scenario.model_dump(mode="json")
+    x, y, _ = d["initial"]["position_m"]
+    d["initial"].update(position_m=[x, y, 0.0], velocity_m_s=[0.0, 0.0, 0.0], on_ground=True)
+    accel = d["disturbances"]["acceleration_enu"]
+    for term in accel["sinusoids"]:
+        term["phase_rad"] -= 2.0 * math.pi * term["frequency_hz"] * start_s
+    for step in accel["steps"]:
+        step["t_s"] += start_s
+    for event in d["events"]:
+        event["t_s"] += start_s
+    d["duration_s"] += start_s
+    d["name"] = f"{d['name']}_mavlink"
+    d["description"] = (
+        f"{scenario.name} from the ground, every timed term shifted by {start_s:g} s "
+        "(written by mcopter-offboard demo)"
+    )
+    ScenarioConfig.model_validate(d)
+    path.write_text(yaml.safe_dump(d, sort_keys=False))
+    return path
+
+
+def start_simulator(port: int, scenario_file: Path, personality: str, log: Path) -> object:
+    """``mcopter-sim`` in lockstep sending to ``udpout:127.0.0.1:port``."""
+    log.parent.mkdir(parents=True, exist_ok=True)
+    cmd = [
+        sys.executable, "-m", "mcopter_sim.cli", "--mavlink", f"udpout:127.0.0.1:{port}",
+        "--config", str(VEHICLE), "--scenario", str(scenario_file), "--lockstep",
+        "--personality", personality,
+    ]  # fmt: skip
+    with open(log, "w") as sink:
+        return subprocess.Popen(cmd, stdout=sink, stderr=subprocess.STDOUT, cwd=ROOT)
+
+
+def stop_simulator(proc: object) -> None:
+    """SIGTERM (a clean stop), then SIGKILL after 5 s."""
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout=5.0)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def fly_once(
+    output: str,
+    controller_name: str,
+    vehicle_file: object,
+    mission: object,
+    scenario_file: Path,
+    args: argparse.Namespace,
+    log_dir: Path,
+) -> dict:
+    """One flight; returns its summary row."""
+    from tqdm import tqdm
+
+    from ..config import load_scenario
+    from ..control.registry import make_controller
+    from ..offboard.errors import OffboardError
+    from ..offboard.flight import FlyOptions
+    from ..offboard.session import fly_on_link, open_link
+    from .plot import harness_log, write_report
+
+    link = open_link("udpin:127.0.0.1:0", signing_key=None, log_dir=log_dir)
+    sim = start_simulator(
+        link.local_address[1], scenario_file, args.personality, log_dir / "sim.log"
+    )
+    bar = tqdm(total=100, desc=f"{output:>13}", unit="%", file=sys.stderr, leave=True)
+    options = FlyOptions(
+        output=output,
+        rate_hz=vehicle_file.controller.rate_hz,
+        arm=True,
+        log_dir=log_dir,
+        progress=_progress(bar),
+        echo=lambda text: bar.write(f"mcopter-offboard: {text}", file=sys.stderr),
+        trajectory_start_vehicle_s=args.start,
+        meta_extra={"scenario_file": str(scenario_file), "scenario": "paper_square (MAVLink)"},
+    )
+    t0 = time.monotonic()
+    try:
+        controller = make_controller(controller_name, vehicle_file)
+        result = fly_on_link(link, vehicle_file, mission, controller, options)
+    except OffboardError as exc:
+        bar.close()
+        return {"output": output, "exit_code": exc.exit_code, "message": str(exc)}
+    finally:
+        wall = time.monotonic() - t0
+        bar.close()
+        stop_simulator(sim)
+    row = {"output": output, "exit_code": result.exit_code, "outcome": result.outcome}
+    row.update(message=result.message, timing=result.meta["timing"], wall_s=wall)
+    t_v = result.columns.get("t_vehicle_s")
+    row["sim_s"] = float(t_v[-1] - t_v[0]) if t_v is not None and t_v.size else math.nan
+    with contextlib.suppress(ValueError):
+        log = harness_log(result.columns, result.meta, load_scenario(scenario_file))
+        row["metrics"] = write_report(log, result.columns, log_dir)
+    return row
+
+
+def _progress(bar: object):
+    def update(fraction: float, phase: str) -> None:
+        n = round(100 * fraction)
+        if n != bar.n:
+            bar.n = n
+            bar.set_postfix_str(phase.lower(), refresh=True)
+
+    return update
+
+
+def summary_table(rows: list[dict], controller: str, personality: str) -> str:
+    """The demo's table: tracking metrics against the targets, and the loop's timing."""
+    head = (
+        f"{'output':<14}{'rmse':>9}{'max>10s':>10}{'recov':>8}{'sat':>7}{'max w':>8}"
+        f"{'cycles':>8}{'p50':>7}{'p99':>7}{'missed':>7}{'speed':>7}  outcome"
+    )
+    units = (
+        f"{'':<14}{'[mm]':>9}{'[mm]':>10}{'[s]':>8}{'[%]':>7}{'[r/s]':>8}"
+        f"{'':>8}{'[ms]':>7}{'[ms]':>7}{'':>7}{'[x]':>7}"
+    )
+    lines = [
+        f"paper_square over loopback MAVLink: mcopter-sim ({personality}, lockstep), "
+        f"controller {controller}",
+        head,
+        units,
+    ]
+    for r in rows:
+        m, t = r.get("metrics") or {}, r.get("timing") or {}
+        speed = r.get("sim_s", math.nan) / r["wall_s"] if r.get("wall_s") else math.nan
+        lines.append(
+            f"{r['output']:<14}{_f(m.get('rmse_position_m'), 1e3, 2):>9}"
+            f"{_f(m.get('max_error_after_perturbation_m'), 1e3, 2):>10}"
+            f"{_f(m.get('recovery_time_s'), 1, 2):>8}{_f(m.get('saturation_fraction'), 100, 1):>7}"
+            f"{_f(m.get('max_rotor_speed_rad_s'), 1, 0):>8}{t.get('state_cycles', 0):>8}"
+            f"{_f(t.get('latency_ms_p50'), 1, 2):>7}{_f(t.get('latency_ms_p99'), 1, 2):>7}"
+            f"{t.get('missed_deadlines', 0):>7}{_f(speed, 1, 1):>7}  {r.get('outcome', 'error')}"
+            + ("" if r["exit_code"] == 0 else f": {r.get('message', '')}")
+        )
+    lines.append(
+        f"{'target':<14}{_f(TARGETS['rmse_position_m'], 1e3, 1, '<='):>9}"
+        f"{_f(TARGETS['max_error_after_perturbation_m'], 1e3, 1, '<='):>10}"
+        f"{_f(TARGETS['recovery_time_s'], 1, 1, '<='):>8}"
+        f"{_f(TARGETS['saturation_fraction'], 100, 1, '<='):>7}"
+    )
+    return "\n".join(lines)
+
+
+def _f(value: float | None, scale: float, digits: int, prefix: str = "") -> str:
+    if value is None or not math.isfinite(value):
+        return "n/a"
+    return f"{prefix}{value * scale:.{digits}f}"

@@ -142,9 +142,15 @@ class OffboardConfig(Frozen):
         default=False,
         description="scale commanded thrust by the online hover-thrust estimate",
     )
+    attitude_lead: bool = Field(
+        default=True,
+        description="attitude output: shape the attitude setpoint so that the autopilot's "
+        "proportional attitude loop (MC_*_P) commands the rates form's body rates",
+    )
     attitude_gain: Vec3 = Field(
-        default=(6.5, 6.5, 2.8),
-        description="rates output: body-rate command per attitude error (FLU x, y, z) [1/s]",
+        default=(20.0, 20.0, 3.0),
+        description="rates output: body-rate command per attitude error (FLU x, y, z) [1/s]; "
+        "the attitude bandwidth the law expects (PX4's own MC_*_P are 6.5, 6.5, 2.8)",
     )
 
 

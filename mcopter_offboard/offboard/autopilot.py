@@ -58,6 +58,9 @@ class Personality:
     offboard_mode_params: tuple[float, float, float]
     outputs: tuple[str, ...]
     thrust_model_param: str
+    #: the attitude loop's proportional gains (roll, pitch, yaw) [1/s] and their defaults
+    attitude_p_params: tuple[str, str, str]
+    attitude_p_defaults: tuple[float, float, float]
 
     def is_offboard(self, custom_mode: int) -> bool:
         """Whether a HEARTBEAT ``custom_mode`` is our offboard mode."""
@@ -87,6 +90,8 @@ PX4 = Personality(
     offboard_mode_params=(float(mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), 6.0, 0.0),
     outputs=("attitude", "rates", "thrust_torque", "rotors"),
     thrust_model_param="THR_MDL_FAC",
+    attitude_p_params=("MC_ROLL_P", "MC_PITCH_P", "MC_YAW_P"),
+    attitude_p_defaults=(6.5, 6.5, 2.8),
 )
 ARDUPILOT = Personality(
     name="ArduPilot",
@@ -94,6 +99,8 @@ ARDUPILOT = Personality(
     offboard_mode_params=(float(mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), 20.0, 0.0),
     outputs=("attitude", "rates"),
     thrust_model_param="MOT_THST_EXPO",
+    attitude_p_params=("ATC_ANG_RLL_P", "ATC_ANG_PIT_P", "ATC_ANG_YAW_P"),
+    attitude_p_defaults=(4.5, 4.5, 4.5),
 )
 
 

@@ -86,6 +86,11 @@ class FlyOptions:
     echo: Callable[[str], None] = _log
     install_signal_handlers: bool = True
     target_system: int | None = None
+    #: vehicle-clock time at which the trajectory starts (the settle hover waits for it);
+    #: aligns the flight with a simulator scenario's clock. None: right after take-off.
+    trajectory_start_vehicle_s: float | None = None
+    #: extra entries for meta.json (e.g. the simulator scenario a demo ran)
+    meta_extra: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -321,9 +326,9 @@ class Flight:
             return fallback
         return float(value)
 
-    def _read_param(self, name: str) -> float | None:
+    def _read_param(self, name: str, attempts: int | None = None) -> float | None:
         self.view.params.pop(name, None)
-        for _ in range(1 + self.cfg.command_retries):
+        for _ in range(attempts or 1 + self.cfg.command_retries):
             msg = self.link.mav.param_request_read_encode(
                 self.view.system, self.view.component, name.encode("ascii"), -1
             )
@@ -391,11 +396,26 @@ class Flight:
         if self._interrupts:
             raise _SetupInterrupted(self._interrupts[0])
 
+    def _autopilot_attitude_p(self) -> tuple[float, float, float]:
+        """The autopilot's attitude P gains (its defaults if a parameter is not answered)."""
+        p = self.view.personality
+        gains = []
+        for name, default in zip(p.attitude_p_params, p.attitude_p_defaults, strict=True):
+            value = self._read_param(name, attempts=2)
+            gains.append(value if value is not None and value > 0 else default)
+        self.attitude_p = tuple(gains)
+        return self.attitude_p
+
     def _make_output(self) -> Output:
         mode = self.options.output
         target = (self.view.system, self.view.component)
         s = self.mission.safety
         if mode in ("attitude", "rates"):
+            lead = (
+                self._autopilot_attitude_p()
+                if mode == "attitude" and self.cfg.attitude_lead
+                else None
+            )
             return AttitudeOutput(
                 mode,
                 self.link.mav,
@@ -404,6 +424,7 @@ class Flight:
                 max_tilt_rad=s.max_tilt_rad,
                 max_rate_rad_s=s.max_rate_rad_s,
                 attitude_gain=self.cfg.attitude_gain,
+                autopilot_p=lead,
             )
         from .actuators import make_actuator_output
 
@@ -623,7 +644,13 @@ class Flight:
         self.controller.reset()
         self.hover.reset()
         self.safety.reset()
-        self.plan = Plan(self.mission, latest.state.p_enu, latest.stamp_s)
+        start = self.options.trajectory_start_vehicle_s
+        self.plan = Plan(self.mission, latest.state.p_enu, latest.stamp_s, start)
+        if start is not None and self.plan.trajectory_t0_s > start + 1e-9:
+            self.options.echo(
+                f"take-off ends at vehicle time {self.plan.trajectory_t0_s:.2f} s, after the "
+                f"requested trajectory start {start:.2f} s: starting late"
+            )
         self.options.echo(
             f"armed in {self.view.mode_name}: taking off from "
             f"({', '.join(f'{c:.2f}' for c in latest.state.p_enu)}) m"
@@ -965,8 +992,10 @@ class Flight:
             "timing": self.timing.summary(),
             "link": dataclasses.asdict(self.link.stats),
             "trajectory_t0_vehicle_s": self.plan.trajectory_t0_s if self.plan else None,
+            "trajectory_duration_s": self.plan.trajectory_duration_s if self.plan else None,
             "statustexts": list(self.view.texts),
         }
+        meta.update(self.options.meta_extra)
         return FlightResult(self.exit_code, self.outcome, self.message, columns, meta)
 
 
@@ -984,7 +1013,9 @@ def _reference_row(ref: object) -> dict:
         "ref_p_enu": ref.p_enu,
         "ref_v_enu": ref.v_enu,
         "ref_a_enu": ref.a_enu,
+        "ref_j_enu": ref.j_enu,
         "ref_yaw_rad": ref.yaw_rad,
+        "ref_yaw_rate_rad_s": ref.yaw_rate_rad_s,
     }
 
 

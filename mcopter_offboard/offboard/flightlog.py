@@ -17,7 +17,9 @@ q_enu_flu                  (n,4)   measured attitude (w, x, y, z)
 w_flu                      (n,3)   measured body rates [rad/s]
 ref_p_enu, ref_v_enu       (n,3)   reference position [m], velocity [m/s]
 ref_a_enu                  (n,3)   reference acceleration [m/s^2]
+ref_j_enu                  (n,3)   reference jerk [m/s^3]
 ref_yaw_rad                (n,)    reference heading [rad]
+ref_yaw_rate_rad_s         (n,)    reference heading rate [rad/s]
 sp_thrust_n                (n,)    controller's collective thrust, before clipping [N]
 sp_torque_flu_nm           (n,3)   controller's body torque [N m]
 sp_q_enu_flu_d             (n,4)   controller's desired attitude

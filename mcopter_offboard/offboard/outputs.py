@@ -100,6 +100,27 @@ def attitude_error_flu(q_enu_flu: np.ndarray, q_enu_flu_d: np.ndarray) -> np.nda
     return (2.0 * math.atan2(s, float(q_e[0])) / s) * q_e[1:]
 
 
+#: largest attitude step a lead setpoint asks for: sin(half angle) (60 deg)
+MAX_LEAD_SIN_HALF = 0.5
+
+
+def lead_attitude(q_enu_flu: np.ndarray, w_flu: np.ndarray, p_gain: np.ndarray) -> np.ndarray:
+    """The attitude setpoint for which a proportional attitude loop commands ``w_flu``.
+
+    PX4's (and, near the setpoint, ArduPilot's) attitude controller commands the body rates
+    ``w = P 2 imag(q^-1 q_sp)``; so ``q_sp = q (sqrt(1 - |v|^2), v)`` with ``v = w / (2 P)``
+    makes it command ``w``: the law's rate feedforward plus its own attitude gain, through
+    an interface that only takes attitudes. ``|v|`` is limited to 0.5 (60 deg).
+    """
+    v = np.asarray(w_flu, dtype=float) / (2.0 * np.asarray(p_gain, dtype=float))
+    n = float(np.linalg.norm(v))
+    if n > MAX_LEAD_SIN_HALF:
+        v *= MAX_LEAD_SIN_HALF / n
+        n = MAX_LEAD_SIN_HALF
+    q_rel = np.concatenate([[math.sqrt(1.0 - n * n)], v])
+    return frames.quat_multiply(q_enu_flu, q_rel)
+
+
 class AttitudeOutput:
     """SET_ATTITUDE_TARGET in attitude (type_mask 7) or rates (type_mask 128) form."""
 
@@ -115,7 +136,10 @@ class AttitudeOutput:
         max_tilt_rad: float,
         max_rate_rad_s: float,
         attitude_gain: tuple[float, float, float],
+        autopilot_p: tuple[float, float, float] | None = None,
     ) -> None:
+        """``autopilot_p``: the autopilot's attitude P gains; given, the attitude form leads
+        (see :func:`lead_attitude`)."""
         if mode not in ("attitude", "rates"):
             raise ValueError(f"AttitudeOutput does not encode {mode!r}")
         self.mode = mode
@@ -125,6 +149,7 @@ class AttitudeOutput:
         self._max_tilt = max_tilt_rad
         self._max_rate = max_rate_rad_s
         self._k_att = np.asarray(attitude_gain, dtype=float)
+        self._p_autopilot = None if autopilot_p is None else np.asarray(autopilot_p, dtype=float)
         self.tilt_clips = 0
 
     def setpoint(
@@ -155,14 +180,18 @@ class AttitudeOutput:
         q_d, clipped = clip_tilt(q_enu_flu_d, self._max_tilt)
         self.tilt_clips += int(clipped)
         u = float(min(max(thrust_norm, 0.0), 1.0))
+        w_cmd = np.asarray(w_flu_d, dtype=float)
+        if q_enu_flu is not None:
+            w_cmd = w_cmd + self._k_att * attitude_error_flu(q_enu_flu, q_d)
+        w_cmd = np.clip(w_cmd, -self._max_rate, self._max_rate)
         if self.mode == "attitude":
+            if self._p_autopilot is not None and q_enu_flu is not None:
+                q_d, clipped = clip_tilt(
+                    lead_attitude(q_enu_flu, w_cmd, self._p_autopilot), self._max_tilt
+                )
             w_cmd = np.zeros(3)
             mask = MASK_IGNORE_RATES
         else:
-            w_cmd = np.asarray(w_flu_d, dtype=float)
-            if q_enu_flu is not None:
-                w_cmd = w_cmd + self._k_att * attitude_error_flu(q_enu_flu, q_d)
-            w_cmd = np.clip(w_cmd, -self._max_rate, self._max_rate)
             mask = MASK_IGNORE_ATTITUDE
         q_ned_frd = frames.q_ned_frd_from_enu_flu(q_d)
         w_frd = frames.flu_to_frd(w_cmd)

@@ -91,7 +91,16 @@ def _hover(p: np.ndarray, yaw: float) -> Trajectory:
 class Plan:
     """The flight's reference from take-off to touchdown; times on the vehicle clock [s]."""
 
-    def __init__(self, mission: MissionConfig, ground_enu: np.ndarray, t0_s: float) -> None:
+    def __init__(
+        self,
+        mission: MissionConfig,
+        ground_enu: np.ndarray,
+        t0_s: float,
+        trajectory_start_s: float | None = None,
+    ) -> None:
+        """Take-off from ``ground_enu`` at vehicle time ``t0_s``; ``trajectory_start_s``:
+        hover at the start point until that vehicle time, if take-off ends earlier (to
+        align the trajectory with a simulator scenario's clock)."""
         self.mission = mission
         self.ground_enu = np.asarray(ground_enu, dtype=float).copy()
         self.trajectory = make_trajectory(mission.trajectory)
@@ -111,10 +120,13 @@ class Plan:
             transit, d = _line(top, start.p_enu, mission.takeoff.transit_speed_m_s, self.yaw_rad)
             segments.append(Segment(Phase.TAKEOFF, t, d, transit))
             t += d
-        if mission.takeoff.settle_s > 0:
+        settle_s = mission.takeoff.settle_s
+        if trajectory_start_s is not None:
+            settle_s = max(settle_s, trajectory_start_s - t)
+        if settle_s > 0:
             settle = _hover(start.p_enu, self.yaw_rad)
-            segments.append(Segment(Phase.SETTLE, t, mission.takeoff.settle_s, settle))
-            t += mission.takeoff.settle_s
+            segments.append(Segment(Phase.SETTLE, t, settle_s, settle))
+            t += settle_s
         self.trajectory_t0_s = t
         segments.append(Segment(Phase.TRAJECTORY, t, self.trajectory_duration_s, self.trajectory))
         t += self.trajectory_duration_s

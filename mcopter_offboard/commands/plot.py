@@ -1,0 +1,196 @@
+"""``mcopter-offboard plot LOG_DIR``: the simulate command's figures and metrics from a
+flight log of ``fly`` (``flight.npz`` + ``meta.json``).
+
+The flight log is turned into the simulate command's :class:`~mcopter_offboard.harness.
+FlightLog` over the trajectory window (trajectory time 0 .. ``trajectory_duration_s``, cycles
+run on fresh state), so Figs. 3-7 and ``metrics.json`` mean the same as in-process:
+
+- time ``t_s`` = time since the trajectory started (vehicle clock);
+- "true" state = what the vehicle reported (over MAVLink nothing else is known), rotor
+  speeds = the law's command;
+- disturbance and parameter-change columns: from the scenario the simulator ran, if the log
+  names one (``meta.json`` ``scenario_file``, whose clock is the vehicle clock) or
+  ``--scenario`` gives it; zero otherwise.
+
+Also ``fig8_loop_timing.png``: state-received -> setpoint-sent latency and state age.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+TIMING_FIGURE = "fig8_loop_timing.png"
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("plot", help="figures and metrics of a fly/demo flight log")
+    p.add_argument("log_dir", metavar="LOG_DIR", type=Path, help="directory with flight.npz")
+    p.add_argument("--out", type=Path, help="where to write (default: LOG_DIR)")
+    p.add_argument("--scenario", type=Path, help="scenario YAML on the vehicle clock")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..offboard.flightlog import load_log
+
+    try:
+        columns, meta = load_log(args.log_dir)
+    except (OSError, ValueError) as exc:
+        print(f"mcopter-offboard plot: error: {args.log_dir}: {exc}", file=sys.stderr)
+        return 2
+    scenario = _scenario(args.scenario or meta.get("scenario_file"))
+    try:
+        log = harness_log(columns, meta, scenario)
+    except ValueError as exc:
+        print(f"mcopter-offboard plot: error: {args.log_dir}: {exc}", file=sys.stderr)
+        return 2
+    out = args.out or args.log_dir
+    metrics = write_report(log, columns, out)
+    print(f"{_line(metrics)} -> {out}")
+    return 0
+
+
+def _scenario(path: object) -> object | None:
+    if not path:
+        return None
+    from ..config import load_scenario
+
+    return load_scenario(Path(str(path)))
+
+
+def _line(m: dict) -> str:
+    def mm(key: str) -> str:
+        v = m.get(key)
+        return "n/a" if v is None else f"{1000.0 * v:.2f} mm"
+
+    return f"rmse {mm('rmse_position_m')}, max after 10 s {mm('max_error_after_perturbation_m')}"
+
+
+def write_report(log: object, columns: dict[str, np.ndarray], out: Path) -> dict:
+    """Figures 3-7 (+ loop timing) and ``metrics.json`` into ``out``; returns the metrics."""
+    from ..figures import write_figures
+    from ..metrics import compute_metrics
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    write_figures(log, out)
+    timing_figure(columns).savefig(out / TIMING_FIGURE, dpi=110)
+    metrics = compute_metrics(log).to_json_dict()
+    (out / "metrics.json").write_text(json.dumps({**metrics, "run": log.meta()}, indent=2) + "\n")
+    return metrics
+
+
+def _window(columns: dict[str, np.ndarray], meta: dict) -> np.ndarray:
+    duration = float(meta.get("trajectory_duration_s") or math.inf)
+    t = columns["t_traj_s"]
+    ok = (columns["trigger"] == 0) & np.isfinite(t) & (t >= -1e-9) & (t <= duration + 1e-9)
+    if "ref_p_enu" in columns:
+        ok &= np.all(np.isfinite(columns["ref_p_enu"]), axis=1)
+    return ok
+
+
+def harness_log(columns: dict[str, np.ndarray], meta: dict, scenario: object | None) -> object:
+    """The trajectory window of a flight log as a harness ``FlightLog``."""
+    from ..harness import FlightLog
+
+    if "t_traj_s" not in columns or "sp_thrust_n" not in columns:
+        raise ValueError("no controlled flight in this log (it ended before take-off)")
+    ok = _window(columns, meta)
+    if not ok.any():
+        raise ValueError("the log holds no cycle of the trajectory")
+
+    def col(name: str) -> np.ndarray:
+        return np.asarray(columns[name][ok], dtype=float)
+
+    n = int(ok.sum())
+    t_vehicle = col("t_vehicle_s")
+    dist, wind, mass = _scenario_columns(scenario, t_vehicle)
+    ages = col("state_age_s")
+    diagnostics = {k[5:]: col(k) for k in columns if k.startswith("diag_")}
+    return FlightLog(
+        controller=str(meta.get("controller", "?")),
+        scenario=str(meta.get("scenario") or meta.get("mission", "?")),
+        vehicle=str(meta.get("vehicle", "?")),
+        seed=int(meta.get("seed", 0)),
+        controller_rate_hz=float(meta.get("rate_hz", math.nan)),
+        physics_rate_hz=math.nan,
+        crashed=False,
+        landed=meta.get("outcome") == "landed",
+        t_s=col("t_traj_s"),
+        true_p_enu=col("p_enu"),
+        true_v_enu=col("v_enu"),
+        true_q_enu_flu=col("q_enu_flu"),
+        true_w_flu=col("w_flu"),
+        true_omega_rad_s=col("sp_rotor_speeds_rad_s"),
+        meas_p_enu=col("p_enu"),
+        meas_v_enu=col("v_enu"),
+        meas_q_enu_flu=col("q_enu_flu"),
+        meas_w_flu=col("w_flu"),
+        meas_age_position_s=ages,
+        meas_age_attitude_s=ages,
+        ref_p_enu=col("ref_p_enu"),
+        ref_v_enu=col("ref_v_enu"),
+        ref_a_enu=col("ref_a_enu"),
+        ref_j_enu=col("ref_j_enu") if "ref_j_enu" in columns else np.zeros((n, 3)),
+        ref_yaw_rad=col("ref_yaw_rad"),
+        ref_yaw_rate_rad_s=(
+            col("ref_yaw_rate_rad_s") if "ref_yaw_rate_rad_s" in columns else np.zeros(n)
+        ),
+        cmd_rotor_speeds_rad_s=col("sp_rotor_speeds_rad_s"),
+        cmd_thrust_n=col("sp_thrust_n"),
+        cmd_torque_flu_nm=col("sp_torque_flu_nm"),
+        cmd_q_enu_flu_d=col("sp_q_enu_flu_d"),
+        cmd_w_flu_d=col("sp_w_flu_d"),
+        saturated=col("sp_saturated") > 0.5,
+        active=np.ones(n, dtype=bool),
+        dist_accel_enu_m_s2=dist,
+        wind_enu_m_s=wind,
+        mass_scale=mass,
+        diagnostics=diagnostics,
+    )
+
+
+def _scenario_columns(
+    scenario: object | None, t_vehicle_s: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Aerodynamic acceleration, wind, mass scale of the scenario at the vehicle times."""
+    n = t_vehicle_s.shape[0]
+    if scenario is None:
+        return np.zeros((n, 3)), np.zeros((n, 3)), np.ones(n)
+    profile = scenario.disturbances.acceleration_enu
+    dist = np.array([profile.at(float(t)) for t in t_vehicle_s]).reshape(n, 3)
+    wind = np.tile(np.asarray(scenario.disturbances.wind_enu_m_s, dtype=float), (n, 1))
+    mass = np.ones(n)
+    for event in scenario.events:
+        mass[t_vehicle_s >= event.t_s - 1e-9] = event.mass_scale
+    return dist, wind, mass
+
+
+def timing_figure(columns: dict[str, np.ndarray]) -> object:
+    """Latency (state received -> setpoint sent) histogram and state age over time."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9, 3.6))
+    ax1, ax2 = fig.subplots(1, 2)
+    lat = columns.get("latency_s", np.zeros(0)) * 1e3
+    lat = lat[np.isfinite(lat)]
+    if lat.size:
+        ax1.hist(lat, bins=60, color="tab:blue")
+        for q, ls in ((50, "--"), (99, ":")):
+            ax1.axvline(np.percentile(lat, q), color="k", ls=ls, label=f"p{q}")
+        ax1.legend()
+    ax1.set_xlabel("state received -> setpoint sent [ms]")
+    ax1.set_ylabel("cycles")
+    t = columns["t_mono_s"] - columns["t_mono_s"][0]
+    ax2.plot(t, columns["state_age_s"] * 1e3, lw=0.7)
+    ax2.set_xlabel("wall time [s]")
+    ax2.set_ylabel("state age [ms]")
+    fig.suptitle("offboard loop timing")
+    fig.tight_layout()
+    return fig
