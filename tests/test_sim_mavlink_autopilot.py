@@ -24,7 +24,6 @@ from mcopter_sim.autopilot.modes import (
 )
 from mcopter_sim.autopilot.params import ParamStore, ardupilot_specs, px4_specs
 from mcopter_sim.autopilot.position_control import PositionTarget
-from mcopter_sim.autopilot.setpoints import AttitudeSetpoint
 from mcopter_sim.autopilot.thrust_model import normalised_thrust, relative_thrust
 from mcopter_sim.mavlink.params_proto import decode_value, encode_value
 from mcopter_sim.plant import Plant
@@ -173,21 +172,3 @@ def test_offboard_position_setpoint_is_reached_with_px4_cascade(vehicle):
     np.testing.assert_allclose(s.p_enu, [1.0, 2.0, 3.0], atol=0.03)
     assert quat.yaw_of(tuple(s.q_enu_flu)) == pytest.approx(0.5, abs=0.01)
     assert np.linalg.norm(s.v_enu) < 0.02
-
-
-def test_offboard_loss_holds_then_lands_then_disarms(vehicle):
-    plant = Plant(vehicle)
-    ap = _autopilot(vehicle, plant)
-    sp = AttitudeSetpoint(q=(1.0, 0.0, 0.0, 0.0), thrust=ap.hover_thrust * 1.1)
-    _fly(plant, ap, 0.2, sp)
-    ap.set_mode(PX4_OFFBOARD, plant.t_s)
-    ap.arm(plant.t_s)
-    _fly(plant, ap, 2.0, sp)
-    last = ap.setpoint_t
-    _fly(plant, ap, 1.5)
-    assert ap.mode is PX4_HOLD and ap.failsafe == "offboard"
-    assert ap.failsafe_t - last == pytest.approx(1.0, abs=plant.dt_s + 1e-9)
-    _fly(plant, ap, 5.0)
-    assert ap.mode is PX4_LAND
-    _fly(plant, ap, 12.0)
-    assert plant.landed and not plant.crashed and not ap.armed

@@ -397,13 +397,14 @@ def test_thrust_torque_message_is_exact(vehicle):
 
 
 def test_offboard_loss_failsafe_timing_and_fallback(vehicle):
-    core = VehicleCore(vehicle, scenario(position_m=[0.0, 0.0, 5.0]))
+    core = VehicleCore(vehicle, scenario(position_m=[0.0, 0.0, 2.0]))
     link = Link(core)
+    link.send(link.tx.param_set_encode(1, 1, b"COM_FAIL_ACT_T", 2.0, M.MAV_PARAM_TYPE_REAL32))
     sp = lambda: link.attitude(thrust=hover_u(core))  # noqa: E731
-    link.run(0.2, sp)
+    link.run(0.05, sp)
     assert link.ack(176, 1, 6, 0)[0].result == M.MAV_RESULT_ACCEPTED
     link.ack(400, 1)
-    link.run(2.0, sp)
+    link.run(1.0, sp)
     t_last = core.autopilot.setpoint_t
     seen = None
     while seen is None and core.t_s < t_last + 2.0:
@@ -411,15 +412,17 @@ def test_offboard_loss_failsafe_timing_and_fallback(vehicle):
         for m in link.pump():
             if m.get_type() == "STATUSTEXT" and "Failsafe activated" in m.text:
                 seen = core.t_s
-    # detected in the first step with a gap > COM_OF_LOSS_T, announced at the step's end
-    assert seen - t_last == pytest.approx(1.0 + 2 * core.dt_s, abs=core.dt_s / 2)
+    # detected at the step starting when the gap reaches COM_OF_LOSS_T, sent at its end
+    assert seen - t_last == pytest.approx(1.0 + core.dt_s, abs=1e-9)
     hb = of(link.run(1.0), "HEARTBEAT")[-1]
     assert hb.custom_mode == (4 << 16) | (3 << 24) and hb.system_status == M.MAV_STATE_CRITICAL
-    got = link.run(5.0)  # COM_FAIL_ACT_T = 5 s after the failsafe
-    assert of(got, "HEARTBEAT")[-1].custom_mode == (4 << 16) | (6 << 24)  # AUTO.LAND
-    got = link.run(10.0)
+    got = link.run(2.0)  # COM_FAIL_ACT_T = 2 s after the failsafe: AUTO.LAND
+    assert of(got, "HEARTBEAT")[-1].custom_mode == (4 << 16) | (6 << 24)
+    got = link.run(6.0)  # 1 m down at MPC_LAND_SPEED 0.7 m/s, COM_DISARM_LAND 2 s
     assert core.plant.landed and not core.autopilot.armed and not core.plant.crashed
     assert of(got, "HEARTBEAT")[-1].base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED == 0
+    texts = [m.text for m in got if m.get_type() == "STATUSTEXT"]
+    assert "Landing detected" in texts and "Disarmed by landing" in texts
 
 
 def test_ardupilot_thrust_is_a_climb_rate_unless_guid_options_bit3(vehicle):
@@ -432,10 +435,13 @@ def test_ardupilot_thrust_is_a_climb_rate_unless_guid_options_bit3(vehicle):
     assert of(got, "LOCAL_POSITION_NED")[-1].vz == pytest.approx(-1.25, abs=0.05)
     got = link.run(3.0, lambda: link.attitude(thrust=0.5))
     assert abs(of(got, "LOCAL_POSITION_NED")[-1].vz) < 0.05
-    # GUID_TIMEOUT: no target for 3 s -> level, climb rate 0
+    # GUID_TIMEOUT (set to 1 s): no target -> level, climb rate 0
+    link.send(link.tx.param_set_encode(1, 1, b"GUID_TIMEOUT", 1.0, M.MAV_PARAM_TYPE_REAL32))
     got = link.run(2.0, lambda: link.attitude(thrust=0.25))  # descending 0.75 m/s
     assert of(got, "LOCAL_POSITION_NED")[-1].vz == pytest.approx(0.75, abs=0.05)
-    got = link.run(6.0)
+    got = link.run(0.9)
+    assert of(got, "LOCAL_POSITION_NED")[-1].vz == pytest.approx(0.75, abs=0.05)
+    got = link.run(3.1)
     assert abs(of(got, "LOCAL_POSITION_NED")[-1].vz) < 0.05
     # bit 3: thrust is thrust (MOT_THST_EXPO 0.65 curve): hover thrust holds altitude
     link.send(link.tx.param_set_encode(1, 1, b"GUID_OPTIONS", 8.0, M.MAV_PARAM_TYPE_INT32))

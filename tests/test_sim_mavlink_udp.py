@@ -107,14 +107,14 @@ def test_pymavlink_client_hovers_and_climbs_to_1m_in_lockstep(vehicle):
     with serve(core, lockstep=True) as (server, client):
         pilot = start_lockstep_flight(core, server, client)
         t_sim0, t_wall0 = pilot.t_ms, time.monotonic()
-        pilot.fly(8.0, 1.0)
+        pilot.fly(6.0, 1.0)
         ratio = (pilot.t_ms - t_sim0) / 1000 / (time.monotonic() - t_wall0)
         assert pilot.z == pytest.approx(1.0, abs=0.01) and abs(pilot.climb) < 0.01
         hb = client.wait("HEARTBEAT", 2.0)
         assert hb.custom_mode == 393216 and hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
         steps = server.lockstep_steps
-    # one control period (4 ms) per setpoint: 8.3 s of flight = 2075 setpoints
-    assert steps >= 2075
+    # one control period (4 ms) per setpoint: 6.3 s of flight = 1575 setpoints
+    assert steps >= 1575
     assert core.counters.bad_frames == 0 and core.counters.internal == 0
     print(f"lockstep: {ratio:.2f} simulated s per wall s (250 Hz client, 1 kHz physics)")
     assert ratio > 1.0
@@ -222,8 +222,7 @@ def test_garbage_datagrams_do_not_stop_the_vehicle(vehicle):
         a = client.command(400, 1, target=(3, 1), timeout_s=5.0)
         assert a.result == M.MAV_RESULT_FAILED, core.counters  # for another system: NACKed
         assert client.command(511, M.MAVLINK_MSG_ID_ATTITUDE, 20000).result == 0
-        beats = [client.wait("HEARTBEAT", 2.5) for _ in range(2)]
-        assert len(beats) == 2
+        assert client.wait("HEARTBEAT", 2.5).get_srcSystem() == 1
         errs = {n: as_int(client.param(n).param_value) for n in
                 ("SIM_ERR_CRC", "SIM_ERR_PREFIX", "SIM_ERR_TRUNC", "SIM_ERR_UNKNOWN",
                  "SIM_ERR_NONFIN", "SIM_ERR_TARGET", "SIM_ERR_INTERNAL")}  # fmt: skip

@@ -17,7 +17,7 @@ Pipeline, by what is being followed:
 Collective thrust ``u`` always becomes force through THR_MDL_FAC (ArduPilot: MOT_THST_EXPO),
 see :mod:`.thrust_model`. Commander rules (PX4 personality): OFFBOARD needs > 2 Hz of
 setpoints (the newest younger than 0.5 s and than COM_OF_LOSS_T); in OFFBOARD a
-setpoint gap longer than COM_OF_LOSS_T triggers the failsafe: Hold for COM_FAIL_ACT_T,
+setpoint gap of COM_OF_LOSS_T triggers the failsafe: Hold for COM_FAIL_ACT_T,
 then COM_OBL_RC_ACT (0, 1, 2, 4: Land; 3: Return; 5: Hold; 6: motors off; 7: disarm; with
 no RC in the simulator the RC fallbacks 0-2 land). Auto-disarm COM_DISARM_LAND after
 landing, COM_DISARM_PRFLT without take-off. ArduPilot personality: setpoints only in
@@ -66,6 +66,8 @@ STATE_STANDBY, STATE_ACTIVE, STATE_CRITICAL, STATE_EMERGENCY = 3, 4, 5, 6
 LANDED_ON_GROUND, LANDED_IN_AIR, LANDED_TAKEOFF, LANDED_LANDING = 1, 2, 3, 4
 #: OFFBOARD entry: the newest setpoint must be younger than this (a > 2 Hz stream) [s].
 ENTRY_MAX_AGE_S = 0.5
+#: Tolerance when comparing simulated times [s].
+TIME_TOL_S = 1e-9
 #: GUID_OPTIONS bit 3: SET_ATTITUDE_TARGET thrust is thrust, not a climb rate.
 GUID_OPTIONS_THRUST = 8
 
@@ -239,12 +241,13 @@ class Autopilot:
         return self.personality is Personality.PX4
 
     def offboard_signal_ok(self, t: float, *, for_entry: bool = False) -> bool:
-        """PX4: the newest setpoint is younger than COM_OF_LOSS_T; for entering OFFBOARD
-        younger than 0.5 s too (the stream must run at > 2 Hz, as PX4's docs require)."""
+        """PX4: the newest setpoint is younger than COM_OF_LOSS_T (lost at a gap of exactly
+        COM_OF_LOSS_T, as PX4's ``now < timestamp + COM_OF_LOSS_T``); for entering
+        OFFBOARD also younger than 0.5 s (a > 2 Hz stream, as PX4's docs require)."""
         limit = self._p("COM_OF_LOSS_T", 1.0)
         if for_entry:
             limit = min(limit, ENTRY_MAX_AGE_S)
-        return t - self.setpoint_t <= limit
+        return t - self.setpoint_t < limit - TIME_TOL_S
 
     @property
     def system_status(self) -> int:
@@ -274,7 +277,7 @@ class Autopilot:
         if self.crashed or not self.mode.armable:
             return False
         if self.is_px4 and self.behaviour is Behaviour.EXTERNAL:
-            return self.t_last_seen - self.setpoint_t <= self._p("COM_OF_LOSS_T", 1.0)
+            return self.offboard_signal_ok(self.t_last_seen)
         return True
 
     @property
