@@ -21,13 +21,9 @@ os.environ["MAVLINK20"] = "1"
 
 from mcopter_sim.mavlink import VehicleCore
 from mcopter_sim.mavlink.dialect import mavlink as M
-from mcopter_sim.mavlink.harness import MavClient, free_udp_port, serve
+from mcopter_sim.mavlink.harness import Q_EAST, LockstepPilot, MavClient, free_udp_port, serve
 
 from mcopter_offboard.config import load_vehicle_file
-
-#: q_ned_frd of the start heading: ENU yaw 0 (east) is NED yaw 90 deg.
-Q_EAST = (math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4))
-G = 9.81
 
 
 @pytest.fixture(scope="module")
@@ -40,64 +36,8 @@ def as_int(param_value: float) -> int:
     return struct.unpack("<i", struct.pack("<f", param_value))[0]
 
 
-class LockstepPilot:
-    """A 250 Hz client: one SET_ATTITUDE_TARGET per fresh LOCAL_POSITION_NED sample, with
-    an altitude PD (a = 2 (z_ref - z) - 2.8 climb, u = u_hover (g + a) / g)."""
-
-    def __init__(self, client: MavClient, hover_u: float) -> None:
-        self.c = client
-        self.hover_u = hover_u
-        self.last_ms = -1
-        self.z = 0.0
-        self.climb = 0.0
-        self.t_ms = 0
-        self.acks: dict[int, int] = {}
-        self.texts: list[tuple[int, str]] = []
-        self.heartbeat = None
-
-    def _other(self, msg) -> None:
-        kind = msg.get_type()
-        if kind == "COMMAND_ACK":
-            self.acks[msg.command] = msg.result
-        elif kind == "STATUSTEXT":
-            self.texts.append((self.t_ms, msg.text))
-        elif kind == "HEARTBEAT":
-            self.heartbeat = msg
-
-    def sample(self, timeout_s: float = 2.0):
-        """Wait for the next (newer) LOCAL_POSITION_NED."""
-        msg = self.c.wait(
-            "LOCAL_POSITION_NED", timeout_s, lambda m: m.time_boot_ms > self.last_ms, self._other
-        )
-        self.last_ms = self.t_ms = msg.time_boot_ms
-        self.z, self.climb = -msg.z, -msg.vz
-        return msg
-
-    def fly(self, seconds: float, z_ref: float | None, commands=()) -> None:
-        """``seconds`` of simulated time; ``commands`` = [(t_from_start_s, cmd, params)]."""
-        pending = sorted(commands)
-        t0 = self.t_ms
-        while self.t_ms - t0 < seconds * 1000:
-            while pending and self.t_ms - t0 >= pending[0][0] * 1000:
-                _, cmd, params = pending.pop(0)
-                p = list(params) + [0.0] * (7 - len(params))
-                self.c.mav.command_long_send(1, 1, cmd, 0, *p)
-            if z_ref is None:
-                u = 0.0
-            else:
-                a = max(min(2.0 * (z_ref - self.z) - 2.8 * self.climb, 3.0), -3.0)
-                u = self.hover_u * (G + a) / G
-            self.c.attitude_target(Q_EAST, thrust=u)
-            self.sample()
-
-
 def start_lockstep_flight(core, server, client) -> LockstepPilot:
-    client.wait("HEARTBEAT", 5.0)
-    hover = client.param("MPC_THR_HOVER").param_value
-    assert client.command(511, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 4000).result == 0
-    pilot = LockstepPilot(client, hover)
-    pilot.sample()
-    pilot.fly(0.3, None, [(0.1, 176, (1, 6, 0)), (0.2, 400, (1,))])
+    pilot = LockstepPilot.take_off(client)
     assert pilot.acks == {176: M.MAV_RESULT_ACCEPTED, 400: M.MAV_RESULT_ACCEPTED}
     return pilot
 

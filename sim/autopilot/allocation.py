@@ -178,6 +178,8 @@ def _desaturate(
     positive thrust column) are applied.
     """
     for factor in (1.0, 0.5):
+        if lo <= min(t) and max(t) <= hi:
+            return t
         gain = factor * _gain(vector, t, lo, hi)
         if reduce_only and gain > 0.0:
             return t

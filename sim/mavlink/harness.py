@@ -8,7 +8,9 @@ thread, sending to that client, and always stops it.
 
 from __future__ import annotations
 
+import math
 import os
+import select
 import socket
 import time
 from collections.abc import Callable, Iterator
@@ -45,7 +47,7 @@ class MavClient:
         self.conn.close()
 
     def recv(self, timeout_s: float = 0.1):
-        """The next message, or None after ``timeout_s``."""
+        """The next message, or None after ``timeout_s`` (waits in select, no polling)."""
         deadline = time.monotonic() + timeout_s
         while True:
             msg = self.conn.recv_match(blocking=False)
@@ -54,7 +56,7 @@ class MavClient:
             left = deadline - time.monotonic()
             if left <= 0:
                 return None
-            time.sleep(min(left, 0.0005))
+            select.select([self.conn.port], [], [], min(left, 0.05))
 
     def wait(
         self,
@@ -99,6 +101,82 @@ class MavClient:
         """PARAM_REQUEST_READ by name -> PARAM_VALUE."""
         self.mav.param_request_read_send(*self.target, name.encode(), -1)
         return self.wait("PARAM_VALUE", timeout_s, lambda m: m.param_id == name)
+
+
+#: q_ned_frd of the plant's default heading: ENU yaw 0 (east) is NED yaw 90 deg.
+Q_EAST = (math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4))
+
+
+class LockstepPilot:
+    """A lockstep client: one SET_ATTITUDE_TARGET (level, nose east) per fresh
+    LOCAL_POSITION_NED sample, thrust from an altitude PD:
+    ``a = 2 (z_ref - z) - 2.8 climb`` (clipped to +-3 m/s^2), ``u = u_hover (g + a) / g``.
+    Request LOCAL_POSITION_NED at the control rate first (SET_MESSAGE_INTERVAL)."""
+
+    def __init__(self, client: MavClient, hover_u: float, g: float = 9.81) -> None:
+        self.c = client
+        self.hover_u = hover_u
+        self.g = g
+        self.last_ms = -1
+        self.z = 0.0
+        self.climb = 0.0
+        self.t_ms = 0
+        self.acks: dict[int, int] = {}
+        self.texts: list[tuple[int, str]] = []
+        self.heartbeat = None
+        self.sent = 0
+
+    def _other(self, msg) -> None:
+        kind = msg.get_type()
+        if kind == "COMMAND_ACK":
+            self.acks[msg.command] = msg.result
+        elif kind == "STATUSTEXT":
+            self.texts.append((self.t_ms, msg.text))
+        elif kind == "HEARTBEAT":
+            self.heartbeat = msg
+
+    def sample(self, timeout_s: float = 2.0):
+        """Wait for the next (newer) LOCAL_POSITION_NED."""
+        msg = self.c.wait(
+            "LOCAL_POSITION_NED", timeout_s, lambda m: m.time_boot_ms > self.last_ms, self._other
+        )
+        self.last_ms = self.t_ms = msg.time_boot_ms
+        self.z, self.climb = -msg.z, -msg.vz
+        return msg
+
+    def fly(self, seconds: float, z_ref: float | None, commands=()) -> None:
+        """``seconds`` of simulated time (None: zero thrust); ``commands`` =
+        [(t_from_start_s, command, params)] sent as COMMAND_LONG on the way."""
+        pending = sorted(commands)
+        t0 = self.t_ms
+        while self.t_ms - t0 < seconds * 1000:
+            while pending and self.t_ms - t0 >= pending[0][0] * 1000:
+                _, cmd, params = pending.pop(0)
+                p = [float(x) for x in params] + [0.0] * (7 - len(params))
+                self.c.mav.command_long_send(*self.c.target, cmd, 0, *p)
+            if z_ref is None:
+                u = 0.0
+            else:
+                a = max(min(2.0 * (z_ref - self.z) - 2.8 * self.climb, 3.0), -3.0)
+                u = self.hover_u * (self.g + a) / self.g
+            self.c.attitude_target(Q_EAST, thrust=u)
+            self.sent += 1
+            self.sample()
+
+    @classmethod
+    def take_off(cls, client: MavClient, period_us: int = 4000) -> LockstepPilot:
+        """Wait for the vehicle, read MPC_THR_HOVER, stream, enter OFFBOARD and arm."""
+        client.wait("HEARTBEAT", 5.0)
+        hover = client.param("MPC_THR_HOVER").param_value
+        ack = client.command(511, 32, period_us)  # LOCAL_POSITION_NED
+        if ack.result != 0:
+            raise RuntimeError(f"SET_MESSAGE_INTERVAL refused ({ack.result})")
+        pilot = cls(client, hover)
+        pilot.sample()
+        pilot.fly(0.3, None, [(0.1, 176, (1, 6, 0)), (0.2, 400, (1,))])
+        if pilot.acks != {176: 0, 400: 0}:
+            raise RuntimeError(f"OFFBOARD / arm refused: {pilot.acks}")
+        return pilot
 
 
 @contextmanager

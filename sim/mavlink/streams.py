@@ -67,6 +67,7 @@ class StreamScheduler:
         self._streams = {
             name: _Stream(self._interval(rate), 0.0) for name, rate in self.defaults.items()
         }
+        self._next = 0.0  # earliest due time of any stream
 
     def _interval(self, rate_hz: float) -> float:
         if rate_hz <= 0.0:
@@ -100,12 +101,16 @@ class StreamScheduler:
         else:
             interval = max(interval_us * 1e-6, self.dt_s)
         self._streams[name] = _Stream(interval, now_s)
+        self._next = min(self._next, now_s)
         return True
 
     def due(self, now_s: float) -> list[str]:
         """Streams due at ``now_s``, each at most once; advances their schedules."""
-        out = []
         tol = 1e-9
+        if now_s + tol < self._next:
+            return []
+        out = []
+        nxt = math.inf
         for name, s in self._streams.items():
             if s.interval_s <= 0.0:
                 continue
@@ -114,4 +119,6 @@ class StreamScheduler:
                 s.k += 1
                 if s.next_due() <= now_s + tol:  # fell behind (clock jump): skip, no burst
                     s.k = math.floor((now_s + tol - s.t0) / s.interval_s) + 1
+            nxt = min(nxt, s.next_due())
+        self._next = nxt
         return out
