@@ -133,6 +133,19 @@ def test_telemetry_rates_in_real_time_within_10_percent(vehicle):
           + f"; overruns {overruns}")  # fmt: skip
 
 
+def test_real_time_pacing_follows_speed(vehicle):
+    core = VehicleCore(vehicle)
+    with serve(core, speed=2.0) as (_, client):
+        first = client.wait("ATTITUDE", 5.0)
+        t0 = time.monotonic()
+        time.sleep(1.5)
+        while client.recv(0.0) is not None:  # what queued meanwhile
+            pass
+        last = client.wait("ATTITUDE", 1.0)
+        wall = time.monotonic() - t0
+    assert (last.time_boot_ms - first.time_boot_ms) / 1000 / wall == pytest.approx(2.0, rel=0.1)
+
+
 def test_garbage_datagrams_do_not_stop_the_vehicle(vehicle):
     core = VehicleCore(vehicle)
     with serve(core) as (server, client):

@@ -38,6 +38,8 @@ from .core import VehicleCore
 CHUNK_S = 0.02
 #: Largest lag behind the wall clock before re-anchoring [s].
 MAX_LAG_S = 0.25
+#: Datagrams handled before simulated time gets its turn (a flood cannot stall the loop).
+MAX_DATAGRAMS_PER_TURN = 256
 
 
 class SimServer:
@@ -129,7 +131,7 @@ class SimServer:
             if duration_s is not None and core.t_s >= duration_s:
                 break
             # 1. input, datagram by datagram; lockstep advances per setpoint
-            while True:
+            for _ in range(MAX_DATAGRAMS_PER_TURN):
                 data = _recv(conn)
                 if not data:
                     break
