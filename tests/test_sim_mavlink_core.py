@@ -457,6 +457,39 @@ def test_ardupilot_thrust_is_a_climb_rate_unless_guid_options_bit3(vehicle):
     assert core.counters.ignored == before + 1
 
 
+def test_takeoff_and_land_commands(vehicle):
+    core = VehicleCore(vehicle)
+    link = Link(core)
+    assert link.ack(22, 0, 0, 0, math.nan, 0, 0, math.nan)[0].result == (
+        M.MAV_RESULT_TEMPORARILY_REJECTED  # disarmed
+    )
+    link.ack(400, 1)
+    # PX4: NaN altitude = home + MIS_TAKEOFF_ALT (2.5 m); AUTO.TAKEOFF, then AUTO.LOITER
+    assert link.ack(22, 0, 0, 0, math.nan, 0, 0, math.nan)[0].result == M.MAV_RESULT_ACCEPTED
+    got = link.run(1.0)
+    assert of(got, "HEARTBEAT")[-1].custom_mode == (4 << 16) | (2 << 24)
+    assert of(got, "EXTENDED_SYS_STATE")[-1].landed_state == M.MAV_LANDED_STATE_TAKEOFF
+    got = link.run(3.0)
+    assert of(got, "HEARTBEAT")[-1].custom_mode == (4 << 16) | (3 << 24)
+    assert -of(got, "LOCAL_POSITION_NED")[-1].z == pytest.approx(2.5, abs=0.2)
+    assert link.ack(21)[0].result == M.MAV_RESULT_ACCEPTED
+    got = link.run(1.0)
+    assert of(got, "HEARTBEAT")[-1].custom_mode == (4 << 16) | (6 << 24)
+    assert of(got, "LOCAL_POSITION_NED")[-1].vz == pytest.approx(0.7, abs=0.1)  # MPC_LAND_SPEED
+    got = link.run(6.0)
+    assert core.plant.landed and not core.autopilot.armed and not core.plant.crashed
+    # ArduPilot: take-off in GUIDED to param7 m above home
+    ap = VehicleCore(vehicle, personality="ardupilot")
+    link = Link(ap)
+    assert link.ack(22, 0, 0, 0, 0, 0, 0, 2.0)[0].result == M.MAV_RESULT_FAILED  # disarmed
+    link.ack(176, 1, 4)
+    link.ack(400, 1)
+    assert link.ack(22, 0, 0, 0, 0, 0, 0, 2.0)[0].result == M.MAV_RESULT_ACCEPTED
+    got = link.run(5.0)
+    assert -of(got, "LOCAL_POSITION_NED")[-1].z == pytest.approx(2.0, abs=0.1)
+    assert of(got, "HEARTBEAT")[-1].custom_mode == 4
+
+
 def test_position_target_local_ned(vehicle):
     core = VehicleCore(vehicle, scenario(position_m=[0.0, 0.0, 2.0]))
     link = Link(core)
