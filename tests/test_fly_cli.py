@@ -126,7 +126,7 @@ def test_fly_against_the_scripted_vehicle_then_plot(tmp_path: Path) -> None:
     assert metrics["rmse_position_m"] < 0.01
 
 
-@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143)])  # SIGINT: test_offboard_sitl
 def test_signal_lands_and_disarms(tmp_path: Path, sig: int, code: int) -> None:
     port = free_udp_port()
     fake = FakeVehicle(port)

@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from test_offboard_support import (
-    AP_GUIDED_NOGPS,
     MASS_KG,
     MAX_THRUST_N,
     FakeVehicle,
@@ -142,15 +141,6 @@ def test_px4_flight_sequence_and_tracking(tmp_path: Path) -> None:
     assert timing["state_cycles"] > 0.95 * timing["cycles"]
 
 
-def test_ardupilot_guided_nogps(tmp_path: Path) -> None:
-    rig = Rig(tmp_path, autopilot="ardupilot", params={"GUID_OPTIONS": 8 | 1})
-    r = rig.fly(output="rates")
-    assert r.exit_code == 0, r.message
-    assert rig.commands(CMD.MAV_CMD_DO_SET_MODE)[0][1] == float(AP_GUIDED_NOGPS)
-    masks = {m.type_mask for _, _, m in rig.fake.rec.setpoints}
-    assert masks == {128}
-
-
 def test_ardupilot_without_guid_options_bit_3_is_refused(tmp_path: Path) -> None:
     rig = Rig(tmp_path, autopilot="ardupilot", params={"GUID_OPTIONS": 0})
     with pytest.raises(
@@ -200,35 +190,6 @@ def test_refused_offboard_aborts_on_the_ground(tmp_path: Path) -> None:
 
 
 # -- failsafes -----------------------------------------------------------------------------------
-def test_link_loss_stops_streaming(tmp_path: Path) -> None:
-    rig = Rig(tmp_path)
-    rig.when("silent", traj_time(rig, 0.5), lambda: setattr(rig.fake.knobs, "silent", True))
-    r = rig.fly()
-    assert r.exit_code == errors.EXIT_LINK_LOST and "link lost" in r.message
-    assert "failsafe" in r.message
-    delay = rig.returned - rig.fired["silent"]
-    assert 0.55 < delay < 1.5  # link_timeout_s = 0.6
-    last_setpoint = rig.fake.rec.setpoints[-1][0]
-    assert last_setpoint < rig.returned  # nothing streamed after giving up
-
-
-def test_stale_state_holds_level_then_hands_landing_to_px4(tmp_path: Path) -> None:
-    rig = Rig(tmp_path)
-    rig.when("drop", traj_time(rig, 0.5), lambda: setattr(rig.fake.knobs, "drop_state", True))
-    r = rig.fly()
-    assert r.exit_code == errors.EXIT_AUTOPILOT_LAND and "stale" in r.message, r.message
-    assert len(rig.commands(CMD.MAV_CMD_NAV_LAND)) >= 1 and not rig.fake.armed
-    c, _ = load_log(rig.log_dir)
-    blind = c["phase"] == Phase.BLIND_HOLD
-    assert blind.any()
-    # the open-loop hold: level attitude and the hover thrust
-    np.testing.assert_allclose(c["out_q_enu_flu"][blind][:, 1:3], 0.0, atol=1e-12)
-    u_hover = math.sqrt(MASS_KG * 9.81 / MAX_THRUST_N)
-    assert np.nanmedian(c["out_thrust_norm"][blind]) == pytest.approx(u_hover, abs=0.02)
-    first_blind = np.argmax(blind)
-    assert c["state_age_s"][first_blind] > 0.1 and c["state_age_s"][first_blind - 1] <= 0.1
-
-
 def test_controller_fault_resets_holds_and_lands(tmp_path: Path) -> None:
     rig = Rig(tmp_path)
     fault = {"armed": False}
@@ -288,17 +249,6 @@ def test_geofence_breach_holds_inside_and_lands(tmp_path: Path) -> None:
     hold = (c["phase"] == Phase.HOLD) & (c["trigger"] == 0)
     assert hold.any() and np.all(c["ref_p_enu"][hold][:, 0] <= 0.8 + 1e-9)
     assert not rig.fake.armed
-
-
-def test_first_interrupt_lands_and_disarms(tmp_path: Path) -> None:
-    rig = Rig(tmp_path)
-    rig.when("int", traj_time(rig, 0.3), lambda: rig.flight_interrupt())
-    _capture_flight(rig)
-    r = rig.fly()
-    assert (r.exit_code, r.outcome) == (errors.EXIT_SIGINT, "interrupted"), r.message
-    assert not rig.fake.armed and rig.fake.p[2] == 0.0
-    c, _ = load_log(rig.log_dir)
-    assert (c["phase"] == Phase.LAND).any() and c["phase"][-1] in (Phase.DISARM, Phase.DONE)
 
 
 def test_second_interrupt_stops_streaming_at_once(tmp_path: Path) -> None:

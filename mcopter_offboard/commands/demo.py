@@ -160,8 +160,10 @@ def fly_once(
     scenario_file: Path,
     args: argparse.Namespace,
     log_dir: Path,
+    *,
+    figures: bool = True,
 ) -> dict:
-    """One flight; returns its summary row."""
+    """One flight; returns its summary row (with ``metrics``; figures drawn if asked)."""
     from tqdm import tqdm
 
     from ..config import load_scenario
@@ -203,7 +205,12 @@ def fly_once(
     row["sim_s"] = float(t_v[-1] - t_v[0]) if t_v is not None and t_v.size else math.nan
     with contextlib.suppress(ValueError):
         log = harness_log(result.columns, result.meta, load_scenario(scenario_file))
-        row["metrics"] = write_report(log, result.columns, log_dir)
+        if figures:
+            row["metrics"] = write_report(log, result.columns, log_dir)
+        else:
+            from ..metrics import compute_metrics
+
+            row["metrics"] = compute_metrics(log).to_json_dict()
     return row
 
 

@@ -142,6 +142,11 @@ class OffboardConfig(Frozen):
         default=False,
         description="scale commanded thrust by the online hover-thrust estimate",
     )
+    quiet_streams: bool = Field(
+        default=True,
+        description="stop, on this link, the default telemetry streams the controller does "
+        "not use (ATTITUDE, HIGHRES_IMU, GLOBAL_POSITION_INT ...); restored at the end",
+    )
     attitude_lead: bool = Field(
         default=True,
         description="attitude output: shape the attitude setpoint so that the autopilot's "

@@ -65,6 +65,15 @@ FIRST_STATE_TIMEOUT_S = 5.0
 HEARTBEAT_PERIOD_S = 1.0
 TIMESYNC_PERIOD_S = 0.5
 EXIT_MODE_CHANGED = 6
+#: PX4's default onboard-link streams the controller does not read.
+UNUSED_STREAMS = tuple(
+    getattr(mavlink, f"MAVLINK_MSG_ID_{name}")
+    for name in (
+        "ATTITUDE", "ATTITUDE_QUATERNION", "HIGHRES_IMU", "GLOBAL_POSITION_INT",
+        "LOCAL_POSITION_NED", "GPS_RAW_INT", "VFR_HUD", "ATTITUDE_TARGET",
+        "POSITION_TARGET_LOCAL_NED", "SERVO_OUTPUT_RAW",
+    )
+)  # fmt: skip
 #: AUTOPILOT_VERSION.flight_custom_version of mcopter-sim.
 SIMULATOR_CUSTOM_VERSION = b"mcopter"
 
@@ -188,6 +197,8 @@ class Flight:
         self._yaw_last = 0.0
         self._faults: list[str] = []
         self._sent_mono = -math.inf
+        self._heartbeats_at_arming = 0
+        self._quieted: list[int] = []
 
     # =========================================================================================
     # public
@@ -201,6 +212,7 @@ class Flight:
             self._consent()
             self._loop()
         finally:
+            self._restore_streams()
             restore()
         return self._result()
 
@@ -342,15 +354,32 @@ class Flight:
         odo = self._command_blocking(
             mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAVLINK_MSG_ID_ODOMETRY, interval_us
         )
+        pair = (
+            mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION,
+            mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
+        )
         if odo.status != ACCEPTED:
-            for msg_id in (
-                mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION,
-                mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
-            ):
+            for msg_id in pair:
                 self._command_blocking(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, interval_us)
         self._command_blocking(
             mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE, 1e5
         )
+        if self.cfg.quiet_streams:
+            unused = [m for m in UNUSED_STREAMS if odo.status == ACCEPTED or m not in pair]
+            for msg_id in unused:
+                pc = self._command_blocking(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, -1)
+                if pc.status == ACCEPTED:
+                    self._quieted.append(msg_id)
+
+    def _restore_streams(self) -> None:
+        """Give the link its default streams back (best effort, nothing waited for)."""
+        for msg_id in self._quieted:
+            msg = self.link.mav.command_long_encode(
+                self.view.system, self.view.component, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,
+                0, msg_id, 0, 0, 0, 0, 0, 0,
+            )  # fmt: skip
+            self.link.send(msg)
+        self._quieted.clear()
 
     def _command_blocking(self, command: int, *params: float) -> PendingCommand:
         pc = self.commander.send(command, *params, now_mono_s=time.monotonic())
@@ -530,8 +559,15 @@ class Flight:
         self._watch_vehicle_mode()
 
     def _watch_vehicle_mode(self) -> None:
-        """In flight, a mode change or a disarm not made by us ends offboard control."""
+        """In flight, a mode change or a disarm not made by us ends offboard control.
+
+        Mode switch and arming proceed on their COMMAND_ACK; the first HEARTBEAT after the
+        arming ACK must then show the offboard mode and armed, as every later one."""
         if self.phase not in AIRBORNE and self.phase != Phase.BLIND_HOLD:
+            return
+        if self.view.heartbeats <= self._heartbeats_at_arming:
+            if time.monotonic() - self.view.last_heartbeat_mono_s > 3.0:
+                self._stop(EXIT_MODE_CHANGED, "no_heartbeat", "no HEARTBEAT since arming")
             return
         if not self.view.armed:
             if self.phase in LANDING:
@@ -614,10 +650,8 @@ class Flight:
         name = self.view.personality.offboard_mode_name
         if pc.status != ACCEPTED:
             self._refused(f"vehicle refused {name}: {pc.describe()}")
-        elif self.view.in_offboard:
+        else:  # the next HEARTBEAT must confirm it (see _watch_vehicle_mode)
             self._start_arming()
-        elif time.monotonic() - self._phase_since_mono > 3.0:
-            self._refused(f"{name} accepted but the HEARTBEAT still says {self.view.mode_name}")
 
     def _start_arming(self) -> None:
         self._pending = self.commander.send(
@@ -631,10 +665,9 @@ class Flight:
             return
         if pc.status != ACCEPTED:
             self._refused(f"vehicle refused to arm: {pc.describe()}")
-        elif self.view.armed:
+        else:
+            self._heartbeats_at_arming = self.view.heartbeats
             self._take_off(latest)
-        elif time.monotonic() - self._phase_since_mono > 3.0:
-            self._refused("arming accepted but the HEARTBEAT never said armed")
 
     def _refused(self, text: str) -> None:
         last = self.view.last_text()
@@ -652,7 +685,7 @@ class Flight:
                 f"requested trajectory start {start:.2f} s: starting late"
             )
         self.options.echo(
-            f"armed in {self.view.mode_name}: taking off from "
+            f"armed in {self.view.personality.offboard_mode_name}: taking off from "
             f"({', '.join(f'{c:.2f}' for c in latest.state.p_enu)}) m"
         )
         self._set_phase(Phase.TAKEOFF)
@@ -901,12 +934,12 @@ class Flight:
     def _send(self, msg: object, sent: SentOutput) -> None:
         self.link.send(msg)
         self._last_msg, self._last_sent = msg, sent
-        self._sent_mono = time.monotonic()
+        self._sent_mono = self.link.last_write_mono_s
 
     def _resend(self) -> None:
         if self._last_msg is not None:
             self.link.send(self._last_msg)
-            self._sent_mono = time.monotonic()
+            self._sent_mono = self.link.last_write_mono_s
 
     def _stop(self, code: int, outcome: str, text: str) -> None:
         self.exit_code, self.outcome, self.message = code, outcome, text

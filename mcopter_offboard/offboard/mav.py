@@ -168,6 +168,8 @@ class Link:
         self._tlog = tlog
         self._conn = _open(spec, source_system, source_component)
         self._patch_tcp_prints()
+        self.last_write_mono_s = -1.0
+        self._wrap_write()
         self.mav = self._conn.mav
         self.mav.set_send_callback(self._on_send)
         if signing_key is not None:
@@ -253,6 +255,17 @@ class Link:
     def _allow_unsigned(self, _mav: object, msg_id: int) -> bool:
         """With signing on, only RADIO_STATUS (from the local radio) may come unsigned."""
         return msg_id == mavlink.MAVLINK_MSG_ID_RADIO_STATUS
+
+    def _wrap_write(self) -> None:
+        """Stamp the monotonic time just before each frame is handed to the OS: a loopback
+        ``sendto`` may return only after the woken receiver has run, which is not ours."""
+        write = self._conn.write
+
+        def timed_write(buf: bytes) -> object:
+            self.last_write_mono_s = time.monotonic()
+            return write(buf)
+
+        self._conn.write = timed_write
 
     def _patch_tcp_prints(self) -> None:
         """pymavlink's TCP classes print and retry on EOF: turn that into a flag instead."""
