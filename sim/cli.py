@@ -66,6 +66,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--duration", type=float, metavar="S", help="stop after this much simulated time"
     )
+    p.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="set a vehicle parameter at boot, e.g. --param GUID_OPTIONS=8 (repeatable)",
+    )
     p.add_argument("--quiet", action="store_true", help="no start-up / exit summary")
     return p
 
@@ -93,6 +100,13 @@ def main(argv: list[str] | None = None) -> int:
         rate = vehicle_file.controller.rate_hz
     from .mavlink import SimServer, VehicleCore
 
+    params: dict[str, float] = {}
+    for item in args.param:
+        name, sep, value = item.partition("=")
+        try:
+            params[name.strip()] = float(value) if sep else float("nan")
+        except ValueError:
+            return _error(f"--param {item!r}: expected NAME=NUMBER")
     try:
         core = VehicleCore(
             vehicle_file.vehicle,
@@ -101,6 +115,7 @@ def main(argv: list[str] | None = None) -> int:
             seed=args.seed,
             physics_rate_hz=args.physics_rate,
             control_rate_hz=rate,
+            params=params,
         )
         server = SimServer(
             core,

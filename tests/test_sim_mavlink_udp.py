@@ -197,7 +197,8 @@ def test_mcopter_sim_command_as_a_subprocess():
     port = free_udp_port()
     client = MavClient(port)
     cmd = [*_mcopter_sim(), "--mavlink", f"udpout:127.0.0.1:{port}", "--config",
-           "configs/paper_quad.yaml", "--personality", "ardupilot", "--lockstep"]  # fmt: skip
+           "configs/paper_quad.yaml", "--personality", "ardupilot", "--lockstep",
+           "--param", "GUID_OPTIONS=8"]  # fmt: skip
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         hb = client.wait("HEARTBEAT", 20.0)
@@ -205,6 +206,7 @@ def test_mcopter_sim_command_as_a_subprocess():
         assert hb.get_srcSystem() == 1 and hb.get_srcComponent() == 1
         assert client.param("SIM_LOCKSTEP").param_value == 1.0  # ArduPilot: c-cast int
         assert client.param("GUID_TIMEOUT").param_value == 3.0
+        assert client.param("GUID_OPTIONS").param_value == 8.0  # --param at boot
         assert client.command(400, 1).result == M.MAV_RESULT_ACCEPTED
         client.wait("HEARTBEAT", 2.5, lambda m: m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)
         proc.send_signal(signal.SIGTERM)
@@ -218,12 +220,14 @@ def test_mcopter_sim_command_as_a_subprocess():
     assert "ardupilot vehicle paper_quad" in err and "stopped at t =" in err
 
 
-def test_mcopter_sim_bad_config_is_one_line_exit_2(tmp_path):
+@pytest.mark.parametrize("bad_arg", ["config", "param"])
+def test_mcopter_sim_bad_input_is_one_line_exit_2(tmp_path, bad_arg):
     bad = tmp_path / "bad.yaml"
     bad.write_text("vehicle: {mass_kg: -1}\n")
-    res = subprocess.run(
-        [*_mcopter_sim(), "--config", str(bad)], capture_output=True, text=True, timeout=60
-    )
+    args = ["--config", str(bad)]
+    if bad_arg == "param":
+        args = ["--config", "configs/paper_quad.yaml", "--param", "COM_OF_LOSS_T=-5"]
+    res = subprocess.run([*_mcopter_sim(), *args], capture_output=True, text=True, timeout=60)
     assert res.returncode == 2
     assert res.stderr.startswith("mcopter-sim: error: ") and "Traceback" not in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1

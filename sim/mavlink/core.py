@@ -80,6 +80,7 @@ class VehicleCore:
         origin: GeoOrigin | None = None,
         rate_loop_hz: float = 500.0,
         position_loop_hz: float = 100.0,
+        params: dict[str, float] | None = None,
     ) -> None:
         self.vehicle = vehicle
         self.scenario = scenario
@@ -105,6 +106,10 @@ class VehicleCore:
         self._hover_param = hover
         self._thrust_factor_seen = self.autopilot.thrust_factor
         self.params.force(hover, self.autopilot.true_hover_thrust())
+        for name, value in (params or {}).items():
+            if not self.params.set(name, value):
+                raise ValueError(f"parameter {name} = {value!r}: unknown, read-only or invalid")
+        self._watch_thrust_model()
         self.streams = StreamScheduler(self.plant.dt_s)
         self.mav, self._sink = encoder()
         self.rx = decoder()
