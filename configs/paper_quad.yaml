@@ -28,20 +28,35 @@ vehicle:
 
 controller:
   rate_hz: 250.0
+  # The paper's law (docs/derivation.md, "Gains and closed-loop bandwidth"). Per axis
+  # [x, y, z]: rotation gains on the world-frame attitude error (z = yaw), translation gains
+  # on ENU. Inside the boundary layers the super-twisting is the linear PI
+  # k2 / sqrt(phi) z + alpha / phi int z; the linear ablation uses exactly those gains.
+  # Linearised closed loop: position poles -5 and -5.5 +- 5.5j rad/s (x, y), -4, -3.9,
+  # -27.4 rad/s (z); attitude pole -30 rad/s on a rate loop with poles -3.4, -59.8 rad/s.
   motor_sta:
-    k1_rotation: [8.0, 8.0, 4.0]
-    k1_translation: [3.0, 3.0, 3.0]
-    k2_rotation: 2.0
-    k2_translation: 2.0
-    alpha_rotation: 1.0
-    alpha_translation: 1.0
+    k1_rotation: [30.0, 30.0, 4.0]
+    k2_rotation: [20.0, 20.0, 3.0]
+    alpha_rotation: [20.0, 20.0, 2.0]
+    boundary_layer_rotation: [0.1, 0.1, 0.1]
+    k1_translation: [5.0, 5.0, 4.0]
+    k2_translation: [2.0, 2.0, 14.0]
+    alpha_translation: [2.0, 2.0, 20.0]
+    boundary_layer_translation: [0.033, 0.033, 0.2]
+    position_filter_rad_s: 2.0
+    twisting: super
+    linear:
+      k_rotation: [63.2, 63.2, 9.49]
+      ki_rotation: [200.0, 200.0, 20.0]
+      k_translation: [11.0, 11.0, 31.3]
+      ki_translation: [60.6, 60.6, 100.0]
     estimator:
       enabled: true
       order: 1
       gamma1: 1.0
-      gamma2: 1.0
-      alpha1: 5.0
-      alpha2: 0.01
+      gamma2: 0.02
+      alpha1: 2.0
+      alpha2: 0.001
   # Baselines (docs/results.md): gains normalised by mass / inertia, chosen for the same
   # closed-loop bandwidth as motor_sta. SE(3): triple translational pole at -5 rad/s
   # (kv = 3w, kx = 3w^2, ki = w^3), double roll/pitch pole at -20 rad/s (kw = 2a, kr = a^2),

@@ -1,0 +1,377 @@
+"""The paper's law (sec. 4): block control + super-twisting + adaptive estimator, in motors.
+
+One step, world ENU, body FLU, SI units (equation -> function map in docs/derivation.md):
+
+1. translational block (dual parts, moments taken about the centre of mass, see below):
+   ``z1' = t_r - t``, pseudo-control ``Omega'_sd = t_r' + k1T z1'`` (the dual part of V_d),
+   sliding variable ``z2' = Omega'_sd - v`` and eq. (56)
+   ``U_F = d/dt Omega'_sd - F' + STA_T(z2')`` with the exact feed-forward
+   ``d/dt Omega'_sd = t_r'' + k1T (t_r' - v)`` and ``F' = -g e3`` (:meth:`_translation`);
+2. R_d and the collective thrust from ``m^-1 R_d F_prop ~R_d = U_F`` and the yaw of eq. (48)
+   (:mod:`.reference`), the reference motor ``M_r = T(t_r) R_d`` (eq. 48);
+3. tracking error ``M_e = M_r ~M`` and ``z1 = S{rotation part of log M_e}``
+   (= ``S{log(R_d ~R_s)}``);
+4. the adaptive estimator of d/dt log R_d (eqs. 49-52, :mod:`.estimator`);
+5. rotational pseudo-control ``Omega_sd = (B2_hat - I/2)^-1 (-f_hat - k1R z1)``, which solves
+   ``z1' = -k1R z1`` for the model ``z1' = B2 Omega + f - Omega/2``; its time derivative
+   from the estimator's own dynamics; ``z2 = Omega_sd - Omega_S`` and eq. (56)
+   ``U_T = Omega_sd' - F_R + STA_R(z2)``; ``T_prop`` is what makes the rotation part of
+   ``F + U`` of eq. (47) equal ``F_R + U_T`` (:meth:`_torque`);
+6. allocation to the rotors (:mod:`.allocation`), attitude first.
+
+Rotation bivectors are the algebra's coefficients in world axes: the angular velocity
+bivector is ``S{Omega_S} = -omega``. The translational block is the paper's with the moment
+point of V_S moved from the world origin to the vehicle's centre of mass
+(``V_C = ~T V_S T``): every ``t_S x`` term of V_d, F, U and of the final equation
+``U_F - I_m U_T x t_S`` then vanishes identically, and the closed loop no longer depends on
+where the world origin is (docs/derivation.md, "Moment point").
+
+Additions to the paper (docs/derivation.md), the first two off with their gain at 0: a
+boundary layer in the super-twisting terms, a velocity-aided filter of the measured
+position, a tilt bound on R_d and bounds on the super-twisting integrals.
+
+The controller's memory is one immutable :class:`LawState`; :meth:`MotorSTAController.reset`
+restores the initial one and :meth:`MotorSTAController.step` is a pure function of it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from mcopter_offboard.algebra import Motor
+from mcopter_offboard.config import ControllerConfig, VehicleConfig
+from mcopter_offboard.config.gains import MotorSTAGains
+from mcopter_offboard.model import (
+    ModelParams,
+    cross,
+    gyro_torque,
+    mat_t_vec,
+    mat_vec,
+    quat_to_matrix,
+)
+
+from .allocation import Allocator
+from .estimator import EstimatorOutput, EstimatorState, estimator_step, initial_estimator
+from .interface import Reference, Setpoint, VehicleState
+from .reference import desired_attitude, limit_tilt, pose_motor, reference_motor, rotor_of
+from .sta import linear_pi, super_twisting
+
+__all__ = ["Diagnostics", "LawState", "MotorSTAController", "check_finite"]
+
+Vec = tuple[float, float, float]
+Quat = tuple[float, float, float, float]
+_ZERO: Vec = (0.0, 0.0, 0.0)
+_EYE_HALF = 0.5 * np.eye(3)
+
+
+@dataclass(frozen=True, slots=True)
+class LawState:
+    """Everything the law remembers between steps.
+
+    ``nu_rotation``/``nu_translation`` the super-twisting integrals [rad/s^2], [m/s^2];
+    ``estimator`` the state of eqs. (49)-(52); ``rotor_speeds`` the last command [rad/s]
+    (the paper's rotors follow it instantly), used for T_gyro; ``q_prev`` the last
+    measured quaternion (its sign is kept continuous: R and -R are one rotation but not
+    one Kronecker feature of eq. 51);
+    ``p_hat``/``v_prev`` the position filter's estimate [m] and the last velocity [m/s].
+    """
+
+    nu_rotation: Vec
+    nu_translation: Vec
+    estimator: EstimatorState
+    rotor_speeds: tuple[float, ...]
+    q_prev: Quat | None = None
+    p_hat: Vec | None = None
+    v_prev: Vec | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Diagnostics:
+    """Internal signals of the last step (world axes; rotation parts as bivector coefficients).
+
+    ``z1`` (6,) tracking error (rotation, translation [m]), ``z2`` (6,) sliding variables
+    ([rad/s], [m/s]), ``omega_sd`` (3,) rotational pseudo-control [rad/s], ``u_f`` (3,)
+    translational pseudo-control U_F [m/s^2], ``xi_hat`` (3,) the estimate of
+    S{d/dt log R_d} [rad/s] and ``estimator_error`` (3,) its g~ [rad] (zeros without
+    estimator), ``nu_translation`` (3,) the translational super-twisting integral [m/s^2],
+    ``thrust_request_n`` [N] and ``torque_request_nm`` (3,) [N m] what the law asked of the
+    allocation (before saturation).
+    """
+
+    z1: tuple[float, ...]
+    z2: tuple[float, ...]
+    omega_sd: Vec
+    u_f: Vec
+    xi_hat: Vec
+    estimator_error: Vec
+    nu_translation: Vec
+    thrust_request_n: float
+    torque_request_nm: Vec
+
+
+def check_finite(state: VehicleState, ref: Reference) -> None:
+    """Raise ValueError naming the first non-finite field of the state or the reference."""
+    for owner, kind, names in (
+        (state, "state", ("t_s", "p_enu", "v_enu", "q_enu_flu", "w_flu")),
+        (ref, "reference", ("p_enu", "v_enu", "a_enu", "yaw_rad", "yaw_rate_rad_s")),
+    ):
+        for name in names:
+            value = getattr(owner, name)
+            values = (value,) if isinstance(value, (int, float)) else tuple(value)
+            if not all(math.isfinite(float(x)) for x in values):
+                raise ValueError(
+                    f"motor_sta: non-finite {kind}.{name} = {list(map(float, values))}"
+                )
+    n = math.sqrt(sum(float(x) * float(x) for x in state.q_enu_flu))
+    if not 0.5 < n < 2.0:
+        raise ValueError(f"motor_sta: state.q_enu_flu is not a rotation (norm {n:.6g})")
+
+
+def _v3(x: Sequence[float]) -> Vec:
+    return (float(x[0]), float(x[1]), float(x[2]))
+
+
+class MotorSTAController:
+    """The paper's law on the :class:`~mcopter_offboard.control.interface.Controller` protocol.
+
+    ``vehicle`` nominal parameters (the law is not told of later mass changes), ``gains``
+    the ``controller.motor_sta`` section, ``rate_hz`` the loop rate: the estimator and
+    super-twisting ODEs are integrated with ``dt = 1 / rate_hz``.
+    """
+
+    name = "motor_sta"
+
+    def __init__(self, vehicle: VehicleConfig, gains: MotorSTAGains, rate_hz: float) -> None:
+        self.vehicle = vehicle
+        self.gains = gains
+        self.dt = 1.0 / float(rate_hz)
+        self.params = ModelParams.from_vehicle(vehicle)
+        self.allocator = Allocator(vehicle)
+        self._k1r = np.asarray(gains.k1_rotation, dtype=float)
+        self._max_tilt = math.radians(gains.max_tilt_deg)
+        self._min_up = 0.2 * vehicle.gravity_m_s2
+        self._lp = float(gains.position_filter_rad_s)
+        self.state = self._initial_state()
+        self._diagnostics: Diagnostics | None = None
+
+    @classmethod
+    def from_config(
+        cls, vehicle: VehicleConfig, controller: ControllerConfig
+    ) -> MotorSTAController:
+        """The law with the gains and rate of a vehicle file's ``controller`` section."""
+        return cls(vehicle, controller.motor_sta, controller.rate_hz)
+
+    def _initial_state(self) -> LawState:
+        return LawState(
+            nu_rotation=_ZERO,
+            nu_translation=_ZERO,
+            estimator=initial_estimator(self.gains.estimator.order),
+            rotor_speeds=(self.vehicle.omega_hover_rad_s,) * self.vehicle.n_rotors,
+        )
+
+    def reset(self) -> None:
+        """Forget the integrals, the estimates, the filters and the last command."""
+        self.state = self._initial_state()
+        self._diagnostics = None
+
+    def diagnostics(self) -> Diagnostics | None:
+        """Internal signals of the last step (None before the first)."""
+        return self._diagnostics
+
+    def update(self, state: VehicleState, ref: Reference) -> Setpoint:
+        """One control step; ValueError on a non-finite state or reference."""
+        check_finite(state, ref)
+        setpoint, self.state, self._diagnostics = self.step(self.state, state, ref)
+        return setpoint
+
+    # -- one step -----------------------------------------------------------------------
+
+    def step(
+        self, law: LawState, state: VehicleState, ref: Reference
+    ) -> tuple[Setpoint, LawState, Diagnostics]:
+        """Pure step: the setpoint, the next law state and the diagnostics."""
+        v = _v3(state.v_enu)
+        p = self._filter_position(law, _v3(state.p_enu), v)
+        q = _continuous(law.q_prev, state.q_enu_flu)
+        w_b = _v3(state.w_flu)
+        rot = quat_to_matrix(q)
+        omega = mat_vec(rot, w_b)
+        w_s = (-omega[0], -omega[1], -omega[2])  # S{Omega_S}, world
+
+        # 1-2. translational block, then R_d and sum F_i from m^-1 R_d F_prop ~R_d = U_F
+        u_f, z1_t, z2_t, nu_t = self._translation(law.nu_translation, p, v, ref)
+        a_lim = limit_tilt(u_f, self._max_tilt, self._min_up)
+        q_d = desired_attitude(a_lim, float(ref.yaw_rad))  # eq. (48) + final equation
+        thrust = self.params.mass_kg * math.sqrt(a_lim[0] ** 2 + a_lim[1] ** 2 + a_lim[2] ** 2)
+        # 3. tracking error M_e = M_r ~M and z1 = log(M_e), rotation part
+        M_e = reference_motor(q_d, ref.p_enu) * pose_motor(q, p).reverse()
+        z1_r = M_e.log()[:3]
+        # 4-5. estimator, rotational pseudo-control, super-twisting
+        R_d = rotor_of(q_d)
+        est, est_state = self._estimate(law.estimator, R_d, q, w_s)
+        w_sd, w_sd_dot = self._omega_sd(est, z1_r, w_s)
+        z2_r = (w_sd[0] - w_s[0], w_sd[1] - w_s[1], w_sd[2] - w_s[2])
+        sta_r, nu_r = self._twist(z2_r, law.nu_rotation, rotation=True)
+        # Omega_S' = F_R + U_T = Omega_sd' + STA(z2), i.e. omega' = -(Omega_sd' + STA)
+        alpha_w = (
+            -(w_sd_dot[0] + sta_r[0]),
+            -(w_sd_dot[1] + sta_r[1]),
+            -(w_sd_dot[2] + sta_r[2]),
+        )
+        torque = self._torque(mat_t_vec(rot, alpha_w), w_b, law.rotor_speeds)
+        # 6. allocation and the rotor commands
+        alloc = self.allocator.allocate(thrust, torque)
+        speeds = tuple(float(x) for x in alloc.rotor_speeds_rad_s)
+
+        if est is not None:
+            xi = _v3(est.B2 @ np.asarray(w_s) + est.f)
+            est_err = _v3(est.error)
+        else:
+            xi = est_err = _ZERO
+        # body-rate feed-forward: the rate of R_d (2 xi = -omega_d), in the desired body frame
+        w_ff = mat_t_vec(quat_to_matrix(q_d), (-2.0 * xi[0], -2.0 * xi[1], -2.0 * xi[2]))
+        setpoint = Setpoint(
+            rotor_speeds_rad_s=alloc.rotor_speeds_rad_s,
+            thrust_n=alloc.thrust_n,
+            torque_flu_nm=alloc.torque_flu_nm,
+            q_enu_flu_d=np.array(q_d),
+            w_flu_d=np.array(w_ff),
+            saturated=alloc.saturated,
+        )
+        nxt = LawState(
+            nu_rotation=nu_r,
+            nu_translation=nu_t,
+            estimator=est_state,
+            rotor_speeds=speeds,
+            q_prev=q,
+            p_hat=p if self._lp > 0.0 else None,
+            v_prev=v,
+        )
+        diag = Diagnostics(
+            z1=(float(z1_r[0]), float(z1_r[1]), float(z1_r[2]), *z1_t),
+            z2=(*z2_r, *z2_t),
+            omega_sd=_v3(w_sd),
+            u_f=u_f,
+            xi_hat=xi,
+            estimator_error=est_err,
+            nu_translation=nu_t,
+            thrust_request_n=thrust,
+            torque_request_nm=torque,
+        )
+        return setpoint, nxt, diag
+
+    # -- blocks ---------------------------------------------------------------------------
+
+    def _filter_position(self, law: LawState, p: Vec, v: Vec) -> Vec:
+        """Velocity-aided position ``p_hat' = v + L (p - p_hat)`` (trapezoid in v), or p."""
+        lp = self._lp
+        if lp <= 0.0 or law.p_hat is None or law.v_prev is None:
+            return p
+        dt = self.dt
+        ph, vp = law.p_hat, law.v_prev
+        return (
+            ph[0] + dt * (0.5 * (vp[0] + v[0]) + lp * (p[0] - ph[0])),
+            ph[1] + dt * (0.5 * (vp[1] + v[1]) + lp * (p[1] - ph[1])),
+            ph[2] + dt * (0.5 * (vp[2] + v[2]) + lp * (p[2] - ph[2])),
+        )
+
+    def _twist(self, s: Vec, nu: Vec, *, rotation: bool) -> tuple[Vec, Vec]:
+        """Eq. (56) on one block: super-twisting (or the linear ablation) of ``s``."""
+        g = self.gains
+        if rotation:
+            k2, alpha, limit, phi = (
+                g.k2_rotation,
+                g.alpha_rotation,
+                g.integral_limit_rotation,
+                g.boundary_layer_rotation,
+            )
+        else:
+            k2, alpha, limit, phi = (
+                g.k2_translation,
+                g.alpha_translation,
+                g.integral_limit_translation,
+                g.boundary_layer_translation,
+            )
+        if g.twisting == "super":
+            return super_twisting(s, nu, k2, alpha, self.dt, limit, phi)
+        lin = g.linear
+        assert lin is not None  # the config validator requires it
+        if rotation:
+            return linear_pi(s, nu, lin.k_rotation, lin.ki_rotation, self.dt, limit)
+        return linear_pi(s, nu, lin.k_translation, lin.ki_translation, self.dt, limit)
+
+    def _translation(self, nu: Vec, p: Vec, v: Vec, ref: Reference) -> tuple[Vec, Vec, Vec, Vec]:
+        """U_F (world, gravity included) [m/s^2], z1' [m], z2' [m/s], next integral."""
+        k1 = self.gains.k1_translation
+        pr, vr, ar = _v3(ref.p_enu), _v3(ref.v_enu), _v3(ref.a_enu)
+        z1 = (pr[0] - p[0], pr[1] - p[1], pr[2] - p[2])
+        z2 = (  # Omega'_sd - v with Omega'_sd = t_r' + k1T z1'
+            vr[0] + k1[0] * z1[0] - v[0],
+            vr[1] + k1[1] * z1[1] - v[1],
+            vr[2] + k1[2] * z1[2] - v[2],
+        )
+        sta, nu_next = self._twist(z2, nu, rotation=False)
+        grav = self.params.gravity_m_s2
+        u_f = (  # eq. (56), dual part: d/dt Omega'_sd - F' + STA, F' = -g e3
+            ar[0] + k1[0] * (vr[0] - v[0]) + sta[0],
+            ar[1] + k1[1] * (vr[1] - v[1]) + sta[1],
+            ar[2] + k1[2] * (vr[2] - v[2]) + grav + sta[2],
+        )
+        return u_f, z1, z2, nu_next
+
+    def _estimate(
+        self, est: EstimatorState, R_d: Motor, q: Quat, w_s: Vec
+    ) -> tuple[EstimatorOutput | None, EstimatorState]:
+        """Eqs. (49)-(52) driven by R_d and the vehicle's rotor R_s and Omega_S."""
+        if not self.gains.estimator.enabled:
+            return None, est
+        R_s = rotor_of(q)
+        half_w = Motor((0.0, 0.5 * w_s[0], 0.5 * w_s[1], 0.5 * w_s[2], 0.0, 0.0, 0.0, 0.0))
+        r_dot = (half_w * R_s).coeffs[:4]  # R_s' = 1/2 Omega_S R_s (eq. 41, rotor part)
+        r = np.array((q[0], -q[1], -q[2], -q[3]))
+        return estimator_step(
+            est, self.gains.estimator, R_d, r, np.asarray(r_dot), np.asarray(w_s), self.dt
+        )
+
+    def _omega_sd(
+        self, est: EstimatorOutput | None, z1: np.ndarray, w_s: Vec
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Omega_sd and its time derivative (bivector coefficients, world) [rad/s, rad/s^2].
+
+        ``Omega_sd = -A^-1 (f + k1R z1)`` with ``A = B2 - I/2``; its derivative
+        ``-A^-1 (A' Omega_sd + f' + k1R z1')`` with ``z1' = B2 Omega + f - Omega / 2``
+        (the estimator's model of the error dynamics).
+        """
+        k1 = self._k1r
+        w = np.asarray(w_s)
+        z1 = np.asarray(z1, dtype=float)
+        if est is None:  # no estimator: f = 0, B2 = 0
+            return 2.0 * k1 * z1, -k1 * w
+        a = est.B2 - _EYE_HALF
+        w_sd = -np.linalg.solve(a, est.f + k1 * z1)
+        z1_dot = est.B2 @ w + est.f - 0.5 * w
+        w_sd_dot = -np.linalg.solve(a, est.B2_dot @ w_sd + est.f_dot + k1 * z1_dot)
+        return w_sd, w_sd_dot
+
+    def _torque(self, alpha_b: Vec, w_b: Vec, rotor_speeds: Sequence[float]) -> Vec:
+        """T_prop = J alpha + Omega x J Omega + T_gyro: cancels the drift F_R of eq. (47)."""
+        j = self.params.inertia
+        jw = mat_vec(j, w_b)
+        ja = mat_vec(j, alpha_b)
+        cor = cross(w_b, jw)
+        gyro = gyro_torque(self.params, w_b, rotor_speeds)
+        return (ja[0] + cor[0] + gyro[0], ja[1] + cor[1] + gyro[1], ja[2] + cor[2] + gyro[2])
+
+
+def _continuous(q_prev: Quat | None, q_in: Sequence[float]) -> Quat:
+    """The unit quaternion of ``q_in`` with the sign closest to ``q_prev``."""
+    w, x, y, z = (float(c) for c in q_in)
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / n, x / n, y / n, z / n
+    if q_prev is not None and w * q_prev[0] + x * q_prev[1] + y * q_prev[2] + z * q_prev[3] < 0:
+        return (-w, -x, -y, -z)
+    return (w, x, y, z)
