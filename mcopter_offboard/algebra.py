@@ -604,11 +604,6 @@ class Motor:
         """``M ~M = s + I_m p`` (eqs. 25-26) as (..., 2) ``(s, p)``; ``(1, 0)`` for unit motors."""
         return _to_last_axis(_norm2(self._c))
 
-    def unit_error(self) -> FloatArray | float:
-        """``max(|<M ~M>_0 - 1|, |<M ~M>_I|)``: how far from eqs. (27)-(28); shape (...)."""
-        s, p = _norm2(self._c)
-        return max(abs(s - 1.0), abs(p)) if self.single else np.maximum(abs(s - 1.0), abs(p))
-
     def normalized(self) -> Motor:
         """``M (M ~M)^(-1/2)``: the unit motor satisfying both eqs. (27) and (28)."""
         s, p = _norm2(self._c)

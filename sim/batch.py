@@ -70,7 +70,6 @@ class BatchPlant:
             vehicles = [vehicles] * n
         vehicles = per_object(lambda v: scenario_vehicle(v, scenario), vehicles)
         self.n = len(vehicles)
-        self.nominal_vehicles = tuple(vehicles)
         self.seeds = tuple(seeds) if seeds is not None else tuple(seed + i for i in range(self.n))
         if len(self.seeds) != self.n:
             raise ValueError(f"{len(self.seeds)} seeds for {self.n} vehicles")

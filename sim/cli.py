@@ -128,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, OSError) as exc:
         return _error(str(exc))
 
-    def _terminate(signum, frame):  # SIGTERM -> clean stop, like Ctrl-C
+    def _terminate(_signum: int, _frame: object) -> None:  # SIGTERM -> clean stop, like Ctrl-C
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, _terminate)

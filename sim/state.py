@@ -56,26 +56,27 @@ class RigidBodyState:
     def hover(
         cls, vehicle: VehicleConfig, p_enu: tuple[float, float, float], yaw_rad: float = 0.0
     ) -> RigidBodyState:
-        """At rest at ``p_enu``, level, heading ``yaw_rad`` (ENU), rotors at the hover speed."""
-        return cls(
-            p_enu=np.asarray(p_enu, dtype=float),
-            v_enu=np.zeros(3),
-            q_enu_flu=yaw_quaternion(yaw_rad),
-            w_flu=np.zeros(3),
-            omega_rad_s=np.full(vehicle.n_rotors, vehicle.omega_hover_rad_s),
-        )
+        """At rest at ``p_enu`` [m], level, heading ``yaw_rad`` (ENU), rotors at the hover speed."""
+        return cls._level_at_rest(p_enu, yaw_rad, vehicle.n_rotors, vehicle.omega_hover_rad_s)
 
     @classmethod
     def at_rest(
         cls, vehicle: VehicleConfig, p_enu: tuple[float, float, float], yaw_rad: float = 0.0
     ) -> RigidBodyState:
-        """At rest at ``p_enu``, level, heading ``yaw_rad``, rotors at ``omega_min``."""
+        """At rest at ``p_enu`` [m], level, heading ``yaw_rad`` (ENU), rotors at ``omega_min``."""
+        return cls._level_at_rest(p_enu, yaw_rad, vehicle.n_rotors, vehicle.omega_min_rad_s)
+
+    @classmethod
+    def _level_at_rest(
+        cls, p_enu: tuple[float, float, float], yaw_rad: float, n_rotors: int, omega_rad_s: float
+    ) -> RigidBodyState:
+        """Zero velocity and rates, level, heading ``yaw_rad``, every rotor at ``omega_rad_s``."""
         return cls(
             p_enu=np.asarray(p_enu, dtype=float),
             v_enu=np.zeros(3),
             q_enu_flu=yaw_quaternion(yaw_rad),
             w_flu=np.zeros(3),
-            omega_rad_s=np.full(vehicle.n_rotors, vehicle.omega_min_rad_s),
+            omega_rad_s=np.full(n_rotors, omega_rad_s),
         )
 
     def to_tuple(self) -> tuple[float, ...]:

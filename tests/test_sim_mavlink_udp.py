@@ -36,7 +36,7 @@ def as_int(param_value: float) -> int:
     return struct.unpack("<i", struct.pack("<f", param_value))[0]
 
 
-def start_lockstep_flight(core, server, client) -> LockstepPilot:
+def start_lockstep_flight(client) -> LockstepPilot:
     pilot = LockstepPilot.take_off(client)
     assert pilot.acks == {176: M.MAV_RESULT_ACCEPTED, 400: M.MAV_RESULT_ACCEPTED}
     return pilot
@@ -45,7 +45,7 @@ def start_lockstep_flight(core, server, client) -> LockstepPilot:
 def test_pymavlink_client_hovers_and_climbs_to_1m_in_lockstep(vehicle):
     core = VehicleCore(vehicle)
     with serve(core, lockstep=True) as (server, client):
-        pilot = start_lockstep_flight(core, server, client)
+        pilot = start_lockstep_flight(client)
         t_sim0, t_wall0 = pilot.t_ms, time.monotonic()
         pilot.fly(6.0, 1.0)
         ratio = (pilot.t_ms - t_sim0) / 1000 / (time.monotonic() - t_wall0)
@@ -62,8 +62,8 @@ def test_pymavlink_client_hovers_and_climbs_to_1m_in_lockstep(vehicle):
 
 def test_offboard_loss_failsafe_fires_after_1s_over_udp(vehicle):
     core = VehicleCore(vehicle)
-    with serve(core, lockstep=True) as (server, client):
-        pilot = start_lockstep_flight(core, server, client)
+    with serve(core, lockstep=True) as (_server, client):
+        pilot = start_lockstep_flight(client)
         pilot.fly(2.5, 1.0)
         t_last = pilot.t_ms  # the last setpoint was applied at this simulated time
         pilot.c.attitude_target(Q_EAST, thrust=pilot.hover_u)

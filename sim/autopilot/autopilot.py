@@ -59,7 +59,7 @@ from .thrust_model import normalised_thrust, relative_thrust
 # MAV_RESULT values (kept here so the autopilot does not depend on the MAVLink layer)
 ACCEPTED, TEMPORARILY_REJECTED, DENIED, UNSUPPORTED, FAILED = 0, 1, 2, 3, 4
 # MAV_SEVERITY values
-SEV_CRITICAL, SEV_WARNING, SEV_NOTICE, SEV_INFO = 2, 4, 5, 6
+SEV_CRITICAL, SEV_INFO = 2, 6
 # MAV_STATE values
 STATE_STANDBY, STATE_ACTIVE, STATE_CRITICAL, STATE_EMERGENCY = 3, 4, 5, 6
 # MAV_LANDED_STATE values
@@ -140,7 +140,6 @@ class Autopilot:
         self.mode: Mode = boot_mode(personality)
         self.failsafe: str | None = None
         self._failsafe_t = 0.0
-        self.failsafe_t: float | None = None
         # setpoints
         self.setpoint: Setpoint | None = None
         self.setpoint_t = -math.inf
@@ -155,9 +154,7 @@ class Autopilot:
         self.q_sp: Quat = initial.q
         self.rates_sp: Vec = (0.0, 0.0, 0.0)
         self.thrust_sp = 0.0
-        self.torque_sp: Vec = (0.0, 0.0, 0.0)
         self.position_sp: PositionTarget | None = None
-        self.rotor_thrust: tuple[float, ...] = (0.0,) * self.n
         self.omega: list[float] = [0.0] * self.n
         self.saturated = False
         self._att_cmd: tuple[Quat, float, float | None, Vec | None] | None = None
@@ -317,7 +314,7 @@ class Autopilot:
         self._say(SEV_INFO, "Armed by external command" + (" (forced)" if force else ""))
         return Result(ACCEPTED)
 
-    def disarm(self, t: float, force: bool = False, reason: str = "external command") -> Result:
+    def disarm(self, force: bool = False, reason: str = "external command") -> Result:
         """COMPONENT_ARM_DISARM param1 = 0; refused in the air unless ``force``."""
         if not self.armed:
             return Result(ACCEPTED)
@@ -401,7 +398,6 @@ class Autopilot:
     def _enter(self, mode: Mode, t: float) -> None:
         self.mode = mode
         self.failsafe = None
-        self.failsafe_t = None
         p, yaw = self.est.p, quat.yaw_of(self.est.q)
         b = mode.behaviour
         if b is Behaviour.HOLD:
@@ -438,7 +434,6 @@ class Autopilot:
         self._commander(t)
         if not self.armed:
             self.omega = [0.0] * self.n
-            self.rotor_thrust = (0.0,) * self.n
             self.thrust_sp = 0.0
             return self.omega
         sp = self.setpoint
@@ -474,7 +469,6 @@ class Autopilot:
                 self._enter(hold_mode(self.personality), t)
                 self.failsafe = "offboard"
                 self._failsafe_t = t
-                self.failsafe_t = t
                 self._say(SEV_CRITICAL, "Failsafe activated: no offboard signal, holding")
             if self.failsafe == "offboard" and t - self._failsafe_t >= p("COM_FAIL_ACT_T", 5.0):
                 self._offboard_loss_action(t, int(p("COM_OBL_RC_ACT", 0)))
@@ -499,14 +493,13 @@ class Autopilot:
             self._say(SEV_CRITICAL, "Failsafe: holding")
             return
         elif action == 6:
-            self.disarm(t, force=True, reason="failsafe (terminate)")
+            self.disarm(force=True, reason="failsafe (terminate)")
         elif action == 7:
-            self.disarm(t, force=True, reason="failsafe")
+            self.disarm(force=True, reason="failsafe")
         else:
             self._enter(land_mode(self.personality), t)
             self._say(SEV_CRITICAL, "Failsafe: landing")
         self.failsafe = "offboard-action"
-        self.failsafe_t = self._failsafe_t
 
     def _auto_disarm(self, t: float) -> None:
         if self._landed_since is None:
@@ -516,18 +509,18 @@ class Autopilot:
             if not self.took_off:
                 limit = self._p("COM_DISARM_PRFLT", 10.0)
                 if limit > 0 and t - self.armed_t >= limit:
-                    self.disarm(t, reason="auto-disarm (no takeoff)")
+                    self.disarm(reason="auto-disarm (no takeoff)")
             else:
                 limit = self._p("COM_DISARM_LAND", 2.0)
                 if limit >= 0 and on_ground >= limit:
-                    self.disarm(t, reason="landing")
+                    self.disarm(reason="landing")
             return
         if self.mode is ARDUPILOT_MODES[AP_LAND] and self.took_off and on_ground >= 1.0:
-            self.disarm(t, reason="landing")
+            self.disarm(reason="landing")
             return
         limit = self._p("DISARM_DELAY", 10)
         if limit > 0 and on_ground >= limit:
-            self.disarm(t, reason="auto-disarm")
+            self.disarm(reason="auto-disarm")
 
     def _control(self, t: float) -> None:
         """Rate tick: build the attitude command for the behaviour, run the cascade."""
@@ -651,11 +644,9 @@ class Autopilot:
     def _allocate(self, torque: Vec, thrust: float) -> None:
         u = min(max(thrust, 0.0), 1.0)
         self.thrust_sp = u
-        self.torque_sp = torque
         rel = relative_thrust(u, self.thrust_factor)
         t_rotor, saturated = self.alloc.allocate(torque, rel)
         self.saturated = saturated
-        self.rotor_thrust = tuple(float(x) for x in t_rotor)
         self.omega = self.alloc.rotor_speeds(t_rotor).tolist()
 
     def _idle(self) -> None:
@@ -664,8 +655,6 @@ class Autopilot:
         self._att_cmd = None
         self.thrust_sp = 0.0
         self.rates_sp = (0.0, 0.0, 0.0)
-        self.torque_sp = (0.0, 0.0, 0.0)
-        self.rotor_thrust = (0.0,) * self.n
         self.omega = [self.alloc.omega_min_rad_s] * self.n
 
 

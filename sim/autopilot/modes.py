@@ -52,33 +52,39 @@ PX4_MAIN_POSCTL, PX4_MAIN_AUTO, PX4_MAIN_OFFBOARD = 3, 4, 6
 PX4_SUB_TAKEOFF, PX4_SUB_LOITER, PX4_SUB_RTL, PX4_SUB_LAND = 2, 3, 5, 6
 
 PX4_MODES: dict[tuple[int, int], Mode] = {
-    (3, 0): Mode("POSCTL", px4_custom_mode(3), Behaviour.HOLD),
-    (4, 2): Mode("AUTO.TAKEOFF", px4_custom_mode(4, 2), Behaviour.TAKEOFF),
-    (4, 3): Mode("AUTO.LOITER", px4_custom_mode(4, 3), Behaviour.HOLD),
-    (4, 5): Mode("AUTO.RTL", px4_custom_mode(4, 5), Behaviour.RTL, armable=False),
-    (4, 6): Mode("AUTO.LAND", px4_custom_mode(4, 6), Behaviour.LAND, armable=False),
-    (6, 0): Mode("OFFBOARD", px4_custom_mode(6), Behaviour.EXTERNAL),
+    (main, sub): Mode(name, px4_custom_mode(main, sub), behaviour, armable)
+    for name, main, sub, behaviour, armable in (
+        ("POSCTL", PX4_MAIN_POSCTL, 0, Behaviour.HOLD, True),
+        ("AUTO.TAKEOFF", PX4_MAIN_AUTO, PX4_SUB_TAKEOFF, Behaviour.TAKEOFF, True),
+        ("AUTO.LOITER", PX4_MAIN_AUTO, PX4_SUB_LOITER, Behaviour.HOLD, True),
+        ("AUTO.RTL", PX4_MAIN_AUTO, PX4_SUB_RTL, Behaviour.RTL, False),
+        ("AUTO.LAND", PX4_MAIN_AUTO, PX4_SUB_LAND, Behaviour.LAND, False),
+        ("OFFBOARD", PX4_MAIN_OFFBOARD, 0, Behaviour.EXTERNAL, True),
+    )
 }
-PX4_POSCTL = PX4_MODES[(3, 0)]
-PX4_TAKEOFF = PX4_MODES[(4, 2)]
-PX4_HOLD = PX4_MODES[(4, 3)]
-PX4_RTL = PX4_MODES[(4, 5)]
-PX4_LAND = PX4_MODES[(4, 6)]
-PX4_OFFBOARD = PX4_MODES[(6, 0)]
+PX4_POSCTL = PX4_MODES[(PX4_MAIN_POSCTL, 0)]
+PX4_TAKEOFF = PX4_MODES[(PX4_MAIN_AUTO, PX4_SUB_TAKEOFF)]
+PX4_HOLD = PX4_MODES[(PX4_MAIN_AUTO, PX4_SUB_LOITER)]
+PX4_RTL = PX4_MODES[(PX4_MAIN_AUTO, PX4_SUB_RTL)]
+PX4_LAND = PX4_MODES[(PX4_MAIN_AUTO, PX4_SUB_LAND)]
+PX4_OFFBOARD = PX4_MODES[(PX4_MAIN_OFFBOARD, 0)]
 
 AP_STABILIZE, AP_ALT_HOLD, AP_GUIDED, AP_LOITER, AP_RTL = 0, 2, 4, 5, 6
 AP_LAND, AP_POSHOLD, AP_BRAKE, AP_GUIDED_NOGPS = 9, 16, 17, 20
 
 ARDUPILOT_MODES: dict[int, Mode] = {
-    0: Mode("STABILIZE", 0, Behaviour.IDLE),
-    2: Mode("ALT_HOLD", 2, Behaviour.HOLD),
-    4: Mode("GUIDED", 4, Behaviour.EXTERNAL),
-    5: Mode("LOITER", 5, Behaviour.HOLD),
-    6: Mode("RTL", 6, Behaviour.RTL, armable=False),
-    9: Mode("LAND", 9, Behaviour.LAND, armable=False),
-    16: Mode("POSHOLD", 16, Behaviour.HOLD),
-    17: Mode("BRAKE", 17, Behaviour.HOLD),
-    20: Mode("GUIDED_NOGPS", 20, Behaviour.EXTERNAL),
+    mode.custom_mode: mode
+    for mode in (
+        Mode("STABILIZE", AP_STABILIZE, Behaviour.IDLE),
+        Mode("ALT_HOLD", AP_ALT_HOLD, Behaviour.HOLD),
+        Mode("GUIDED", AP_GUIDED, Behaviour.EXTERNAL),
+        Mode("LOITER", AP_LOITER, Behaviour.HOLD),
+        Mode("RTL", AP_RTL, Behaviour.RTL, armable=False),
+        Mode("LAND", AP_LAND, Behaviour.LAND, armable=False),
+        Mode("POSHOLD", AP_POSHOLD, Behaviour.HOLD),
+        Mode("BRAKE", AP_BRAKE, Behaviour.HOLD),
+        Mode("GUIDED_NOGPS", AP_GUIDED_NOGPS, Behaviour.EXTERNAL),
+    )
 }
 
 
@@ -89,10 +95,8 @@ def boot_mode(personality: Personality) -> Mode:
 
 def px4_mode(main: int, sub: int) -> Mode | None:
     """The PX4 mode of DO_SET_MODE param2/param3 (None: not simulated)."""
-    if main == PX4_MAIN_OFFBOARD:
-        sub = 0
-    if main == PX4_MAIN_POSCTL:
-        sub = 0
+    if main in (PX4_MAIN_POSCTL, PX4_MAIN_OFFBOARD):
+        sub = 0  # these main modes have no sub modes
     return PX4_MODES.get((main, sub))
 
 
@@ -107,8 +111,10 @@ def hold_mode(personality: Personality) -> Mode:
 
 
 def land_mode(personality: Personality) -> Mode:
+    """The landing mode: PX4 AUTO.LAND, ArduPilot LAND."""
     return PX4_LAND if personality is Personality.PX4 else ARDUPILOT_MODES[AP_LAND]
 
 
 def rtl_mode(personality: Personality) -> Mode:
+    """The return-to-launch mode: PX4 AUTO.RTL, ArduPilot RTL."""
     return PX4_RTL if personality is Personality.PX4 else ARDUPILOT_MODES[AP_RTL]

@@ -46,14 +46,3 @@ class RotorSetpoint:
 
 
 Setpoint = AttitudeSetpoint | PositionTarget | ActuatorSetpoint | RotorSetpoint
-
-
-def kind_of(sp: Setpoint) -> str:
-    """Short name of a setpoint kind, for logs and ATTITUDE_TARGET."""
-    if isinstance(sp, PositionTarget):
-        return "position"
-    if isinstance(sp, AttitudeSetpoint):
-        return "attitude" if sp.q is not None else "rates"
-    if isinstance(sp, ActuatorSetpoint):
-        return "actuator"
-    return "rotors"

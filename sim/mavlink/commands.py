@@ -34,7 +34,6 @@ class Command:
 
     command: int
     params: tuple[float, float, float, float, float, float, float]
-    is_int: bool = False
     frame: int = 0
 
     @classmethod
@@ -45,7 +44,7 @@ class Command:
     @classmethod
     def from_int(cls, msg) -> Command:
         p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x * 1e-7, msg.y * 1e-7, msg.z)
-        return cls(msg.command, tuple(float(x) for x in p), True, msg.frame)  # type: ignore[arg-type]
+        return cls(msg.command, tuple(float(x) for x in p), msg.frame)  # type: ignore[arg-type]
 
     def p(self, i: int) -> float:
         """Param ``i`` (1-based)."""
@@ -69,7 +68,7 @@ def arm_disarm(core: VehicleCore, cmd: Command) -> int:
         force = code == (PX4_FORCE if ap.is_px4 else ARDUPILOT_FORCE_ARM)
         return ap.arm(t, force=force).code
     force = code == (PX4_FORCE if ap.is_px4 else ARDUPILOT_FORCE_DISARM)
-    return ap.disarm(t, force=force).code
+    return ap.disarm(force=force).code
 
 
 def do_set_mode(core: VehicleCore, cmd: Command) -> int:

@@ -134,7 +134,6 @@ class VehicleCore:
     def _init_sensors(self, scenario: ScenarioConfig | None, seed: int) -> None:
         cfg = scenario.sensors if scenario is not None else None
         model = SensorModel(cfg, seed)
-        self.sensor_cfg = model.cfg
         self.sensor_sigmas = {
             "position": model.cfg.position.position_sigma_m,
             "velocity": model.cfg.position.velocity_sigma_m_s,

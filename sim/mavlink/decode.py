@@ -201,9 +201,9 @@ def position_target(msg, personality: Personality, q_enu_flu: quat.Quat, p_enu) 
     if body:
         # PX4 rotates by the full attitude (body FRD); ArduPilot by the heading only
         rot = q_enu_flu if px4 else quat.from_yaw(yaw_now)
-        v = _body_to_world(rot, v, px4)
-        a = _body_to_world(rot, a, px4)
-        p = NAN3 if px4 else _body_to_world(rot, p, px4)
+        v = _body_to_world(rot, v)
+        a = _body_to_world(rot, a)
+        p = NAN3 if px4 else _body_to_world(rot, p)
         use_p = use_p and not px4
     if offset and not px4 and use_p:
         p = tuple(float(c) + float(o) if c == c else c for c, o in zip(p, p_enu, strict=True))
@@ -221,7 +221,7 @@ def position_target(msg, personality: Personality, q_enu_flu: quat.Quat, p_enu) 
     return Decoded("ok", PositionTarget(p=p, v=v, a=a, yaw=yaw, yaw_rate=yaw_rate))
 
 
-def _body_to_world(q: quat.Quat, v_enu_like: tuple, px4: bool) -> tuple:
+def _body_to_world(q: quat.Quat, v_enu_like: tuple) -> tuple:
     """A vector given in body FRD (decoded as if NED) -> world ENU, NaN axes kept NaN."""
     # _ned_vec decoded the body FRD vector with the NED->ENU swap; undo it to get FRD
     frd = frames.enu_to_ned(np.array(v_enu_like, dtype=float))

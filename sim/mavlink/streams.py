@@ -74,9 +74,6 @@ class StreamScheduler:
             return 0.0
         return max(1.0 / rate_hz, self.dt_s)
 
-    def known(self, msg_id: int) -> bool:
-        return msg_id in NAME_OF
-
     def interval_us(self, msg_id: int) -> int:
         """MESSAGE_INTERVAL semantics: -1 stopped, 0 unknown id, else the interval [us]."""
         name = NAME_OF.get(msg_id)
