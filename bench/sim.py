@@ -18,18 +18,19 @@ import platform
 import statistics
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 from mcopter_sim import BatchPlant, Plant
 
-from mcopter_offboard.config import load_scenario, load_vehicle_file
+from mcopter_offboard.config import ScenarioConfig, VehicleConfig, load_scenario, load_vehicle_file
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ("paper_square", "paper_square_realistic", "figure_eight_wind")
 
 
-def _median_times(make, repeats: int) -> tuple[float, float]:
+def _median_times(make: Callable[[], Callable[[], object]], repeats: int) -> tuple[float, float]:
     """Median wall and CPU (process) time of ``make()()``; building the plant is not timed.
 
     The CPU time is what the simulator itself costs; the wall time also counts the waits
@@ -45,11 +46,13 @@ def _median_times(make, repeats: int) -> tuple[float, float]:
     return statistics.median(wall), statistics.median(cpu)
 
 
-def bench_single(vehicle, scenario, repeats: int, flight_s: float = 20.0) -> tuple[float, float]:
+def bench_single(
+    vehicle: VehicleConfig, scenario: ScenarioConfig, repeats: int, flight_s: float = 20.0
+) -> tuple[float, float]:
     """RK4 steps per second (wall, CPU), one vehicle."""
     cmd = [vehicle.omega_hover_rad_s] * vehicle.n_rotors
 
-    def make():
+    def make() -> Callable[[], None]:
         plant = Plant(vehicle, scenario)
         return lambda: plant.advance(flight_s, cmd)
 
@@ -59,13 +62,13 @@ def bench_single(vehicle, scenario, repeats: int, flight_s: float = 20.0) -> tup
 
 
 def bench_batch(
-    vehicle, scenario, n: int, repeats: int, flight_s: float = 1.0
+    vehicle: VehicleConfig, scenario: ScenarioConfig, n: int, repeats: int, flight_s: float = 1.0
 ) -> tuple[float, float]:
     """Vehicle-steps per second (wall, CPU), N vehicles."""
     rng = np.random.default_rng(0)
     cmd = vehicle.omega_hover_rad_s + rng.normal(0.0, 2.0, (n, vehicle.n_rotors))
 
-    def make():
+    def make() -> Callable[[], None]:
         plant = BatchPlant(vehicle, scenario, n=n)
         return lambda: plant.advance(flight_s, cmd)
 

@@ -292,7 +292,14 @@ class FloatOps:
         return tuple([yi + a * ki for yi, ki in zip(y, k, strict=True)])
 
     @staticmethod
-    def rk4_sum(y, c, k1, k2, k3, k4) -> tuple[float, ...]:
+    def rk4_sum(
+        y: Sequence[float],
+        c: float,
+        k1: Sequence[float],
+        k2: Sequence[float],
+        k3: Sequence[float],
+        k4: Sequence[float],
+    ) -> tuple[float, ...]:
         """y + c (k1 + 2 (k2 + k3) + k4), component-wise."""
         return tuple(
             [
@@ -331,7 +338,9 @@ class ArrayOps:
         return y + a * k
 
     @staticmethod
-    def rk4_sum(y, c, k1, k2, k3, k4) -> np.ndarray:
+    def rk4_sum(
+        y: np.ndarray, c: float, k1: np.ndarray, k2: np.ndarray, k3: np.ndarray, k4: np.ndarray
+    ) -> np.ndarray:
         return y + c * (k1 + 2.0 * (k2 + k3) + k4)
 
     @staticmethod

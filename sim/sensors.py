@@ -136,18 +136,22 @@ class _Channel:
         return out
 
 
-def _position(plant: _PlantLike, t: float, t_out: float, n1, n2) -> Measurement:
+def _position(
+    plant: _PlantLike, t: float, t_out: float, n1: np.ndarray, n2: np.ndarray
+) -> Measurement:
     s = plant.state
     return Measurement("position", t, t_out, p_enu=s.p_enu + n1, v_enu=s.v_enu + n2)
 
 
-def _attitude(plant: _PlantLike, t: float, t_out: float, n1, n2) -> Measurement:
+def _attitude(
+    plant: _PlantLike, t: float, t_out: float, n1: np.ndarray, n2: np.ndarray
+) -> Measurement:
     s = plant.state
     q = _quat_exp_mul(np.array(s.q_enu_flu), n1)
     return Measurement("attitude", t, t_out, q_enu_flu=q, w_flu=s.w_flu + n2)
 
 
-def _imu(plant: _PlantLike, t: float, t_out: float, n1, n2) -> Measurement:
+def _imu(plant: _PlantLike, t: float, t_out: float, n1: np.ndarray, n2: np.ndarray) -> Measurement:
     s = plant.state
     return Measurement(
         "imu", t, t_out, accel_flu=plant.specific_force_flu() + n1, gyro_flu=s.w_flu + n2

@@ -80,7 +80,9 @@ def _add_if_not_nan(a: float, b: float) -> float:
     return a + b if _finite(b) else a
 
 
-def constrain_xy(v0: tuple[float, float], v1: tuple[float, float], vmax: float):
+def constrain_xy(
+    v0: tuple[float, float], v1: tuple[float, float], vmax: float
+) -> tuple[float, float]:
     """PX4's ControlMath::constrainXY: limit |v0 + v1| to vmax, keeping v0 first."""
     sx, sy = v0[0] + v1[0], v0[1] + v1[1]
     if math.hypot(sx, sy) <= vmax:

@@ -34,17 +34,24 @@ from .streams import DEFAULT_RATES_HZ
 CONFIG = "configs/paper_quad.yaml"
 
 
+def _hover_speed(client: MavClient, seconds: float) -> float:
+    """Take off, hover 2 s at 1 m, then simulated seconds per wall second over ``seconds``."""
+    pilot = LockstepPilot.take_off(client)
+    pilot.fly(2.0, 1.0)
+    t0, w0 = pilot.t_ms, time.monotonic()
+    pilot.fly(seconds, 1.0)
+    return (pilot.t_ms - t0) / 1000.0 / (time.monotonic() - w0)
+
+
 def lockstep_in_process(seconds: float) -> float:
+    """Lockstep over UDP, client and simulator in this process: sim s per wall s."""
     core = VehicleCore(load_vehicle_file(CONFIG).vehicle)
     with serve(core, lockstep=True) as (_, client):
-        pilot = LockstepPilot.take_off(client)
-        pilot.fly(2.0, 1.0)
-        t0, w0 = pilot.t_ms, time.monotonic()
-        pilot.fly(seconds, 1.0)
-        return (pilot.t_ms - t0) / 1000.0 / (time.monotonic() - w0)
+        return _hover_speed(client, seconds)
 
 
 def lockstep_subprocess(seconds: float) -> float:
+    """Lockstep over UDP with ``mcopter-sim`` as a separate process: sim s per wall s."""
     port = free_udp_port()
     client = MavClient(port)
     exe = shutil.which("mcopter-sim", path=os.path.dirname(sys.executable))
@@ -52,11 +59,7 @@ def lockstep_subprocess(seconds: float) -> float:
     cmd += ["--mavlink", f"udpout:127.0.0.1:{port}", "--config", CONFIG, "--lockstep", "--quiet"]
     proc = subprocess.Popen(cmd)
     try:
-        pilot = LockstepPilot.take_off(client)
-        pilot.fly(2.0, 1.0)
-        t0, w0 = pilot.t_ms, time.monotonic()
-        pilot.fly(seconds, 1.0)
-        return (pilot.t_ms - t0) / 1000.0 / (time.monotonic() - w0)
+        return _hover_speed(client, seconds)
     finally:
         proc.terminate()
         proc.wait(10)
