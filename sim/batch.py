@@ -87,6 +87,7 @@ class BatchPlant:
 
     @property
     def t_s(self) -> float:
+        """Simulated time [s], common to all vehicles."""
         return self._engine.t_s
 
     @property
@@ -98,6 +99,7 @@ class BatchPlant:
 
     @property
     def state(self) -> BatchState:
+        """The current states of all vehicles (fresh arrays)."""
         y = np.asarray(self._engine.y).T
         return BatchState(
             y[:, POSITION].copy(),
@@ -109,10 +111,12 @@ class BatchPlant:
 
     @property
     def landed(self) -> np.ndarray:
+        """(N,) bool: resting on the ground (before take-off, after landing or a crash)."""
         return np.array(self._engine.landed, dtype=bool)
 
     @property
     def crashed(self) -> np.ndarray:
+        """(N,) bool: a touch-down was harder than the crash limits (latched)."""
         return np.array(self._engine.crashed, dtype=bool)
 
     def clip(self, omega_cmd_rad_s: np.ndarray) -> np.ndarray:

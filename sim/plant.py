@@ -74,6 +74,7 @@ class Engine:
 
     @property
     def t_s(self) -> float:
+        """Simulated time [s], ``k * dt_s``."""
         return self.k * self.dt_s
 
     def _apply_events(self, t: float) -> None:
@@ -209,6 +210,7 @@ class Plant:
 
     @property
     def step_index(self) -> int:
+        """Number of physics steps taken since the start."""
         return self._engine.k
 
     @property

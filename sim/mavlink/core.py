@@ -218,6 +218,7 @@ class VehicleCore:
 
     @property
     def dt_s(self) -> float:
+        """Physics step [s]."""
         return self.plant.dt_s
 
     @property
