@@ -29,6 +29,8 @@ def quat_multiply(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Hamilton product ``p q`` of (w, x, y, z) quaternions, shapes broadcast (..., 4)."""
     p = np.asarray(p, dtype=float)
     q = np.asarray(q, dtype=float)
+    if p.shape == (4,) and q.shape == (4,):  # one pair: plain floats, ~10x faster
+        return _quat_multiply_1(p.tolist(), q.tolist())
     pw, px, py, pz = np.moveaxis(p, -1, 0)
     qw, qx, qy, qz = np.moveaxis(q, -1, 0)
     return np.stack(
@@ -39,6 +41,20 @@ def quat_multiply(p: np.ndarray, q: np.ndarray) -> np.ndarray:
             pw * qz + px * qy - py * qx + pz * qw,
         ],
         axis=-1,
+    )
+
+
+def _quat_multiply_1(p: list[float], q: list[float]) -> np.ndarray:
+    """:func:`quat_multiply` of one pair given as lists (the control loop's hot path)."""
+    pw, px, py, pz = p
+    qw, qx, qy, qz = q
+    return np.array(
+        [
+            pw * qw - px * qx - py * qy - pz * qz,
+            pw * qx + px * qw + py * qz - pz * qy,
+            pw * qy - px * qz + py * qw + pz * qx,
+            pw * qz + px * qy - py * qx + pz * qw,
+        ]
     )
 
 
@@ -69,12 +85,16 @@ def _canonical(q: np.ndarray) -> np.ndarray:
 def enu_to_ned(v_enu: np.ndarray) -> np.ndarray:
     """World vector ENU -> NED, shape (..., 3): (x, y, z) -> (y, x, -z)."""
     v = np.asarray(v_enu, dtype=float)
+    if v.shape == (3,):
+        return np.array([v[1], v[0], -v[2]])
     return np.stack([v[..., 1], v[..., 0], -v[..., 2]], axis=-1)
 
 
 def ned_to_enu(v_ned: np.ndarray) -> np.ndarray:
     """World vector NED -> ENU, shape (..., 3): (n, e, d) -> (e, n, -d)."""
     v = np.asarray(v_ned, dtype=float)
+    if v.shape == (3,):
+        return np.array([v[1], v[0], -v[2]])
     return np.stack([v[..., 1], v[..., 0], -v[..., 2]], axis=-1)
 
 

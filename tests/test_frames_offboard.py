@@ -39,3 +39,19 @@ def test_body_frd_velocity_to_ned_agrees_with_the_enu_flu_path() -> None:
     np.testing.assert_allclose(
         frames.ned_to_enu(v_ned), frames.quat_rotate(q_enu_flu, v_flu), atol=1e-12
     )
+
+
+def test_single_value_fast_paths_equal_the_batched_ones() -> None:
+    """quat_multiply / ned_to_enu / enu_to_ned on one value take a plain-float path; it
+    gives bit-for-bit the batched result."""
+    rng = np.random.default_rng(6)
+    p, q = rng.normal(size=(2, 8, 4))
+    v = rng.normal(size=(8, 3))
+    batched = frames.quat_multiply(p, q)
+    for i in range(8):
+        single = frames.quat_multiply(p[i], q[i])
+        assert single.shape == (4,)
+        np.testing.assert_array_equal(single, batched[i])
+        np.testing.assert_array_equal(frames.ned_to_enu(v[i]), frames.ned_to_enu(v)[i])
+        np.testing.assert_array_equal(frames.enu_to_ned(v[i]), frames.enu_to_ned(v)[i])
+    assert frames.quat_multiply(p[0], q).shape == (8, 4)  # broadcasting still batched

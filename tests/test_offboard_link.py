@@ -193,3 +193,24 @@ def _tlog_frames(path: Path) -> list[bytes]:
         out.append(data[start:end])
         i = end
     return out
+
+
+def test_arrival_time_is_the_kernel_receive_time() -> None:
+    """A datagram that waited 80 ms in the socket is stamped when it arrived, not when read."""
+    link = open_link("udpin:127.0.0.1:0", signing_key=None, log_dir=None)
+    peer = mavutil.mavlink_connection(f"udpout:127.0.0.1:{link.local_address[1]}", source_system=1)
+    try:
+        assert link.kernel_timestamps
+        sent = time.monotonic()
+        peer.mav.heartbeat_send(2, 12, 0, 0, 3)
+        time.sleep(0.08)
+        got = link.recv()
+        picked = time.monotonic()
+        assert len(got) == 1
+        rx, msg = got[0]
+        assert msg.get_type() == "HEARTBEAT"
+        assert sent - 0.005 < rx < sent + 0.02  # arrival, within scheduling noise
+        assert picked - rx > 0.07
+    finally:
+        peer.close()
+        link.close()

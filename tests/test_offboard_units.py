@@ -432,3 +432,20 @@ def test_attitude_output_with_lead() -> None:
     # the autopilot's 6.5 x 2 imag(q_e) is then 20 x 0.05 rad/s = 1 rad/s
     assert 6.5 * 2 * sent[1] == pytest.approx(20 * 0.05, rel=1e-3)
     assert m.type_mask == MASK_IGNORE_RATES
+
+
+def test_flight_recorder_columns() -> None:
+    from mcopter_offboard.offboard.flightlog import FlightRecorder
+
+    rec = FlightRecorder(capacity=2)
+    rec.add({"a": 1.0, "v": np.array([1.0, 2.0, 3.0])})
+    rec.add({"a": 2.0})
+    rec.add({"a": 3.0, "v": np.array([4.0, 5.0, 6.0]), "b": True, "bad": np.zeros(7)})
+    rec.add({"bad": np.zeros(2), "v": np.zeros(4)})  # wrong shapes are left NaN
+    cols = rec.arrays()
+    assert len(rec) == 4
+    np.testing.assert_array_equal(cols["a"], [1.0, 2.0, 3.0, np.nan])
+    np.testing.assert_array_equal(cols["v"][[0, 2]], [[1, 2, 3], [4, 5, 6]])
+    assert np.isnan(cols["v"][1]).all() and np.isnan(cols["v"][3]).all()
+    np.testing.assert_array_equal(cols["b"], [np.nan, np.nan, 1.0, np.nan])
+    assert cols["bad"].shape == (4, 7) and np.isnan(cols["bad"][3]).all()

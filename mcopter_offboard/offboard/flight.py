@@ -19,6 +19,7 @@ reactions are described in docs/offboard.md and in :mod:`~mcopter_offboard.offbo
 from __future__ import annotations
 
 import dataclasses
+import gc
 import math
 import signal
 import sys
@@ -510,6 +511,14 @@ class Flight:
     # the loop
     # =========================================================================================
     def _loop(self) -> None:
+        gc.collect()
+        gc.freeze()  # what set-up built is permanent: collections in flight stay short
+        try:
+            self._stream()
+        finally:
+            gc.unfreeze()
+
+    def _stream(self) -> None:
         self.phase = Phase.PRESTREAM
         self._phase_since_mono = next_deadline = time.monotonic()
         while self.phase not in TERMINAL:

@@ -57,26 +57,53 @@ NAN4 = np.full(4, np.nan)
 
 
 class FlightRecorder:
-    """Collects rows of named values; :meth:`arrays` stacks them into columns."""
+    """Rows of named values in preallocated float64 columns (NaN where a row lacks a key).
 
-    def __init__(self) -> None:
-        self._columns: dict[str, list] = {}
+    One numpy buffer per column, doubled when full: a row costs a few array stores and
+    creates no lasting Python objects, so the log adds nothing for the garbage collector
+    to walk during a long flight.
+    """
+
+    def __init__(self, capacity: int = 4096) -> None:
+        self._columns: dict[str, np.ndarray] = {}
         self._rows = 0
+        self._capacity = capacity
 
     def __len__(self) -> int:
         return self._rows
 
     def add(self, row: dict[str, object]) -> None:
         """Append one row; a key missing in a row gets NaN of the column's shape."""
+        i = self._rows
+        if i == self._capacity:
+            self._grow()
         for key, value in row.items():
             col = self._columns.get(key)
             if col is None:
-                col = self._columns[key] = [None] * self._rows
-            col.append(value)
-        self._rows += 1
-        for col in self._columns.values():
-            if len(col) < self._rows:
-                col.append(None)
+                col = self._new_column(key, value)
+                if col is None:
+                    continue
+            try:
+                col[i] = value
+            except (ValueError, TypeError):
+                continue  # a value of another shape than the column's: left NaN
+        self._rows = i + 1
+
+    def _new_column(self, key: str, value: object) -> np.ndarray | None:
+        try:
+            shape = np.shape(np.asarray(value, dtype=float))
+        except (ValueError, TypeError):
+            return None
+        col = np.full((self._capacity, *shape), np.nan)
+        self._columns[key] = col
+        return col
+
+    def _grow(self) -> None:
+        self._capacity *= 2
+        for key, col in self._columns.items():
+            bigger = np.full((self._capacity, *col.shape[1:]), np.nan)
+            bigger[: self._rows] = col[: self._rows]
+            self._columns[key] = bigger
 
     def add_diagnostics(self, diag: object, row: dict[str, object]) -> None:
         """Flatten a dataclass of diagnostics into ``diag_<field>`` entries of ``row``."""
@@ -88,18 +115,8 @@ class FlightRecorder:
                 row[f"diag_{f.name}"] = value
 
     def arrays(self) -> dict[str, np.ndarray]:
-        out: dict[str, np.ndarray] = {}
-        for key, col in self._columns.items():
-            template = next((v for v in col if v is not None), None)
-            if template is None:
-                continue
-            shape = np.shape(template)
-            filler = np.full(shape, np.nan) if shape else np.nan
-            try:
-                out[key] = np.array([filler if v is None else v for v in col], dtype=float)
-            except (ValueError, TypeError):
-                continue  # ragged diagnostics: left out rather than guessed
-        return out
+        """The columns, trimmed to the rows recorded (copies)."""
+        return {key: col[: self._rows].copy() for key, col in self._columns.items()}
 
 
 def save_log(directory: str | Path, columns: dict[str, np.ndarray], meta: dict) -> Path:

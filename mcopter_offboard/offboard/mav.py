@@ -12,11 +12,14 @@ variable, never from the command line).
 from __future__ import annotations
 
 import contextlib
+import errno
 import hashlib
 import os
 import re
 import select
 import socket
+import struct
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -35,6 +38,8 @@ from .tlog import TlogWriter
 #: The pymavlink dialect module in use (ardupilotmega: common plus ArduPilot's messages).
 mavlink = mavutil.mavlink
 
+#: Linux SO_TIMESTAMPNS / SCM_TIMESTAMPNS (not exported by Python's socket module).
+SO_TIMESTAMPNS = 35
 #: Our identity on the link: a companion computer (MAV_COMP_ID_ONBOARD_COMPUTER).
 DEFAULT_SOURCE_SYSTEM = 255
 DEFAULT_SOURCE_COMPONENT = 191
@@ -170,6 +175,9 @@ class Link:
         self._patch_tcp_prints()
         self.last_write_mono_s = -1.0
         self._wrap_write()
+        self._datagram_rx: float | None = None
+        self._head_rx: float | None = None
+        self.kernel_timestamps = self._enable_kernel_timestamps()
         self.mav = self._conn.mav
         self.mav.set_send_callback(self._on_send)
         if signing_key is not None:
@@ -212,7 +220,9 @@ class Link:
         """Every message already received (at most ``max_messages``), without waiting."""
         out: list[tuple[float, object]] = []
         for _ in range(max_messages):
-            t_rx = time.monotonic()
+            t_pick = time.monotonic()
+            buffered = self.mav.buf_len() > 0
+            self._datagram_rx = None
             try:
                 msg = self._conn.recv_msg()
             except mavlink.MAVError:
@@ -233,8 +243,27 @@ class Link:
             self.stats.rx_messages += 1
             if self._tlog is not None:
                 self._tlog.write(msg.get_msgbuf())
-            out.append((t_rx, msg))
+            out.append((self._arrival(t_pick, buffered), msg))
         return out
+
+    def _arrival(self, t_pick: float, buffered: bool) -> float:
+        """Monotonic arrival time of the message just parsed.
+
+        With kernel timestamps (UDP on Linux): the datagram's arrival at the host, so the
+        time a datagram waited in the socket while we were busy counts; a message parsed
+        from bytes left over from an earlier datagram gets that datagram's time. Without:
+        the moment we picked it up.
+        """
+        new = self._datagram_rx
+        if buffered:
+            t = self._head_rx if self._head_rx is not None else t_pick
+        else:
+            t = new if new is not None else t_pick
+        if self.mav.buf_len() > 0:
+            self._head_rx = new if new is not None else (self._head_rx if buffered else t)
+        else:
+            self._head_rx = None
+        return min(t, t_pick)
 
     def send(self, msg: object) -> None:
         """Pack (and sign) one encoded message and write it to the link."""
@@ -255,6 +284,44 @@ class Link:
     def _allow_unsigned(self, _mav: object, msg_id: int) -> bool:
         """With signing on, only RADIO_STATUS (from the local radio) may come unsigned."""
         return msg_id == mavlink.MAVLINK_MSG_ID_RADIO_STATUS
+
+    def _enable_kernel_timestamps(self) -> bool:
+        """UDP on Linux: ask for SO_TIMESTAMPNS and read datagrams with ``recvmsg``."""
+        conn = self._conn
+        sock = getattr(conn, "port", None)
+        if not (
+            sys.platform.startswith("linux")
+            and isinstance(sock, socket.socket)
+            and sock.type == socket.SOCK_DGRAM
+            and hasattr(conn, "udp_server")
+        ):
+            return False
+        try:
+            sock.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMPNS, 1)
+        except OSError:
+            return False
+        space = socket.CMSG_SPACE(16)
+
+        def recv(n: int | None = None) -> bytes:
+            try:
+                data, ancillary, _flags, addr = sock.recvmsg(mavutil.UDP_MAX_PACKET_LEN, space)
+            except OSError as exc:
+                if exc.errno in (errno.EAGAIN, errno.EWOULDBLOCK, errno.ECONNREFUSED):
+                    return b""
+                raise
+            if conn.udp_server:
+                conn.clients.add(addr)
+                conn.clients_last_alive[addr] = time.time()
+            elif conn.broadcast:
+                conn.last_address = addr
+            for level, kind, raw in ancillary:
+                if level == socket.SOL_SOCKET and kind == SO_TIMESTAMPNS and len(raw) >= 16:
+                    sec, nsec = struct.unpack("qq", raw[:16])
+                    self._datagram_rx = time.monotonic() - (time.time() - (sec + nsec * 1e-9))
+            return data
+
+        conn.recv = recv
+        return True
 
     def _wrap_write(self) -> None:
         """Stamp the monotonic time just before each frame is handed to the OS: a loopback

@@ -73,20 +73,20 @@ def clip_tilt(q_enu_flu: np.ndarray, max_tilt_rad: float) -> tuple[np.ndarray, b
     and ``q_h`` a pure heading; the tilt angle of ``q_t`` is reduced. Returns (q, clipped).
     """
     q = np.asarray(q_enu_flu, dtype=float)
-    w, x, y, z = q
-    zb = np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
-    tilt = math.acos(float(np.clip(zb[2], -1.0, 1.0)))
+    w, x, y, z = q.tolist()
+    zx, zy, zz = 2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)
+    tilt = math.acos(min(max(zz, -1.0), 1.0))
     if tilt <= max_tilt_rad:
         return q, False
-    axis = np.array([-zb[1], zb[0], 0.0])  # e3 x zb
-    n = float(np.linalg.norm(axis))
+    ax, ay = -zy, zx  # e3 x zb
+    n = math.hypot(ax, ay)
     if n < 1e-9:  # upside down: any horizontal axis
-        axis, n = np.array([1.0, 0.0, 0.0]), 1.0
-    axis /= n
-    q_t = np.concatenate([[math.cos(tilt / 2)], math.sin(tilt / 2) * axis])
-    q_h = frames.quat_multiply(frames.quat_conjugate(q_t), q)
-    q_t2 = np.concatenate([[math.cos(max_tilt_rad / 2)], math.sin(max_tilt_rad / 2) * axis])
-    return frames.quat_multiply(q_t2, q_h), True
+        ax, ay, n = 1.0, 0.0, 1.0
+    ax, ay = ax / n, ay / n
+    s, c = math.sin(tilt / 2), math.cos(tilt / 2)
+    q_h = frames.quat_multiply(np.array([c, -s * ax, -s * ay, 0.0]), q)  # q_t^-1 q
+    s2, c2 = math.sin(max_tilt_rad / 2), math.cos(max_tilt_rad / 2)
+    return frames.quat_multiply(np.array([c2, s2 * ax, s2 * ay, 0.0]), q_h), True
 
 
 def attitude_error_flu(q_enu_flu: np.ndarray, q_enu_flu_d: np.ndarray) -> np.ndarray:
@@ -94,10 +94,10 @@ def attitude_error_flu(q_enu_flu: np.ndarray, q_enu_flu_d: np.ndarray) -> np.nda
     q_e = frames.quat_multiply(frames.quat_conjugate(q_enu_flu), q_enu_flu_d)
     if q_e[0] < 0:
         q_e = -q_e
-    s = float(np.linalg.norm(q_e[1:]))
-    if s < 1e-12:
-        return 2.0 * q_e[1:]
-    return (2.0 * math.atan2(s, float(q_e[0])) / s) * q_e[1:]
+    w, x, y, z = q_e.tolist()
+    s = math.sqrt(x * x + y * y + z * z)
+    k = 2.0 if s < 1e-12 else 2.0 * math.atan2(s, w) / s
+    return np.array([k * x, k * y, k * z])
 
 
 #: largest attitude step a lead setpoint asks for: sin(half angle) (60 deg)
@@ -183,7 +183,8 @@ class AttitudeOutput:
         w_cmd = np.asarray(w_flu_d, dtype=float)
         if q_enu_flu is not None:
             w_cmd = w_cmd + self._k_att * attitude_error_flu(q_enu_flu, q_d)
-        w_cmd = np.clip(w_cmd, -self._max_rate, self._max_rate)
+        lim = self._max_rate
+        w_cmd = np.array([min(max(c, -lim), lim) for c in w_cmd.tolist()])
         if self.mode == "attitude":
             if self._p_autopilot is not None and q_enu_flu is not None:
                 q_d, clipped = clip_tilt(

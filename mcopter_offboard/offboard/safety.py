@@ -39,13 +39,14 @@ class Fault:
 
 def setpoint_is_finite(sp: Setpoint) -> bool:
     """Every number of a setpoint is finite."""
-    return bool(
-        math.isfinite(sp.thrust_n)
-        and np.all(np.isfinite(sp.rotor_speeds_rad_s))
-        and np.all(np.isfinite(sp.torque_flu_nm))
-        and np.all(np.isfinite(sp.q_enu_flu_d))
-        and np.all(np.isfinite(sp.w_flu_d))
-    )
+    values = [
+        sp.thrust_n,
+        *np.asarray(sp.rotor_speeds_rad_s, dtype=float).tolist(),
+        *np.asarray(sp.torque_flu_nm, dtype=float).tolist(),
+        *np.asarray(sp.q_enu_flu_d, dtype=float).tolist(),
+        *np.asarray(sp.w_flu_d, dtype=float).tolist(),
+    ]
+    return all(math.isfinite(v) for v in values)
 
 
 def clamp_into_fence(p_enu: np.ndarray, fence: GeofenceConfig, margin_m: float) -> np.ndarray:
@@ -80,11 +81,11 @@ class SafetyMonitor:
         if c < self._cos_tilt_max:
             tilt = math.degrees(math.acos(max(-1.0, min(1.0, c))))
             return Fault("tilt", f"tilt {tilt:.1f} deg > {self.cfg.max_tilt_deg:g} deg")
-        w_max = float(np.max(np.abs(state.w_flu)))
+        w_max = max(abs(c) for c in np.asarray(state.w_flu, dtype=float).tolist())
         if w_max > self.cfg.max_rate_rad_s:
             return Fault("rate", f"body rate {w_max:.2f} rad/s > {self.cfg.max_rate_rad_s:g} rad/s")
         fence = self.cfg.geofence
-        if not fence.contains(state.p_enu):
+        if not fence.contains(np.asarray(state.p_enu, dtype=float).tolist()):
             p = ", ".join(f"{c:.2f}" for c in state.p_enu)
             return Fault("geofence", f"position ({p}) m outside {fence.min_m} .. {fence.max_m}")
         return None

@@ -55,13 +55,13 @@ def _finite(*values: float) -> bool:
 
 
 def _unit_quat(q: tuple[float, ...]) -> np.ndarray | None:
-    arr = np.asarray(q, dtype=float)
-    if arr.shape != (4,) or not np.all(np.isfinite(arr)):
+    values = [float(c) for c in q]
+    if len(values) != 4 or not all(math.isfinite(c) for c in values):
         return None
-    n = float(np.linalg.norm(arr))
+    n = math.sqrt(sum(c * c for c in values))
     if abs(n - 1.0) > 0.05:
         return None
-    return arr / n
+    return np.array([c / n for c in values])
 
 
 class StateAssembler:
