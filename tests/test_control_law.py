@@ -89,6 +89,18 @@ def test_reference_motor_places_the_vehicle_at_t_r():
 # -- tracking error M_e = M_r ~M, z1 = log M_e ----------------------------------------------
 
 
+def test_rotation_part_of_log_me_is_log_rd_rs_reverse():
+    """The law takes z1 from R_d ~R_s: the rotation part of log(M_r ~M) for any positions."""
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        q, q_d = rng.normal(size=4), rng.normal(size=4)
+        q, q_d = q / np.linalg.norm(q), q_d / np.linalg.norm(q_d)
+        M_e = reference_motor(q_d, rng.normal(size=3)) * pose_motor(q, rng.normal(size=3)).reverse()
+        np.testing.assert_allclose(
+            M_e.log()[:3], (rotor_of(q_d) * rotor_of(q).reverse()).log()[:3], atol=1e-12
+        )
+
+
 def test_tracking_error_is_half_angle_of_the_rotation_error():
     # R_d = 0.2 rad about z, R = identity: S{log(R_d ~R)} = -0.1 e3 (algebra's sign)
     q_d = (math.cos(0.1), 0.0, 0.0, math.sin(0.1))
@@ -149,12 +161,16 @@ def test_estimator_one_step_by_hand():
     R1 = rotor_of((math.cos(0.01), 0.0, 0.0, math.sin(0.01)))
     out, st2 = estimator_step(st, gains, R1, r, np.zeros(4), w, 0.01)
     np.testing.assert_allclose(out.error, (0.0, 0.0, -0.01), atol=1e-12)
+    err = np.array(out.error)
     # eq. (52): D_0 += dt gamma1 g~, D_1 += dt gamma1 g~ r^T, C_0 += dt gamma2 g~ w^T
-    np.testing.assert_allclose(st2.D[0][:, 0], 0.01 * 10.0 * out.error, atol=1e-15)
-    np.testing.assert_allclose(st2.D[1], 0.01 * 10.0 * np.outer(out.error, r), atol=1e-15)
-    np.testing.assert_allclose(st2.C[0], 0.01 * 2.0 * np.outer(out.error, w), atol=1e-15)
+    np.testing.assert_allclose(st2.D_l(0)[:, 0], 0.01 * 10.0 * err, atol=1e-15)
+    np.testing.assert_allclose(st2.D_l(1), 0.01 * 10.0 * np.outer(err, r), atol=1e-15)
+    np.testing.assert_allclose(st2.C_l(0), 0.01 * 2.0 * np.outer(err, w), atol=1e-15)
+    # C_1 = dt gamma2 g~ (w (x) r)^T, 3 x 12
+    c1 = 0.01 * 2.0 * np.outer(err, np.kron(w, r))
+    np.testing.assert_allclose(st2.C_l(1), c1, atol=1e-15)
     # f_dot of eq. (51)-(52) at this step: gamma1 g~ (|phi_0|^2 + |phi_1|^2) = 2 gamma1 g~
-    np.testing.assert_allclose(out.f_dot, 2.0 * 10.0 * out.error, atol=1e-15)
+    np.testing.assert_allclose(out.f_dot, 2.0 * 10.0 * err, atol=1e-15)
 
 
 def test_estimator_learns_a_constant_rate():
@@ -176,9 +192,11 @@ def test_estimator_projection_bounds_b2():
     R1 = rotor_of((math.cos(0.1), math.sin(0.1), 0.0, 0.0))
     for R in (rotor_of((1.0, 0.0, 0.0, 0.0)), R1, R1):
         out, st = estimator_step(st, gains, R, r, np.zeros(4), np.array([1.0, 2.0, 3.0]), 0.01)
-    size = sum(np.linalg.norm(c) / math.factorial(i) for i, c in enumerate(st.C))
-    assert size == pytest.approx(0.2)
-    assert np.linalg.norm(out.B2, 2) <= 0.2 + 1e-12
+    # |C|_F |Phi| = b2_bound with |Phi|^2 = 1 + |r|^2 = 2 (order 1, unit rotor)
+    assert np.linalg.norm(st.C) * math.sqrt(2.0) == pytest.approx(0.2)
+    assert np.linalg.norm(out.B2) <= 0.2 + 1e-12
+    out, _ = estimator_step(st, gains, R1, r, np.zeros(4), np.array([1.0, 2.0, 3.0]), 0.01)
+    assert np.linalg.norm(out.B2) <= 0.2 + 1e-12
 
 
 # -- the pseudo-control Omega_sd and the torque ---------------------------------------------------
@@ -202,18 +220,19 @@ def test_omega_sd_with_b2_hand_case():
     from mcopter_offboard.control.estimator import EstimatorOutput
 
     ctrl = _controller()
+    zero3 = (0.0, 0.0, 0.0)
     est = EstimatorOutput(
-        f=np.array([0.1, 0.0, 0.0]),
-        B2=0.1 * np.eye(3),
-        f_dot=np.zeros(3),
-        B2_dot=np.zeros((3, 3)),
-        error=np.zeros(3),
+        f=(0.1, 0.0, 0.0),
+        B2=((0.1, 0.0, 0.0), (0.0, 0.1, 0.0), (0.0, 0.0, 0.1)),
+        f_dot=zero3,
+        B2_dot=(zero3, zero3, zero3),
+        error=zero3,
     )
     z1 = np.array([0.0, 0.02, 0.0])
     w_sd, _ = ctrl._omega_sd(est, z1, (0.0, 0.0, 0.0))
     k1 = np.array(GAINS.k1_rotation)
     # (B2 - I/2)^-1 = -2.5 I: Omega_sd = 2.5 (f + k1 z1)
-    np.testing.assert_allclose(w_sd, 2.5 * (est.f + k1 * z1))
+    np.testing.assert_allclose(w_sd, 2.5 * (np.array(est.f) + k1 * z1))
 
 
 def test_torque_cancels_the_drift_of_eq47():

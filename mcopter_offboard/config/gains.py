@@ -22,7 +22,7 @@ class EstimatorGains(Frozen):
     b2_bound: NonNegative = Field(
         default=0.25,
         lt=0.5,
-        description="projection bound on sum_l |C_l|_F / l! >= |B2_hat|, below 1/2 so that "
+        description="projection bound on |B2_hat|_F (through the C_l), below 1/2 so that "
         "(1/2 I - B2_hat) of the pseudo-control stays invertible",
     )
 

@@ -108,20 +108,25 @@ class Allocator:
             raise ValueError(
                 f"allocation: non-finite request thrust={thrust!r}, torque={(tx, ty, tz)!r}"
             )
-        rp = [self._u_x[i] * tx + self._u_y[i] * ty for i in range(self.n)]
-        yw = [self._u_z[i] * tz for i in range(self.n)]
-        forces = [self._u_t[i] * thrust + rp[i] + yw[i] for i in range(self.n)]
-        saturated = False
-        if not self._inside(forces):
-            saturated = True
-            forces = self._saturate(thrust, rp, yw)
-        return self._result(forces, saturated)
+        ut, ux, uy, uz = self._u_t, self._u_x, self._u_y, self._u_z
+        rng = range(self.n)
+        forces = [ut[i] * thrust + ux[i] * tx + uy[i] * ty + uz[i] * tz for i in rng]
+        if min(forces) >= self.f_min - 1e-9 and max(forces) <= self.f_max + 1e-9:
+            # inside the limits: the forces give exactly the request (A A^+ = I, rank 4)
+            b = self.b
+            w = [math.sqrt(f / b) if f > 0.0 else 0.0 for f in forces]
+            return Allocation(
+                forces_n=np.array(forces),
+                rotor_speeds_rad_s=np.array(w),
+                thrust_n=thrust,
+                torque_flu_nm=np.array((tx, ty, tz)),
+                saturated=False,
+            )
+        rp = [ux[i] * tx + uy[i] * ty for i in rng]
+        yw = [uz[i] * tz for i in rng]
+        return self._result(self._saturate(thrust, rp, yw), True)
 
     # -- saturation -------------------------------------------------------------------
-
-    def _inside(self, forces: list[float]) -> bool:
-        lo, hi = self.f_min - 1e-9, self.f_max + 1e-9
-        return all(lo <= f <= hi for f in forces)
 
     def _thrust_window(self, torque_part: list[float]) -> tuple[float, float]:
         """Interval of collective thrust for which ``u_t T + torque_part`` fits the limits."""

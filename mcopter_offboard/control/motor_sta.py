@@ -57,7 +57,7 @@ from mcopter_offboard.model import (
 from .allocation import Allocator
 from .estimator import EstimatorOutput, EstimatorState, estimator_step, initial_estimator
 from .interface import Reference, Setpoint, VehicleState
-from .reference import desired_attitude, limit_tilt, pose_motor, reference_motor, rotor_of
+from .reference import desired_attitude, limit_tilt, rotor_of
 from .sta import linear_pi, super_twisting
 
 __all__ = ["Diagnostics", "LawState", "MotorSTAController", "check_finite"]
@@ -65,7 +65,6 @@ __all__ = ["Diagnostics", "LawState", "MotorSTAController", "check_finite"]
 Vec = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 _ZERO: Vec = (0.0, 0.0, 0.0)
-_EYE_HALF = 0.5 * np.eye(3)
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,24 +114,42 @@ class Diagnostics:
 
 def check_finite(state: VehicleState, ref: Reference) -> None:
     """Raise ValueError naming the first non-finite field of the state or the reference."""
-    for owner, kind, names in (
-        (state, "state", ("t_s", "p_enu", "v_enu", "q_enu_flu", "w_flu")),
-        (ref, "reference", ("p_enu", "v_enu", "a_enu", "yaw_rad", "yaw_rate_rad_s")),
-    ):
-        for name in names:
-            value = getattr(owner, name)
-            values = (value,) if isinstance(value, (int, float)) else tuple(value)
-            if not all(math.isfinite(float(x)) for x in values):
-                raise ValueError(
-                    f"motor_sta: non-finite {kind}.{name} = {list(map(float, values))}"
-                )
-    n = math.sqrt(sum(float(x) * float(x) for x in state.q_enu_flu))
+    q = state.q_enu_flu
+    total = (
+        float(state.t_s)
+        + sum(state.p_enu.tolist())
+        + sum(state.v_enu.tolist())
+        + sum(q.tolist())
+        + sum(state.w_flu.tolist())
+        + sum(ref.p_enu.tolist())
+        + sum(ref.v_enu.tolist())
+        + sum(ref.a_enu.tolist())
+        + float(ref.yaw_rad)
+        + float(ref.yaw_rate_rad_s)
+    )
+    if not math.isfinite(total):  # some field is non-finite (or the sum overflowed)
+        for owner, kind, names in (
+            (state, "state", _STATE_FIELDS),
+            (ref, "reference", _REF_FIELDS),
+        ):
+            for name in names:
+                values = np.atleast_1d(np.asarray(getattr(owner, name), dtype=float))
+                if not np.all(np.isfinite(values)):
+                    raise ValueError(f"motor_sta: non-finite {kind}.{name} = {values.tolist()}")
+    w, x, y, z = q.tolist()
+    n = math.sqrt(w * w + x * x + y * y + z * z)
     if not 0.5 < n < 2.0:
         raise ValueError(f"motor_sta: state.q_enu_flu is not a rotation (norm {n:.6g})")
 
 
-def _v3(x: Sequence[float]) -> Vec:
-    return (float(x[0]), float(x[1]), float(x[2]))
+_STATE_FIELDS = ("t_s", "p_enu", "v_enu", "q_enu_flu", "w_flu")
+_REF_FIELDS = ("p_enu", "v_enu", "a_enu", "yaw_rad", "yaw_rate_rad_s")
+
+
+def _v3(x: Sequence[float] | np.ndarray) -> Vec:
+    """Three floats from an array or a sequence (``tolist`` is the fast way out of numpy)."""
+    a, b, c = x.tolist() if isinstance(x, np.ndarray) else x
+    return (float(a), float(b), float(c))
 
 
 class MotorSTAController:
@@ -207,12 +224,13 @@ class MotorSTAController:
         a_lim = limit_tilt(u_f, self._max_tilt, self._min_up)
         q_d = desired_attitude(a_lim, float(ref.yaw_rad))  # eq. (48) + final equation
         thrust = self.params.mass_kg * math.sqrt(a_lim[0] ** 2 + a_lim[1] ** 2 + a_lim[2] ** 2)
-        # 3. tracking error M_e = M_r ~M and z1 = log(M_e), rotation part
-        M_e = reference_motor(q_d, ref.p_enu) * pose_motor(q, p).reverse()
-        z1_r = M_e.log()[:3]
-        # 4-5. estimator, rotational pseudo-control, super-twisting
+        # 3. tracking error M_e = M_r ~M, z1 = log(M_e): its rotation part is log(R_d ~R_s),
+        # since the real part of M_e = T_r R_d ~R_s ~T is R_d ~R_s (tests check the identity)
         R_d = rotor_of(q_d)
-        est, est_state = self._estimate(law.estimator, R_d, q, w_s)
+        R_s = rotor_of(q)
+        z1_r = (R_d * R_s.reverse()).log()[:3].tolist()
+        # 4-5. estimator, rotational pseudo-control, super-twisting
+        est, est_state = self._estimate(law.estimator, R_d, R_s, q, w_s)
         w_sd, w_sd_dot = self._omega_sd(est, z1_r, w_s)
         z2_r = (w_sd[0] - w_s[0], w_sd[1] - w_s[1], w_sd[2] - w_s[2])
         sta_r, nu_r = self._twist(z2_r, law.nu_rotation, rotation=True)
@@ -225,11 +243,12 @@ class MotorSTAController:
         torque = self._torque(mat_t_vec(rot, alpha_w), w_b, law.rotor_speeds)
         # 6. allocation and the rotor commands
         alloc = self.allocator.allocate(thrust, torque)
-        speeds = tuple(float(x) for x in alloc.rotor_speeds_rad_s)
+        speeds = tuple(alloc.rotor_speeds_rad_s.tolist())
 
         if est is not None:
-            xi = _v3(est.B2 @ np.asarray(w_s) + est.f)
-            est_err = _v3(est.error)
+            b2w = mat_vec(est.B2, w_s)
+            xi = (b2w[0] + est.f[0], b2w[1] + est.f[1], b2w[2] + est.f[2])
+            est_err = est.error
         else:
             xi = est_err = _ZERO
         # body-rate feed-forward: the rate of R_d (2 xi = -omega_d), in the desired body frame
@@ -252,9 +271,9 @@ class MotorSTAController:
             v_prev=v,
         )
         diag = Diagnostics(
-            z1=(float(z1_r[0]), float(z1_r[1]), float(z1_r[2]), *z1_t),
+            z1=(*z1_r, *z1_t),
             z2=(*z2_r, *z2_t),
-            omega_sd=_v3(w_sd),
+            omega_sd=w_sd,
             u_f=u_f,
             xi_hat=xi,
             estimator_error=est_err,
@@ -324,38 +343,47 @@ class MotorSTAController:
         return u_f, z1, z2, nu_next
 
     def _estimate(
-        self, est: EstimatorState, R_d: Motor, q: Quat, w_s: Vec
+        self, est: EstimatorState, R_d: Motor, R_s: Motor, q: Quat, w_s: Vec
     ) -> tuple[EstimatorOutput | None, EstimatorState]:
         """Eqs. (49)-(52) driven by R_d and the vehicle's rotor R_s and Omega_S."""
         if not self.gains.estimator.enabled:
             return None, est
-        R_s = rotor_of(q)
         half_w = Motor((0.0, 0.5 * w_s[0], 0.5 * w_s[1], 0.5 * w_s[2], 0.0, 0.0, 0.0, 0.0))
-        r_dot = (half_w * R_s).coeffs[:4]  # R_s' = 1/2 Omega_S R_s (eq. 41, rotor part)
-        r = np.array((q[0], -q[1], -q[2], -q[3]))
-        return estimator_step(
-            est, self.gains.estimator, R_d, r, np.asarray(r_dot), np.asarray(w_s), self.dt
-        )
+        r_dot = (half_w * R_s).coeffs[:4].tolist()  # R_s' = 1/2 Omega_S R_s (eq. 41, rotor part)
+        r = (q[0], -q[1], -q[2], -q[3])
+        return estimator_step(est, self.gains.estimator, R_d, r, r_dot, w_s, self.dt)
 
     def _omega_sd(
-        self, est: EstimatorOutput | None, z1: np.ndarray, w_s: Vec
-    ) -> tuple[np.ndarray, np.ndarray]:
+        self, est: EstimatorOutput | None, z1: Sequence[float], w_s: Vec
+    ) -> tuple[Vec, Vec]:
         """Omega_sd and its time derivative (bivector coefficients, world) [rad/s, rad/s^2].
 
         ``Omega_sd = -A^-1 (f + k1R z1)`` with ``A = B2 - I/2``; its derivative
         ``-A^-1 (A' Omega_sd + f' + k1R z1')`` with ``z1' = B2 Omega + f - Omega / 2``
         (the estimator's model of the error dynamics).
         """
-        k1 = self._k1r
-        w = np.asarray(w_s)
-        z1 = np.asarray(z1, dtype=float)
+        k1 = self.gains.k1_rotation
+        z = (float(z1[0]), float(z1[1]), float(z1[2]))
         if est is None:  # no estimator: f = 0, B2 = 0
-            return 2.0 * k1 * z1, -k1 * w
-        a = est.B2 - _EYE_HALF
-        w_sd = -np.linalg.solve(a, est.f + k1 * z1)
-        z1_dot = est.B2 @ w + est.f - 0.5 * w
-        w_sd_dot = -np.linalg.solve(a, est.B2_dot @ w_sd + est.f_dot + k1 * z1_dot)
-        return w_sd, w_sd_dot
+            w_sd = (2.0 * k1[0] * z[0], 2.0 * k1[1] * z[1], 2.0 * k1[2] * z[2])
+            return w_sd, (-k1[0] * w_s[0], -k1[1] * w_s[1], -k1[2] * w_s[2])
+        b2 = est.B2
+        f = est.f
+        a_inv = _inv3(
+            (
+                (b2[0][0] - 0.5, b2[0][1], b2[0][2]),
+                (b2[1][0], b2[1][1] - 0.5, b2[1][2]),
+                (b2[2][0], b2[2][1], b2[2][2] - 0.5),
+            )
+        )
+        gv = (f[0] + k1[0] * z[0], f[1] + k1[1] * z[1], f[2] + k1[2] * z[2])
+        w_sd = _neg(mat_vec(a_inv, gv))
+        b2w = mat_vec(b2, w_s)
+        z1_dot = tuple(b2w[i] + f[i] - 0.5 * w_s[i] for i in range(3))
+        ad = mat_vec(est.B2_dot, w_sd)
+        fd = est.f_dot
+        rhs = tuple(ad[i] + fd[i] + k1[i] * z1_dot[i] for i in range(3))
+        return w_sd, _neg(mat_vec(a_inv, rhs))
 
     def _torque(self, alpha_b: Vec, w_b: Vec, rotor_speeds: Sequence[float]) -> Vec:
         """T_prop = J alpha + Omega x J Omega + T_gyro: cancels the drift F_R of eq. (47)."""
@@ -367,9 +395,26 @@ class MotorSTAController:
         return (ja[0] + cor[0] + gyro[0], ja[1] + cor[1] + gyro[1], ja[2] + cor[2] + gyro[2])
 
 
+def _neg(v: Sequence[float]) -> Vec:
+    return (-v[0], -v[1], -v[2])
+
+
+def _inv3(m: Sequence[Sequence[float]]) -> tuple[Vec, Vec, Vec]:
+    """Inverse of a 3x3 matrix (rows) by cofactors; m is kept well conditioned by the
+    estimator's projection (|B2| <= b2_bound < 1/2 makes |det(B2 - I/2)| >= (1/2 - b)^3)."""
+    (a, b, c), (d, e, f), (g, h, i) = m
+    A, B, C = e * i - f * h, f * g - d * i, d * h - e * g
+    k = 1.0 / (a * A + b * B + c * C)
+    return (
+        (A * k, (c * h - b * i) * k, (b * f - c * e) * k),
+        (B * k, (a * i - c * g) * k, (c * d - a * f) * k),
+        (C * k, (b * g - a * h) * k, (a * e - b * d) * k),
+    )
+
+
 def _continuous(q_prev: Quat | None, q_in: Sequence[float]) -> Quat:
     """The unit quaternion of ``q_in`` with the sign closest to ``q_prev``."""
-    w, x, y, z = (float(c) for c in q_in)
+    w, x, y, z = q_in.tolist() if isinstance(q_in, np.ndarray) else (float(c) for c in q_in)
     n = math.sqrt(w * w + x * x + y * y + z * z)
     w, x, y, z = w / n, x / n, y / n, z / n
     if q_prev is not None and w * q_prev[0] + x * q_prev[1] + y * q_prev[2] + z * q_prev[3] < 0:
