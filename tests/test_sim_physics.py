@@ -10,15 +10,10 @@ import pytest
 from mcopter_sim import Plant, RigidBodyState, RotorSet
 from mcopter_sim.state import rotation_matrix
 
-from mcopter_offboard.config import ScenarioConfig, VehicleConfig, load_vehicle_file
+from mcopter_offboard.config import ScenarioConfig, VehicleConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 G = 9.81
-
-
-@pytest.fixture(scope="module")
-def quad() -> VehicleConfig:
-    return load_vehicle_file(ROOT / "configs/paper_quad.yaml").vehicle
 
 
 def state(p, v=(0, 0, 0), q=(1, 0, 0, 0), w=(0, 0, 0), omega=(0, 0, 0, 0)) -> RigidBodyState:

@@ -9,15 +9,10 @@ import numpy as np
 import pytest
 from mcopter_sim import Plant, RigidBodyState, SensorModel
 
-from mcopter_offboard.config import VehicleConfig, load_scenario, load_vehicle_file
+from mcopter_offboard.config import load_scenario
 from mcopter_offboard.config.scenario import SensorsConfig
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-@pytest.fixture(scope="module")
-def quad() -> VehicleConfig:
-    return load_vehicle_file(ROOT / "configs/paper_quad.yaml").vehicle
 
 
 def sensors(**kinds) -> SensorsConfig:

@@ -10,15 +10,10 @@ import pytest
 from mcopter_sim import Plant, RigidBodyState
 from mcopter_sim.wind import WindField
 
-from mcopter_offboard.config import ScenarioConfig, VehicleConfig, load_vehicle_file
+from mcopter_offboard.config import ScenarioConfig
 from mcopter_offboard.config.scenario import DrydenConfig, mil_f_8785c_low_altitude
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-@pytest.fixture(scope="module")
-def quad() -> VehicleConfig:
-    return load_vehicle_file(ROOT / "configs/paper_quad.yaml").vehicle
 
 
 def series(field: WindField, n: int) -> np.ndarray:
