@@ -32,8 +32,8 @@ controller:
   # [x, y, z]: rotation gains on the world-frame attitude error (z = yaw), translation gains
   # on ENU. Inside the boundary layers the super-twisting is the linear PI
   # k2 / sqrt(phi) z + alpha / phi int z; the linear ablation uses exactly those gains.
-  # Linearised closed loop: position poles -5 and -5.5 +- 5.5j rad/s (x, y), -4, -3.9,
-  # -27.4 rad/s (z); attitude pole -30 rad/s on a rate loop with poles -3.4, -59.8 rad/s.
+  # Linearised closed loop: position poles -5 and -5.5 +- 5.5j rad/s (x, y), -4, -3.6,
+  # -27.7 rad/s (z); attitude pole -30 rad/s on a rate loop with poles -3.3, -59.9 rad/s.
   motor_sta:
     k1_rotation: [30.0, 30.0, 4.0]
     k2_rotation: [20.0, 20.0, 3.0]
@@ -57,21 +57,21 @@ controller:
       gamma2: 0.02
       alpha1: 2.0
       alpha2: 0.001
-  # Baselines (docs/results.md): gains normalised by mass / inertia, chosen for the same
-  # closed-loop bandwidth as motor_sta. SE(3): triple translational pole at -5 rad/s
-  # (kv = 3w, kx = 3w^2, ki = w^3), double roll/pitch pole at -20 rad/s (kw = 2a, kr = a^2),
-  # double yaw pole at -3 rad/s (the rotors' reaction torque makes yaw faster than it looks).
+  # Baselines (docs/results.md), gains normalised by mass / inertia and placed on the
+  # law's linearised poles above (baseline_gains.LAW_POLES). SE(3): the same translational
+  # poles (s^3 + kv s^2 + kx s + ki), attitude s^2 + kw s + kr with the poles -30, -59.9
+  # (roll, pitch) and -4, -6.3 rad/s (yaw).
   se3:
-    kx: [75.0, 75.0, 75.0]
-    kv: [15.0, 15.0, 15.0]
-    ki: [125.0, 125.0, 125.0]
-    kr: [400.0, 400.0, 9.0]
-    kw: [40.0, 40.0, 6.0]
-  # PX4-style cascade: double translational pole at -5 rad/s and the integrator pole at
-  # -1.25 rad/s (the fastest real one the cascade allows), attitude poles as SE(3).
+    kx: [115.5, 115.5, 224.92]
+    kv: [16.0, 16.0, 35.3]
+    ki: [302.5, 302.5, 398.88]
+    kr: [1797.0, 1797.0, 25.2]
+    kw: [89.9, 89.9, 10.3]
+  # PX4-style cascade: the law's two fastest translational poles per axis, the integrator
+  # pole as near the law's third as the cascade admits (-2.28 x, y; -1.94 z), attitude as SE(3).
   pid:
-    position_p: [1.6666666666666667, 1.6666666666666667, 1.6666666666666667]
-    velocity_p: [11.25, 11.25, 11.25]
-    velocity_i: [18.75, 18.75, 18.75]
-    attitude_p: [10.0, 10.0, 1.5]
-    rate_p: [40.0, 40.0, 6.0]
+    position_p: [3.221825, 3.221825, 2.415347]
+    velocity_p: [13.278175, 13.278175, 33.244922]
+    velocity_i: [42.779961, 42.779961, 80.298029]
+    attitude_p: [19.988877, 19.988877, 2.446602]
+    rate_p: [89.9, 89.9, 10.3]
