@@ -9,9 +9,12 @@ import pytest
 
 from mcopter_offboard.config import load_vehicle_file
 from mcopter_offboard.config.baseline_gains import (
-    DEFAULT_ATTITUDE_BANDWIDTH_RAD_S,
-    DEFAULT_POSITION_BANDWIDTH_RAD_S,
-    DEFAULT_YAW_BANDWIDTH_RAD_S,
+    LAW_POLES,
+    REALISTIC_PID_BANDWIDTH,
+    REALISTIC_SE3_BANDWIDTH,
+    default_pid_gains,
+    default_se3_gains,
+    integrator_pole,
     pid_gains_for_bandwidth,
     se3_gains_for_bandwidth,
 )
@@ -51,17 +54,45 @@ def _pid():
     return PIDController(VEHICLE, VEHICLE_FILE.controller.pid, Allocator(VEHICLE))
 
 
-def test_yaml_gains_are_the_documented_bandwidth_design():
-    w, a = DEFAULT_POSITION_BANDWIDTH_RAD_S, DEFAULT_ATTITUDE_BANDWIDTH_RAD_S
-    y = DEFAULT_YAW_BANDWIDTH_RAD_S
+def _sorted(poles):
+    poles = np.asarray(poles, dtype=complex)
+    return poles[np.lexsort((poles.imag, poles.real))]
+
+
+def test_yaml_gains_sit_on_the_laws_poles():
     se3, pid = VEHICLE_FILE.controller.se3, VEHICLE_FILE.controller.pid
-    assert se3 == se3_gains_for_bandwidth(w, a, y)
-    assert pid == pid_gains_for_bandwidth(w, a, y)
-    for axis, att in enumerate((a, a, y)):
-        np.testing.assert_allclose(se3.position_poles(axis), [-w] * 3, atol=1e-3 * w)
-        np.testing.assert_allclose(se3.attitude_poles(axis), [-att, -att], atol=1e-6 * att)
-        np.testing.assert_allclose(pid.position_poles(axis), [-w / 4, -w, -w], atol=1e-3 * w)
-        np.testing.assert_allclose(pid.attitude_poles(axis), [-att, -att], atol=1e-6 * att)
+    assert se3 == default_se3_gains()
+    assert pid == default_pid_gains()
+    axes = (("position_xy", "attitude_rp"), ("position_xy", "attitude_rp"))
+    for axis, (pos, att) in enumerate((*axes, ("position_z", "attitude_yaw"))):
+        want_pos, want_att = _sorted(LAW_POLES[pos]), _sorted(LAW_POLES[att])
+        np.testing.assert_allclose(_sorted(se3.position_poles(axis)), want_pos, atol=1e-4)
+        np.testing.assert_allclose(_sorted(se3.attitude_poles(axis)), want_att, atol=1e-4)
+        np.testing.assert_allclose(_sorted(pid.attitude_poles(axis)), want_att, atol=1e-4)
+        # the cascade keeps the two fastest poles and moves the integrator pole
+        got = _sorted(pid.position_poles(axis))
+        np.testing.assert_allclose(got[:2], _sorted(LAW_POLES[pos][1:]), atol=1e-4)
+        integrator = integrator_pole(LAW_POLES[pos][1:], LAW_POLES[pos][0])
+        assert got[2] == pytest.approx(integrator, abs=1e-4)
+    assert integrator_pole(LAW_POLES["position_xy"][1:], -5.0) == pytest.approx(-2.2782, abs=1e-4)
+
+
+def test_cascade_integrator_limit():
+    """A real position gain needs lambda <= c / (b + 2 sqrt c) (or >= c / (b - 2 sqrt c))."""
+    assert integrator_pole((-8.0, -8.0), -8.0) == pytest.approx(-2.0)  # w / 4
+    assert integrator_pole((-8.0, -8.0), -1.0) == -1.0  # feasible: kept
+    # real distinct pair (b = 31.3, c = 106.86): infeasible band ]2.06, 10.05[
+    assert integrator_pole((-3.9, -27.4), -4.0) == pytest.approx(-2.0560, abs=1e-4)
+    assert integrator_pole((-3.9, -27.4), -9.0) == pytest.approx(-10.0571, abs=1e-4)
+    for w, a, y in (REALISTIC_PID_BANDWIDTH, (3.0, 12.0, 4.0)):
+        gains = pid_gains_for_bandwidth(w, a, y)
+        np.testing.assert_allclose(
+            _sorted(gains.position_poles(0)), [-w, -w, -w / 4], atol=1e-3 * w
+        )
+    w, a, y = REALISTIC_SE3_BANDWIDTH
+    gains = se3_gains_for_bandwidth(w, a, y)
+    np.testing.assert_allclose(gains.position_poles(1), [-w] * 3, atol=1e-3 * w)
+    np.testing.assert_allclose(gains.attitude_poles(2), [-y, -y], atol=1e-6)
 
 
 def test_rotation_helpers_round_trip():
@@ -93,8 +124,9 @@ def test_hover_on_reference_gives_weight_and_no_torque(make):
 def test_se3_position_error_hand_computed():
     gains = VEHICLE_FILE.controller.se3
     ctrl = _se3()
-    sp = ctrl.update(_state(p=(0.1, 0.0, 1.0)), _ref())
-    f = M * np.array([-gains.kx[0] * 0.1, 0.0, G])  # integral still 0 at the first step
+    sp = ctrl.update(_state(p=(0.02, 0.0, 1.0)), _ref())
+    assert not sp.saturated
+    f = M * np.array([-gains.kx[0] * 0.02, 0.0, G])  # integral still 0 at the first step
     theta = math.atan2(f[0], f[2])  # pitch about +y tilting body z toward -x
     assert sp.thrust_n == pytest.approx(M * G, rel=1e-12)  # F_d . R e3 with R = I
     np.testing.assert_allclose(
@@ -104,10 +136,11 @@ def test_se3_position_error_hand_computed():
     expected = J @ np.array([0.0, -gains.kr[1] * e_r_y, 0.0])
     np.testing.assert_allclose(sp.torque_flu_nm, expected, rtol=1e-12, atol=1e-12)
     diag = ctrl.diagnostics()
-    np.testing.assert_allclose(diag.e_p, (0.1, 0.0, 0.0))
+    np.testing.assert_allclose(diag.e_p, (0.02, 0.0, 0.0))
     # the integral acts from the second step: ki * e_p * dt
-    ctrl.update(_state(t=0.004, p=(0.1, 0.0, 1.0)), _ref())
-    np.testing.assert_allclose(ctrl.diagnostics().integral_m_s2, (gains.ki[0] * 0.1 * 0.004, 0, 0))
+    ctrl.update(_state(t=0.004, p=(0.02, 0.0, 1.0)), _ref())
+    want = (gains.ki[0] * 0.02 * 0.004, 0.0, 0.0)
+    np.testing.assert_allclose(ctrl.diagnostics().integral_m_s2, want)
     ctrl.reset()
     assert ctrl.diagnostics() is None
 
@@ -115,8 +148,9 @@ def test_se3_position_error_hand_computed():
 def test_pid_position_error_hand_computed():
     gains = VEHICLE_FILE.controller.pid
     ctrl = _pid()
-    sp = ctrl.update(_state(p=(0.1, 0.0, 1.0)), _ref())
-    a_x = gains.velocity_p[0] * gains.position_p[0] * -0.1
+    sp = ctrl.update(_state(p=(0.02, 0.0, 1.0)), _ref())
+    assert not sp.saturated
+    a_x = gains.velocity_p[0] * gains.position_p[0] * -0.02
     assert sp.thrust_n == pytest.approx(M * math.hypot(a_x, G), rel=1e-12)
     theta = math.atan2(a_x, G)
     np.testing.assert_allclose(
@@ -182,3 +216,20 @@ def test_non_finite_state_is_refused(make):
         ctrl.update(_state(v=(0.0, math.nan, 0.0)), _ref())
     with pytest.raises(ValueError, match="q_enu_flu"):
         ctrl.update(_state(q=(math.inf, 0.0, 0.0, 0.0)), _ref())
+
+
+def test_registry_builds_every_controller():
+    from mcopter_offboard.control.registry import controller_names, make_controller
+
+    names = controller_names()
+    assert names[:5] == ("motor_sta", "motor_sta_no_estimator", "motor_sta_linear", "se3", "pid")
+    for name in names:
+        ctrl = make_controller(name, VEHICLE_FILE)
+        assert ctrl.name == name
+        sp = ctrl.update(_state(), _ref())
+        assert sp.thrust_n == pytest.approx(M * G, rel=1e-3), name
+        assert np.all(np.isfinite(sp.rotor_speeds_rad_s)), name
+    assert not make_controller("motor_sta_no_estimator", VEHICLE_FILE).gains.estimator.enabled
+    assert make_controller("motor_sta_linear", VEHICLE_FILE).gains.twisting == "linear"
+    with pytest.raises(KeyError, match="unknown controller 'lqr'"):
+        make_controller("lqr", VEHICLE_FILE)

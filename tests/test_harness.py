@@ -34,7 +34,7 @@ def noisy_log():
     sc = HOVER.model_copy(
         update={"sensors": REALISTIC.sensors, "motor_time_constant_s": 0.03, "duration_s": 1.5}
     )
-    return run_closed_loop(VF, sc, "se3", seed=7), sc
+    return run_closed_loop(VF, sc, "se3_realistic", seed=7), sc
 
 
 def test_log_shapes_and_meta(hover_log):
@@ -85,9 +85,9 @@ def test_sensors_latency_rates_and_noise(noisy_log):
 
 def test_determinism_per_seed(noisy_log):
     log, sc = noisy_log
-    again = run_closed_loop(VF, sc, "se3", seed=7)
+    again = run_closed_loop(VF, sc, "se3_realistic", seed=7)
     np.testing.assert_array_equal(again.true_p_enu, log.true_p_enu)
-    other = run_closed_loop(VF, sc, "se3", seed=8)
+    other = run_closed_loop(VF, sc, "se3_realistic", seed=8)
     assert np.abs(other.meas_p_enu[10:] - log.meas_p_enu[10:]).max() > 1e-3
 
 

@@ -1,13 +1,18 @@
 """Gains of the two baseline controllers (SE(3) geometric and PX4-style cascade).
 
 Every gain is normalised by mass or inertia (units of rad/s powers), so a gain set fixes
-the linearised closed-loop poles whatever the vehicle: the helpers below turn a bandwidth
-into gains (:func:`se3_gains_for_bandwidth`, :func:`pid_gains_for_bandwidth`) and gains
-back into poles (``position_poles`` / ``attitude_poles``), which is how ``docs/results.md``
-states the tuning.
+the linearised closed-loop poles whatever the vehicle: the helpers below turn poles into
+gains (:func:`se3_gains_from_poles`, :func:`pid_gains_from_poles`, and the one-bandwidth
+shorthands ``*_for_bandwidth``) and gains back into poles (``position_poles`` /
+``attitude_poles``), which is how ``docs/results.md`` states the tuning.
+
+The default gains (those of ``configs/paper_quad.yaml``) place the baselines' poles on the
+linearised closed-loop poles of the paper's law (:data:`LAW_POLES`).
 """
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import numpy as np
 from pydantic import Field
@@ -113,69 +118,130 @@ class PIDGains(Frozen):
         return _roots([1.0 + rd, rp, rp * ap + ri, ri * ap])
 
 
-def se3_gains_for_bandwidth(
-    position_rad_s: float, attitude_rad_s: float, yaw_rad_s: float | None = None
-) -> SE3Gains:
-    """SE(3) gains with a triple translational pole at -``position_rad_s`` (integral on),
-    a double roll/pitch pole at -``attitude_rad_s`` and a double yaw pole at -``yaw_rad_s``
-    (default: the attitude one)."""
-    w, a = position_rad_s, attitude_rad_s
-    y = attitude_rad_s if yaw_rad_s is None else yaw_rad_s
+Poles = Sequence[complex]
+
+#: Linearised closed-loop poles of motor_sta with the gains of configs/paper_quad.yaml, as
+#: its author states them there (translation x, y and z; the roll/pitch attitude pole on its
+#: rate loop, whose slow PI pole -3.3 is left out: its zero nearly cancels it) [rad/s].
+#: Yaw: the law's outer pole k_1R,z = 4 and the fast pole of its rate loop
+#: s^2 + (k_2 / sqrt(phi)) s + alpha / phi = s^2 + 9.49 s + 20 (poles -3.2, -6.3).
+LAW_POLES: dict[str, tuple[complex, ...]] = {
+    "position_xy": (-5.0, -5.5 + 5.5j, -5.5 - 5.5j),
+    "position_z": (-4.0, -3.6, -27.7),
+    "attitude_rp": (-30.0, -59.9),
+    "attitude_yaw": (-4.0, -6.3),
+}
+
+
+def _coefficients(poles: Poles) -> list[float]:
+    """Monic polynomial coefficients (highest power first, leading 1 dropped), rounded."""
+    return [round(float(c.real), 6) for c in np.poly(np.asarray(poles, dtype=complex))[1:]]
+
+
+def se3_gains_from_poles(xy: Poles, z: Poles, rp: Poles, yaw: Poles) -> SE3Gains:
+    """SE(3) gains whose linearised loops have these poles [rad/s].
+
+    ``xy``, ``z``: three translational poles (with the integral) or two (``ki = 0``);
+    ``rp``, ``yaw``: two attitude poles each (s^2 + kw s + kr).
+    """
+    cxy, cz = _coefficients(xy), _coefficients(z)
+    if len(cxy) != len(cz) or len(cxy) not in (2, 3):
+        raise ValueError("give 2 or 3 translational poles for both xy and z")
+    ki = (cxy[2], cxy[2], cz[2]) if len(cxy) == 3 else (0.0, 0.0, 0.0)
+    arp, ayaw = _coefficients(rp), _coefficients(yaw)
     return SE3Gains(
-        kx=_vec(3.0 * w * w),
-        kv=_vec(3.0 * w),
-        ki=_vec(w**3),
-        kr=(a * a, a * a, y * y),
-        kw=(2.0 * a, 2.0 * a, 2.0 * y),
+        kv=(cxy[0], cxy[0], cz[0]),
+        kx=(cxy[1], cxy[1], cz[1]),
+        ki=ki,
+        kw=(arp[0], arp[0], ayaw[0]),
+        kr=(arp[1], arp[1], ayaw[1]),
     )
 
 
-def pid_gains_for_bandwidth(
-    position_rad_s: float, attitude_rad_s: float, yaw_rad_s: float | None = None
-) -> PIDGains:
-    """Cascade gains with a double translational pole at -``position_rad_s`` and the
-    integrator pole at -``position_rad_s`` / 4, the fastest real one the cascade allows
-    (a real root of vp pp^2 - (vp pp + vi) pp + vi pp needs lambda <= w / 4); attitude:
-    double poles at -``attitude_rad_s`` (roll, pitch) and -``yaw_rad_s`` (attitude P = a / 2,
-    rate P = 2 a, no rate I/D)."""
-    w, a = position_rad_s, attitude_rad_s
-    y = attitude_rad_s if yaw_rad_s is None else yaw_rad_s
-    lam = 0.25 * w
-    c2, c1 = 2.0 * w + lam, w * w + 2.0 * w * lam
-    pp = c1 / (2.0 * c2)  # the double root of c2 pp^2 - c1 pp + c0 at lambda = w / 4
+def integrator_pole(fast: Poles, target: complex) -> float:
+    """The real pole -lambda [rad/s] nearest to ``target`` that the cascade admits beside
+    the pair ``fast``.
+
+    The cascade's polynomial s^3 + vp s^2 + (vp pp + vi) s + vi pp = (s + lambda) q(s),
+    q(s) = s^2 + b s + c the pair ``fast``, needs a real position gain pp: a root of
+    vp pp^2 - (vp pp + vi) pp + vi pp = 0 with vp = b + lambda, vp pp + vi = c + b lambda,
+    vi pp = c lambda, real iff (c + b lambda)^2 >= 4 (b + lambda) c lambda, i.e. iff
+    lambda <= c / (b + 2 sqrt c) or (real distinct ``fast`` only) lambda >= c / (b - 2 sqrt c).
+    """
+    b, c = _coefficients(fast)
+    want = -float(np.real(target))
+    low = c / (b + 2.0 * c**0.5)
+    high = c / (b - 2.0 * c**0.5) if b > 2.0 * c**0.5 else np.inf
+    if want <= low or want >= high:
+        return -want
+    return -(low if want - low <= high - want else high)
+
+
+def _cascade_axis(fast: Poles, target: complex) -> tuple[float, float, float]:
+    """(position_p, velocity_p, velocity_i) placing ``fast`` and the integrator pole."""
+    lam = -integrator_pole(fast, target)
+    c2, c1, c0 = _coefficients([*fast, -lam])
+    disc = max(c1 * c1 - 4.0 * c2 * c0, 0.0)
+    pp = (c1 + disc**0.5) / (2.0 * c2)  # the larger root: stiffer position loop
+    return round(pp, 6), c2, round(c1 - c2 * pp, 6)
+
+
+def pid_gains_from_poles(xy: Poles, z: Poles, rp: Poles, yaw: Poles) -> PIDGains:
+    """Cascade gains for three translational poles per axis [rad/s]: the last two are
+    placed, the first is the wanted integrator pole, replaced by the nearest one the
+    structure admits (:func:`integrator_pole`); attitude with the two poles ``rp`` / ``yaw``
+    (rate P = -(p1 + p2), attitude P = p1 p2 / rate P)."""
+    pxy, vxy, ixy = _cascade_axis(xy[1:], xy[0])
+    pz, vz, iz = _cascade_axis(z[1:], z[0])
+    arp, ayaw = _coefficients(rp), _coefficients(yaw)
     return PIDGains(
-        position_p=_vec(pp),
-        velocity_p=_vec(c2),
-        velocity_i=_vec(c1 - c2 * pp),
-        attitude_p=(0.5 * a, 0.5 * a, 0.5 * y),
-        rate_p=(2.0 * a, 2.0 * a, 2.0 * y),
+        position_p=(pxy, pxy, pz),
+        velocity_p=(vxy, vxy, vz),
+        velocity_i=(ixy, ixy, iz),
+        rate_p=(arp[0], arp[0], ayaw[0]),
+        attitude_p=(
+            round(arp[1] / arp[0], 6),
+            round(arp[1] / arp[0], 6),
+            round(ayaw[1] / ayaw[0], 6),
+        ),
     )
 
 
-#: Bandwidths of the baselines' default gains [rad/s]; the vehicle YAML states the gains
-#: explicitly (docs/results.md tells how they were chosen). Yaw is slower: with motor lag
-#: tau the yaw torque of a rotor-speed step is (2 c w + J_R s) / (tau s + 1) times the step,
-#: a zero at 2 c w_hover / J_R = 4.3 rad/s for the paper's quad (the rotor's reaction torque
-#: is 7.7 times its drag torque at high frequency), so a yaw loop tuned on drag alone is
-#: 5-8 times too fast on the real motor.
-DEFAULT_POSITION_BANDWIDTH_RAD_S = 5.0
-DEFAULT_ATTITUDE_BANDWIDTH_RAD_S = 20.0
-DEFAULT_YAW_BANDWIDTH_RAD_S = 3.0
+def se3_gains_for_bandwidth(position_rad_s: float, attitude_rad_s: float, yaw_rad_s: float):
+    """SE(3): triple translational pole at -w, double attitude poles at -a and -yaw."""
+    w, a, y = position_rad_s, attitude_rad_s, yaw_rad_s
+    return se3_gains_from_poles((-w, -w, -w), (-w, -w, -w), (-a, -a), (-y, -y))
+
+
+def pid_gains_for_bandwidth(position_rad_s: float, attitude_rad_s: float, yaw_rad_s: float):
+    """Cascade: double translational pole at -w (the integrator then at -w/4, the nearest
+    to -w the structure admits), attitude as SE(3)."""
+    w, a, y = position_rad_s, attitude_rad_s, yaw_rad_s
+    return pid_gains_from_poles((-w, -w, -w), (-w, -w, -w), (-a, -a), (-y, -y))
+
+
+#: Bandwidths (position, roll/pitch, yaw) [rad/s] of the baselines retuned for the realistic
+#: twin (registry names ``se3_realistic``, ``pid_realistic``): on a grid of position
+#: {3, 4, 5, 6, 8, 10} x attitude {12, 15, 20, 25, 30} (yaw 4), the one with the lowest
+#: position RMSE on paper_square_realistic (docs/results.md). The law's own bandwidth
+#: (attitude 30 / 60 rad/s) makes both linear baselines unstable there: the 30 ms motor lag
+#: and the 12-25 ms sensing delay leave no phase margin.
+REALISTIC_SE3_BANDWIDTH = (6.0, 25.0, 4.0)
+REALISTIC_PID_BANDWIDTH = (8.0, 25.0, 4.0)
 
 
 def default_se3_gains() -> SE3Gains:
-    """:func:`se3_gains_for_bandwidth` at the default bandwidths."""
-    return se3_gains_for_bandwidth(
-        DEFAULT_POSITION_BANDWIDTH_RAD_S,
-        DEFAULT_ATTITUDE_BANDWIDTH_RAD_S,
-        DEFAULT_YAW_BANDWIDTH_RAD_S,
+    """SE(3) on the law's poles: :func:`se3_gains_from_poles` of :data:`LAW_POLES`."""
+    p = LAW_POLES
+    return se3_gains_from_poles(
+        p["position_xy"], p["position_z"], p["attitude_rp"], p["attitude_yaw"]
     )
 
 
 def default_pid_gains() -> PIDGains:
-    """:func:`pid_gains_for_bandwidth` at the default bandwidths."""
-    return pid_gains_for_bandwidth(
-        DEFAULT_POSITION_BANDWIDTH_RAD_S,
-        DEFAULT_ATTITUDE_BANDWIDTH_RAD_S,
-        DEFAULT_YAW_BANDWIDTH_RAD_S,
+    """The cascade on the law's poles (its integrator pole as near to the law's first
+    translational pole as the structure admits): :func:`pid_gains_from_poles`."""
+    p = LAW_POLES
+    return pid_gains_from_poles(
+        p["position_xy"], p["position_z"], p["attitude_rp"], p["attitude_yaw"]
     )

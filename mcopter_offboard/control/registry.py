@@ -2,7 +2,15 @@
 
 Every factory builds a fresh controller (its own state, reset) from a loaded vehicle YAML
 (:class:`~mcopter_offboard.config.VehicleFile`): the vehicle parameters and the gains of
-its ``controller`` section. Used by the harness, the ``simulate`` command and the benches.
+its ``controller`` section. Used by the harness, the ``simulate`` and ``fly`` commands and
+the benches.
+
+- ``motor_sta``: the paper's law; ``motor_sta_no_estimator`` and ``motor_sta_linear`` its
+  ablations (``estimator.enabled: false``; ``twisting: linear``);
+- ``se3``, ``pid``: the baselines with the YAML gains, on the law's linearised poles;
+- ``se3_realistic``, ``pid_realistic``: the baselines at the bandwidth that suits the
+  realistic twin best (:data:`~mcopter_offboard.config.baseline_gains.REALISTIC_SE3_BANDWIDTH`;
+  at the law's bandwidth they are unstable there, docs/results.md).
 """
 
 from __future__ import annotations
@@ -10,12 +18,33 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from ..config import VehicleFile
+from ..config.baseline_gains import (
+    REALISTIC_PID_BANDWIDTH,
+    REALISTIC_SE3_BANDWIDTH,
+    pid_gains_for_bandwidth,
+    se3_gains_for_bandwidth,
+)
 from .allocation import Allocator
 from .interface import Controller
+from .motor_sta import MotorSTAController
 from .pid import PIDController
 from .se3 import SE3Controller
 
 Factory = Callable[[VehicleFile], Controller]
+
+
+def _motor_sta(vf: VehicleFile) -> Controller:
+    return MotorSTAController.from_config(vf.vehicle, vf.controller)
+
+
+def _ablation(kind: str) -> Factory:
+    def make(vf: VehicleFile) -> Controller:
+        gains = vf.controller.motor_sta.ablation(kind)  # type: ignore[arg-type]
+        law = MotorSTAController(vf.vehicle, gains, vf.controller.rate_hz)
+        law.name = f"motor_sta_{kind}"
+        return law
+
+    return make
 
 
 def _se3(vf: VehicleFile) -> Controller:
@@ -26,9 +55,28 @@ def _pid(vf: VehicleFile) -> Controller:
     return PIDController(vf.vehicle, vf.controller.pid, Allocator(vf.vehicle))
 
 
+def _se3_realistic(vf: VehicleFile) -> Controller:
+    gains = se3_gains_for_bandwidth(*REALISTIC_SE3_BANDWIDTH)
+    ctrl = SE3Controller(vf.vehicle, gains, Allocator(vf.vehicle))
+    ctrl.name = "se3_realistic"
+    return ctrl
+
+
+def _pid_realistic(vf: VehicleFile) -> Controller:
+    gains = pid_gains_for_bandwidth(*REALISTIC_PID_BANDWIDTH)
+    ctrl = PIDController(vf.vehicle, gains, Allocator(vf.vehicle))
+    ctrl.name = "pid_realistic"
+    return ctrl
+
+
 CONTROLLERS: dict[str, Factory] = {
+    "motor_sta": _motor_sta,
+    "motor_sta_no_estimator": _ablation("no_estimator"),
+    "motor_sta_linear": _ablation("linear"),
     "se3": _se3,
     "pid": _pid,
+    "se3_realistic": _se3_realistic,
+    "pid_realistic": _pid_realistic,
 }
 
 
