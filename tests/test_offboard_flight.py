@@ -314,3 +314,27 @@ def test_actuator_outputs_need_a_vehicle_that_takes_them(
     assert r.exit_code == 0, r.message
     groups = {m.group_mlx for _, _, m in rig.fake.rec.setpoints}
     assert groups == {0 if mode == "thrust_torque" else 1}
+
+
+@pytest.mark.parametrize("kind", ["tilt", "rate", "thrust"])
+def test_limit_violation_holds_then_lands(tmp_path: Path, kind: str) -> None:
+    """A measured tilt > 45 deg, a body rate > 5 rad/s, or a thrust demand (+100 N) clipped at 95 %
+    of the maximum for > 0.25 s: hold, land, disarm, exit 4 naming the limit."""
+    rig = Rig(tmp_path)
+
+    def inject() -> None:
+        if kind == "thrust":
+            rig.controller.thrust_boost = (rig.fake.t, rig.fake.t + 0.4)
+        else:
+            rig.fake.knobs.spike_kind = kind
+            rig.fake.knobs.spike_until_t = rig.fake.t + 0.03
+
+    rig.when("inject", traj_time(rig, 0.3), inject)
+    r = rig.fly(mission(trajectory_duration_s=3.0))
+    assert (r.exit_code, r.outcome) == (errors.EXIT_FAULT_LANDED, f"fault_{kind}"), r.message
+    assert not rig.fake.armed and rig.fake.p[2] == 0.0
+    c, meta = load_log(rig.log_dir)
+    assert meta["faults"] and kind in meta["faults"][0]
+    assert (c["phase"] == Phase.HOLD).any() and (c["phase"] == Phase.FAULT_LAND).any()
+    if kind == "thrust":  # clipped at the cap while it lasted
+        assert np.nanmax(c["out_thrust_n"]) == pytest.approx(0.95 * MAX_THRUST_N, rel=1e-9)

@@ -54,6 +54,8 @@ class Knobs:
     refuse_mode: bool = False
     refuse_arm: bool = False
     ignore_commands: bool = False
+    spike_kind: str = ""  # "rate" or "tilt": report a wrong value ...
+    spike_until_t: float = -math.inf  # ... until this simulated time
 
 
 @dataclass
@@ -305,8 +307,13 @@ class FakeVehicle(threading.Thread):
         if self.knobs.nan_state:
             p = np.full(3, np.nan)
         v = frames.enu_to_ned(self.v)
-        q = frames.q_ned_frd_from_enu_flu(self.q)
-        w = frames.flu_to_frd(self.w)
+        q_report, w_report = self.q, self.w
+        if self.t < self.knobs.spike_until_t and self.knobs.spike_kind == "rate":
+            w_report = np.array([0.0, 6.0, 0.0])  # 6 rad/s pitch rate (limit 5)
+        if self.t < self.knobs.spike_until_t and self.knobs.spike_kind == "tilt":
+            q_report = np.array([math.cos(0.45), math.sin(0.45), 0.0, 0.0])  # 51.6 deg roll
+        q = frames.q_ned_frd_from_enu_flu(q_report)
+        w = frames.flu_to_frd(w_report)
         nan21 = [float("nan")] * 21
         self._send(
             self.conn.mav.odometry_encode(
@@ -332,6 +339,7 @@ class PDController:
         self.m, self.kp, self.kd = mass_kg, kp, kd
         self.fault_at_s: float | None = None  # raise from this vehicle time on
         self.nan_at_s: float | None = None
+        self.thrust_boost: tuple[float, float] | None = None  # (from, until): +100 N
         self.resets = 0
         self._last = None
 
@@ -354,6 +362,11 @@ class PDController:
         rot = np.column_stack([np.cross(yb, zb), yb, zb])
         x, y, z, w = Rotation.from_matrix(rot).as_quat()
         self._last = PDDiagnostics(e_p=e_p, thrust_n=thrust)
+        if (
+            self.thrust_boost is not None
+            and self.thrust_boost[0] <= state.t_s < self.thrust_boost[1]
+        ):
+            thrust += 100.0
         if self.nan_at_s is not None and state.t_s >= self.nan_at_s:
             thrust = float("nan")
         omega = math.sqrt(max(thrust, 0.0) / (4 * 2.98e-5)) if math.isfinite(thrust) else thrust

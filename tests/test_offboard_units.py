@@ -449,3 +449,27 @@ def test_flight_recorder_columns() -> None:
     assert np.isnan(cols["v"][1]).all() and np.isnan(cols["v"][3]).all()
     np.testing.assert_array_equal(cols["b"], [np.nan, np.nan, 1.0, np.nan])
     assert cols["bad"].shape == (4, 7) and np.isnan(cols["bad"][3]).all()
+
+
+def test_diagnostics_of_any_numeric_shape_are_logged() -> None:
+    """A law's diagnostics dataclass (e.g. motor_sta's z1, z2 as tuples) becomes diag_ columns."""
+    from dataclasses import dataclass
+
+    from mcopter_offboard.offboard.flightlog import FlightRecorder
+
+    @dataclass(frozen=True)
+    class Diag:
+        z1: tuple[float, ...]
+        z2: np.ndarray
+        thrust_n: float
+        label: str
+
+    rec = FlightRecorder()
+    for k in range(3):
+        row: dict = {}
+        rec.add_diagnostics(Diag((k, 1.0, 2.0, 3.0, 4.0, 5.0), np.full(2, k), 9.5, "x"), row)
+        rec.add(row)
+    cols = rec.arrays()
+    assert cols["diag_z1"].shape == (3, 6) and cols["diag_z1"][2, 0] == 2.0
+    assert cols["diag_z2"].shape == (3, 2) and cols["diag_thrust_n"].tolist() == [9.5] * 3
+    assert "diag_label" not in cols

@@ -113,6 +113,10 @@ class FlightRecorder:
             value = getattr(diag, f.name)
             if isinstance(value, bool | int | float | np.ndarray | np.floating):
                 row[f"diag_{f.name}"] = value
+            elif isinstance(value, tuple | list) and all(
+                isinstance(v, int | float | np.floating) for v in value
+            ):
+                row[f"diag_{f.name}"] = np.asarray(value, dtype=float)
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The columns, trimmed to the rows recorded (copies)."""
