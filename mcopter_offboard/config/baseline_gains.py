@@ -226,7 +226,7 @@ def pid_gains_for_bandwidth(position_rad_s: float, attitude_rad_s: float, yaw_ra
 #: position RMSE on paper_square_realistic (docs/results.md). The law's own bandwidth
 #: (attitude 30 / 60 rad/s) makes both linear baselines unstable there: the 30 ms motor lag
 #: and the 12-25 ms sensing delay leave no phase margin.
-REALISTIC_SE3_BANDWIDTH = (6.0, 25.0, 4.0)
+REALISTIC_SE3_BANDWIDTH = (5.0, 25.0, 4.0)
 REALISTIC_PID_BANDWIDTH = (8.0, 25.0, 4.0)
 
 
