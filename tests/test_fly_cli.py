@@ -24,6 +24,7 @@ trajectory_duration_s: DURATION
 land: {descent_speed_m_s: 1.0}
 safety:
   geofence: {min_m: [-2, -2, -1], max_m: [2, 2, 3]}
+  max_state_age_s: 0.3
 offboard: {heartbeat_timeout_s: 1.0}
 """
 

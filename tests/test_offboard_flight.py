@@ -50,6 +50,7 @@ def mission(**over: object) -> MissionConfig:
             "geofence": {"min_m": [-2, -2, -1], "max_m": [2, 2, 3]},
             "link_timeout_s": 0.6,
             "hold_s": 0.5,
+            "max_state_age_s": 0.3,  # the fake shares our process (GIL): no false stale
         },
         "offboard": {"heartbeat_timeout_s": 3.0},
     }
@@ -233,6 +234,7 @@ def test_geofence_breach_holds_inside_and_lands(tmp_path: Path) -> None:
             "geofence": {"min_m": [-1, -1, -1], "max_m": [1, 1, 1.5]},
             "link_timeout_s": 0.6,
             "hold_s": 0.5,
+            "max_state_age_s": 0.3,
         },
         trajectory={
             "kind": "waypoints",
@@ -338,3 +340,30 @@ def test_limit_violation_holds_then_lands(tmp_path: Path, kind: str) -> None:
     assert (c["phase"] == Phase.HOLD).any() and (c["phase"] == Phase.FAULT_LAND).any()
     if kind == "thrust":  # clipped at the cap while it lasted
         assert np.nanmax(c["out_thrust_n"]) == pytest.approx(0.95 * MAX_THRUST_N, rel=1e-9)
+
+
+def test_pilot_mode_change_ends_offboard_control(tmp_path: Path) -> None:
+    """The pilot (RC switch) puts the vehicle in POSCTL mid-flight: stop streaming, exit 6."""
+    from test_offboard_support import PX4_POSCTL_MODE
+
+    rig = Rig(tmp_path)
+    rig.when(
+        "switch", traj_time(rig, 0.3), lambda: setattr(rig.fake, "custom_mode", PX4_POSCTL_MODE)
+    )
+    r = rig.fly()
+    assert (r.exit_code, r.outcome) == (errors.EXIT_MODE_CHANGED, "mode_changed"), r.message
+    assert "left OFFBOARD for POSCTL" in r.message
+    assert rig.returned - rig.fired["switch"] < 1.0  # the next 5 Hz fake HEARTBEAT told us
+    assert rig.fake.armed  # we did not disarm a flying vehicle the pilot took over
+
+
+def test_stale_state_on_the_ground_waits_then_calls_the_flight_off(tmp_path: Path) -> None:
+    """State stops during the pre-stream: no mode switch, no arming; after 3 s, exit 2."""
+    rig = Rig(tmp_path)
+    started = lambda: rig.fake.first_setpoint_t is not None  # noqa: E731
+    rig.when("drop", started, lambda: setattr(rig.fake.knobs, "drop_state", True))
+    r = rig.fly()
+    assert (r.exit_code, r.outcome) == (errors.EXIT_SETUP, "stale"), r.message
+    assert "before take-off" in r.message
+    assert 3.0 < rig.returned - rig.fired["drop"] < 5.0
+    assert not rig.commands(CMD.MAV_CMD_DO_SET_MODE) and not rig.fake.armed

@@ -65,7 +65,11 @@ def hover_mission(seconds: float = 3.0, **safety: object) -> MissionConfig:
             "trajectory": {"kind": "hover", "position_m": [0.0, 0.0, 1.0]},
             "trajectory_duration_s": seconds,
             "land": {"descent_speed_m_s": 1.0},
-            "safety": {"geofence": {"min_m": [-2, -2, -1], "max_m": [2, 2, 3]}, **safety},
+            "safety": {
+                "geofence": {"min_m": [-2, -2, -1], "max_m": [2, 2, 3]},
+                "max_state_age_s": 0.3,  # a loaded machine may stall the simulator 100 ms
+                **safety,
+            },
             "offboard": {"heartbeat_timeout_s": 15.0},
         }
     )
@@ -96,6 +100,8 @@ def test_paper_scenario_over_mavlink(output: str, in_process: dict, tmp_path: Pa
     )
     args = argparse.Namespace(personality="px4", start=start)
     mission = load_mission(demo.MISSION)
+    safety = mission.safety.model_copy(update={"max_state_age_s": 0.3})  # loaded machine
+    mission = mission.model_copy(update={"safety": safety})
     row = demo.fly_once(
         output, CONTROLLER, VEHICLE, mission, scenario_file, args, tmp_path, figures=False
     )
@@ -230,7 +236,7 @@ def test_stale_state_hands_the_landing_to_px4(tmp_path: Path) -> None:
 
         _during_trajectory(progress.in_trajectory, stop_odometry)
         try:
-            r = fly_on_link(link, VEHICLE, hover_mission(10.0),
+            r = fly_on_link(link, VEHICLE, hover_mission(10.0, max_state_age_s=0.1),
                             make_controller(CONTROLLER, VEHICLE),
                             options(tmp_path, progress=progress))  # fmt: skip
         finally:

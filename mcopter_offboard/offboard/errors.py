@@ -8,6 +8,8 @@ Exit codes of ``mcopter-offboard fly`` (see docs/offboard.md):
 - 3: link lost in flight: streaming stopped, the autopilot's own failsafe is in charge.
 - 4: a safety limit or a controller fault ended the mission early; landed under our control.
 - 5: landing handed to the autopilot (state stale or the fallback failed).
+- 6: the vehicle left the offboard mode or disarmed in flight (pilot, RC, its own
+  failsafe): streaming stopped.
 - 130 / 143: interrupted by SIGINT / SIGTERM (landed and disarmed after the first signal,
   or streaming stopped at once after the second).
 """
@@ -19,6 +21,7 @@ EXIT_SETUP = 2
 EXIT_LINK_LOST = 3
 EXIT_FAULT_LANDED = 4
 EXIT_AUTOPILOT_LAND = 5
+EXIT_MODE_CHANGED = 6
 EXIT_SIGINT = 130
 EXIT_SIGTERM = 143
 

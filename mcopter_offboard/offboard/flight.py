@@ -61,11 +61,12 @@ FENCE_MARGIN_M = 0.2
 INTERRUPT_HOLD_S = 1.0
 LIMIT_GRACE_S = 0.5
 BLIND_HOLD_S = 0.5
+GROUND_STALE_ABORT_S = 3.0
 DISARM_TIMEOUT_S = 5.0
 FIRST_STATE_TIMEOUT_S = 5.0
 HEARTBEAT_PERIOD_S = 1.0
 TIMESYNC_PERIOD_S = 0.5
-EXIT_MODE_CHANGED = 6
+EXIT_MODE_CHANGED = errors.EXIT_MODE_CHANGED
 #: PX4's default onboard-link streams the controller does not read.
 UNUSED_STREAMS = tuple(
     getattr(mavlink, f"MAVLINK_MSG_ID_{name}")
@@ -200,6 +201,7 @@ class Flight:
         self._sent_mono = -math.inf
         self._heartbeats_at_arming = 0
         self._quieted: list[int] = []
+        self._ground_stale_since: float | None = None
 
     # =========================================================================================
     # public
@@ -620,10 +622,17 @@ class Flight:
 
     # -- ground -----------------------------------------------------------------------------
     def _ground_cycle(self, stale: Fault | None, latest: StateSample) -> None:
-        if stale is not None:
-            self._abort_on_ground(errors.EXIT_SETUP, "stale", f"before take-off: {stale}")
-            return
+        """On the ground: stream idle setpoints; advance mode and arming on fresh state only
+        (stale state waits, up to GROUND_STALE_ABORT_S, then the flight is called off)."""
         self._send(*self.output.idle(self._yaw_last, self._time_ms()))
+        if stale is not None:
+            now = time.monotonic()
+            if self._ground_stale_since is None:
+                self._ground_stale_since = now
+            elif now - self._ground_stale_since > GROUND_STALE_ABORT_S:
+                self._abort_on_ground(errors.EXIT_SETUP, "stale", f"before take-off: {stale}")
+            return
+        self._ground_stale_since = None
         t_v = latest.stamp_s
         if self.phase == Phase.PRESTREAM:
             self._prestream_step(t_v)
