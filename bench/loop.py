@@ -1,7 +1,7 @@
 """Offboard loop timing against ``mcopter-sim`` in real time (issue 6).
 
     .venv/bin/python bench/loop.py [--seconds 60] [--rate 250] [--output attitude]
-                                   [--controller NAME] [--repeats 1]
+                                   [--controller NAME] [--repeats 1] [--no-pin]
 
 Starts ``mcopter-sim`` (PX4 personality, real time, no lockstep) as a subprocess sending to
 a free port on 127.0.0.1, and flies with the real offboard process (in this process): take-off
@@ -19,6 +19,11 @@ part) it reports, from the flight log:
   it arrived in time and our loop was late;
 - the interval between state samples (the simulator's pacing, p50 / p99) and the state age;
 - CPU time of this process per cycle, and the load average.
+
+On a machine with two or more CPUs the simulator is pinned to one CPU and this process to
+another (``--no-pin`` turns this off): on a vehicle the autopilot runs on its own flight
+controller, not on the companion computer's cores, so sharing a core would measure the
+simulator's load, not the loop.
 
 Targets: latency p99 <= 2 ms, zero missed deadlines.
 """
@@ -60,7 +65,17 @@ def _mission(seconds: float) -> MissionConfig:
     )
 
 
-def run_once(seconds: float, rate: float, output: str, controller: str) -> dict:
+def _pin(sim_pid: int) -> bool:
+    """Simulator on the last CPU, this process on the others; False if not possible."""
+    cpus = sorted(os.sched_getaffinity(0))
+    if len(cpus) < 2:
+        return False
+    os.sched_setaffinity(sim_pid, {cpus[-1]})
+    os.sched_setaffinity(0, set(cpus[:-1]))
+    return True
+
+
+def run_once(seconds: float, rate: float, output: str, controller: str, pin: bool) -> dict:
     vehicle = load_vehicle_file(VEHICLE)
     link = open_link("udpin:127.0.0.1:0", signing_key=None, log_dir=None)
     cmd = [
@@ -68,6 +83,7 @@ def run_once(seconds: float, rate: float, output: str, controller: str) -> dict:
         f"udpout:127.0.0.1:{link.local_address[1]}", "--config", str(VEHICLE), "--quiet",
     ]  # fmt: skip
     sim = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
+    pinned = pin and _pin(sim.pid)
     load0 = os.getloadavg()[0]
     cpu0 = resource.getrusage(resource.RUSAGE_SELF)
     try:
@@ -110,6 +126,7 @@ def run_once(seconds: float, rate: float, output: str, controller: str) -> dict:
         * ((cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime))
         / max(cycles, 1),
         "load_average": (load0, os.getloadavg()[0]),
+        "pinned": pinned,
     }
 
 
@@ -149,14 +166,19 @@ def main() -> int:
     ap.add_argument("--output", default="attitude")
     ap.add_argument("--controller", default=None)
     ap.add_argument("--repeats", type=int, default=1)
+    ap.add_argument("--no-pin", dest="pin", action="store_false", help="share the CPUs")
     args = ap.parse_args()
     controller = args.controller or (
         "motor_sta" if "motor_sta" in controller_names() else controller_names()[0]
     )
-    runs = [run_once(args.seconds, args.rate, args.output, controller) for _ in range(args.repeats)]
+    runs = [
+        run_once(args.seconds, args.rate, args.output, controller, args.pin)
+        for _ in range(args.repeats)
+    ]
+    placement = "own CPUs" if all(r["pinned"] for r in runs) else "shared CPUs"
     print(
         f"offboard loop: {args.rate:g} Hz, {args.output} output, controller {controller}, "
-        f"mcopter-sim real time, {args.seconds:g} s hover x {len(runs)}"
+        f"mcopter-sim real time ({placement}), {args.seconds:g} s hover x {len(runs)}"
     )
     print("| run | cycles | latency p50 / p99 / max [ms] | compute p50 / p99 [ms] | missed "
           "deadlines: skipped / late / ours | state interval p50 / p99 / max [ms] | CPU [us/cycle] "
