@@ -5,12 +5,10 @@ from __future__ import annotations
 import math
 
 from ..config.trajectory import FigureEightTrajectory
-from ..control.interface import Reference
-from .base import along_curve
-from .smooth import ramped_phase
+from .curve import Offsets, RampedCurve
 
 
-class FigureEight:
+class FigureEight(RampedCurve):
     """p = c + (A sin phi, (B / 2) sin 2 phi, 0), ENU.
 
     phi(t) from :func:`~mcopter_offboard.trajectory.smooth.ramped_phase` with rate
@@ -19,27 +17,17 @@ class FigureEight:
     """
 
     def __init__(self, cfg: FigureEightTrajectory) -> None:
-        self._center = tuple(float(c) for c in cfg.center_m)
+        super().__init__(cfg.center_m, cfg.period_s, cfg.ramp_s, cfg.yaw_rad)
         self._a = float(cfg.amplitude_m[0])
         self._b = float(cfg.amplitude_m[1])
-        self._rate = 2.0 * math.pi / cfg.period_s
-        self._ramp_s = float(cfg.ramp_s)
-        self._yaw = float(cfg.yaw_rad)
 
-    @property
-    def duration_s(self) -> float:
-        return math.inf
-
-    def reference(self, t_s: float) -> Reference:
-        """Reference at ``t_s`` [s]."""
-        phase = ramped_phase(t_s, self._rate, self._ramp_s)
+    def offsets(self, phi: float) -> Offsets:
         a, b = self._a, self._b
-        c1, s1 = math.cos(phase.s), math.sin(phase.s)
-        c2, s2 = math.cos(2.0 * phase.s), math.sin(2.0 * phase.s)
-        f = (
+        c1, s1 = math.cos(phi), math.sin(phi)
+        c2, s2 = math.cos(2.0 * phi), math.sin(2.0 * phi)
+        return (
             (a * s1, 0.5 * b * s2),
             (a * c1, b * c2),
             (-a * s1, -2.0 * b * s2),
             (-a * c1, -4.0 * b * c2),
         )
-        return along_curve(self._center, f, phase, self._yaw)
