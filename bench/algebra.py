@@ -24,6 +24,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from sections import write_section  # bench/sections.py, beside this script
+
 from mcopter_offboard.algebra import Motor, _mul
 
 TARGET_SINGLE_US = 2.5
@@ -128,22 +130,6 @@ def report(rows: list[Row], n: int, repeat: int, ref: tuple[float, float] | None
     return "\n".join(lines)
 
 
-def write_section(path: Path, section: str) -> None:
-    """Replace (or append) the ``## Algebra`` section of ``path``; re-read right before."""
-    text = path.read_text() if path.exists() else "# Benchmarks\n"
-    lines = text.splitlines()
-    start = next((i for i, ln in enumerate(lines) if ln.strip() == "## Algebra"), None)
-    if start is None:
-        new = text.rstrip("\n") + "\n\n" + section
-    else:
-        end = next(
-            (i for i in range(start + 1, len(lines)) if lines[i].startswith("## ")), len(lines)
-        )
-        tail = "\n".join(lines[end:])
-        new = "\n".join(lines[:start]) + "\n" + section + ("\n" + tail if tail else "")
-    path.write_text(new.rstrip("\n") + "\n")
-
-
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--n", type=int, default=100_000, help="batch size")
@@ -154,7 +140,7 @@ def main(argv: list[str] | None = None) -> int:
     text = report(rows, args.n, args.repeat, kingdon_product(args.n, args.repeat))
     print(text)
     if args.write:
-        write_section(args.write, text)
+        write_section(args.write, "## Algebra", text)
     return 0
 
 

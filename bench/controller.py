@@ -26,6 +26,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from sections import write_section  # bench/sections.py, beside this script
+
 from mcopter_offboard.config import load_scenario, load_vehicle_file
 from mcopter_offboard.control.interface import VehicleState
 from mcopter_offboard.control.registry import controller_names, make_controller
@@ -92,22 +94,6 @@ def report(rows: list[tuple[str, float, float]], steps: int, repeat: int) -> str
     return "\n".join(lines) + "\n"
 
 
-def write_section(path: Path, section: str) -> None:
-    """Replace (or append) the ``## Controller`` section of ``path``; re-read right before."""
-    text = path.read_text() if path.exists() else "# Benchmarks\n"
-    lines = text.splitlines()
-    start = next((i for i, ln in enumerate(lines) if ln.strip() == SECTION), None)
-    if start is None:
-        new = text.rstrip("\n") + "\n\n" + section
-    else:
-        end = next(
-            (i for i in range(start + 1, len(lines)) if lines[i].startswith("## ")), len(lines)
-        )
-        tail = "\n".join(lines[end:])
-        new = "\n".join(lines[:start]) + "\n" + section + ("\n" + tail if tail else "")
-    path.write_text(new.rstrip("\n") + "\n")
-
-
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--controllers", default=",".join(controller_names()), help="comma list")
@@ -125,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
     text = report(rows, args.steps, args.repeat)
     print(text)
     if args.write:
-        write_section(args.write, text)
+        write_section(args.write, SECTION, text)
     return 0
 
 
