@@ -43,6 +43,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from mcopter_offboard.commands.demo import stop_simulator  # noqa: E402
 from mcopter_offboard.config import load_vehicle_file  # noqa: E402
 from mcopter_offboard.config.mission import MissionConfig  # noqa: E402
 from mcopter_offboard.control.registry import controller_names, make_controller  # noqa: E402
@@ -95,12 +96,7 @@ def run_once(seconds: float, rate: float, output: str, controller: str, pin: boo
             FlyOptions(output=output, rate_hz=rate, arm=True, echo=lambda _text: None),
         )
     finally:
-        sim.terminate()
-        try:
-            sim.wait(timeout=5.0)
-        except subprocess.TimeoutExpired:
-            sim.kill()
-            sim.wait()
+        stop_simulator(sim)
     cpu1 = resource.getrusage(resource.RUSAGE_SELF)
     c = result.columns
     hover = c["phase"] == Phase.TRAJECTORY

@@ -48,13 +48,7 @@ def simulator(conn: str, *extra: str, personality: str = "px4") -> Iterator[subp
     try:
         yield proc
     finally:
-        if proc.poll() is None:
-            proc.terminate()
-            try:
-                proc.wait(timeout=5.0)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+        demo.stop_simulator(proc)
 
 
 def hover_mission(seconds: float = 3.0, **safety: object) -> MissionConfig:

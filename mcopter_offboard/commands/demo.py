@@ -141,7 +141,7 @@ def start_simulator(port: int, scenario_file: Path, personality: str, log: Path)
         return subprocess.Popen(cmd, stdout=sink, stderr=subprocess.STDOUT, cwd=ROOT)
 
 
-def stop_simulator(proc: object) -> None:
+def stop_simulator(proc: subprocess.Popen) -> None:
     """SIGTERM (a clean stop), then SIGKILL after 5 s."""
     if proc.poll() is None:
         proc.terminate()
