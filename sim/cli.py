@@ -10,6 +10,7 @@ print one line and exit 2.
 from __future__ import annotations
 
 import argparse
+import gc
 import signal
 import sys
 from pathlib import Path
@@ -140,6 +141,12 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
             flush=True,
         )
+    # Real-time pacing: the set-up objects (configs, pymavlink's dialect, numpy, ~60k of
+    # them) would make every full (generation 2) collection a 25-50 ms stall of the
+    # loop, i.e. skipped or late state samples; frozen, a collection scans only what the
+    # loop allocates since (well under 1 ms).
+    gc.collect()
+    gc.freeze()
     try:
         server.run(duration_s=args.duration)
     except KeyboardInterrupt:
