@@ -66,9 +66,13 @@ def _mission(seconds: float) -> MissionConfig:
     )
 
 
+#: The CPUs this process may use at start (pinning narrows its own set, so read it once).
+CPUS = sorted(os.sched_getaffinity(0))
+
+
 def _pin(sim_pid: int) -> bool:
     """Simulator on the last CPU, this process on the others; False if not possible."""
-    cpus = sorted(os.sched_getaffinity(0))
+    cpus = CPUS
     if len(cpus) < 2:
         return False
     os.sched_setaffinity(sim_pid, {cpus[-1]})
