@@ -203,13 +203,14 @@ def test_arrival_time_is_the_kernel_receive_time() -> None:
         assert link.kernel_timestamps
         sent = time.monotonic()
         peer.mav.heartbeat_send(2, 12, 0, 0, 3)
+        sent_after = time.monotonic()  # a preempted send widens the window, not the test
         time.sleep(0.08)
         got = link.recv()
         picked = time.monotonic()
         assert len(got) == 1
         rx, msg = got[0]
         assert msg.get_type() == "HEARTBEAT"
-        assert sent - 0.005 < rx < sent + 0.02  # arrival, within scheduling noise
+        assert sent - 0.005 < rx < sent_after + 0.02  # arrival, within scheduling noise
         assert picked - rx > 0.07
     finally:
         peer.close()
