@@ -10,7 +10,10 @@ import pytest
 import yaml
 
 from mcopter_offboard.cli import main
-from mcopter_offboard.harness import COLUMNS
+from mcopter_offboard.commands.simulate import summary_line
+from mcopter_offboard.config import load_scenario, load_vehicle_file
+from mcopter_offboard.harness import COLUMNS, run_closed_loop
+from mcopter_offboard.metrics import compute_metrics
 
 VEHICLE = "configs/paper_quad.yaml"
 METRIC_KEYS = {
@@ -54,21 +57,24 @@ def run_dir(short_square, tmp_path_factory):
     return out
 
 
-def test_metrics_json_fields_and_values(run_dir):
+def test_metrics_json_fields_and_values(run_dir, short_square):
     data = json.loads((run_dir / "metrics.json").read_text())
     assert set(data) >= METRIC_KEYS
     assert data["run"]["controller"] == "se3" and data["run"]["seed"] == 3
     assert data["run"]["n_samples"] == 2650
-    assert 1e-4 < data["rmse_position_m"] < 0.03
-    assert data["rmse_position_m"] < data["max_error_after_perturbation_m"] < 0.1
-    assert 0.0 <= data["rmse_yaw_rad"] < 0.01
+    # the file holds exactly the metrics of the same flight flown in-process
+    log = run_closed_loop(load_vehicle_file(VEHICLE), load_scenario(short_square), "se3", seed=3)
+    assert {k: data[k] for k in data if k != "run"} == compute_metrics(log).to_json_dict()
+    # and those are the figures of record of this cut square (se3, deterministic plant)
+    assert data["rmse_position_m"] == pytest.approx(3.0298e-3, rel=1e-4)
+    assert data["max_error_after_perturbation_m"] == pytest.approx(9.3232e-3, rel=1e-4)
+    assert data["recovery_time_s"] == 0.0 and data["recovered"] is True  # never out of 1 cm
+    assert data["rmse_yaw_rad"] == pytest.approx(1.3654e-3, rel=1e-4)
     hover = np.sqrt(4.9 * 9.81 / (4 * 2.98e-5))
-    assert hover < data["max_rotor_speed_rad_s"] <= 900.0
+    assert hover < data["max_rotor_speed_rad_s"] == pytest.approx(734.13, rel=1e-5)
     assert data["saturation_fraction"] == 0.0
-    assert data["control_total_variation"] > 0.0
+    assert data["control_total_variation"] == pytest.approx(1496.95, rel=1e-5)
     assert data["crashed"] is False
-    rec = data["recovery_time_s"]  # null (not NaN) when still outside 1 cm at the end
-    assert (rec is None and data["recovered"] is False) or (0.0 <= rec < 0.6 and data["recovered"])
 
 
 def test_timeseries_and_columns(run_dir):
@@ -99,6 +105,8 @@ def test_summary_line(short_square, tmp_path, capsys):
     )  # fmt: skip
     assert code == 0
     line = capsys.readouterr().out.strip()
+    data = json.loads((tmp_path / "pid" / "metrics.json").read_text())
+    assert line == f"{summary_line(data, data['run'])} -> {tmp_path / 'pid'}"
     assert line.startswith("pid on paper_square (seed 0): rmse ") and line.count("\n") == 0
     assert not (tmp_path / "pid" / "fig4_position.png").exists()
 
