@@ -84,11 +84,14 @@ def test_unsaturated_wrench_is_exact(vehicle):
 def test_saturation_moves_thrust_first_keeps_torque():
     alloc = Allocator(QUAD)
     # Near full thrust a roll torque cannot fit: thrust drops, torque stays exact.
+    # F4 = F2 + 2/d, F1 = F3 + 1/d around a mean a: F4 = a + 1/d reaches f_max first.
     out = alloc.allocate(alloc.max_thrust_n, (2.0, -1.0, 0.0))
     assert out.saturated
     np.testing.assert_allclose(out.torque_flu_nm, [2.0, -1.0, 0.0], atol=1e-9)
-    assert out.thrust_n < alloc.max_thrust_n
-    assert out.forces_n.max() == pytest.approx(alloc.f_max, rel=1e-12)
+    a = alloc.f_max - 1.0 / D
+    expect = [a + 0.5 / D, a - 1.0 / D, a - 0.5 / D, a + 1.0 / D]
+    np.testing.assert_allclose(out.forces_n, expect, rtol=1e-12)
+    assert out.thrust_n == pytest.approx(4.0 * a, rel=1e-12)
     # At zero thrust demand the thrust rises to give the torque.
     out = alloc.allocate(0.0, (1.0, 0.0, 0.0))
     assert out.saturated
@@ -99,15 +102,25 @@ def test_saturation_moves_thrust_first_keeps_torque():
 def test_saturation_scales_yaw_before_roll_pitch():
     alloc = Allocator(QUAD)
     # Roll torque alone fits (F range 24.1 N, d * range = 10.9 N m); a huge yaw does not.
+    # Roll +-r = 5 / (2 d) on F4, F2 and yaw -+delta on F1, F3 / F2, F4 about a mean base:
+    # F1 = F3 = base - delta sit at f_min, F4 = base + r + delta at f_max, so the largest
+    # delta is (f_max - f_min - r) / 2 and the yaw torque 4 (c / b) delta.
     out = alloc.allocate(50.0, (5.0, 0.0, 10.0))
     assert out.saturated
     assert out.torque_flu_nm[0] == pytest.approx(5.0, rel=1e-9)
-    assert 0.0 <= out.torque_flu_nm[2] < 10.0
-    assert np.all(out.forces_n >= -1e-12) and np.all(out.forces_n <= alloc.f_max + 1e-9)
+    r = 5.0 / (2.0 * D)
+    delta = 0.5 * (alloc.f_max - alloc.f_min - r)
+    assert out.torque_flu_nm[2] == pytest.approx(4.0 * C / B * delta, rel=1e-9)
+    base = alloc.f_min + delta
+    expect = [alloc.f_min, base - r + delta, alloc.f_min, alloc.f_max]
+    np.testing.assert_allclose(out.forces_n, expect, atol=1e-9)
     # Roll beyond what the arms can give: yaw goes to zero, roll scaled to the maximum.
     out = alloc.allocate(50.0, (100.0, 0.0, 1.0))
     assert out.torque_flu_nm[2] == pytest.approx(0.0, abs=1e-9)
     assert out.torque_flu_nm[0] == pytest.approx(D * alloc.f_max, rel=1e-9)
+    assert alloc.f_min == 0.0
+    f = alloc.f_max  # F2 = f_min = 0, F4 = f_max, F1 = F3 = f_max / 2 (yaw 0)
+    np.testing.assert_allclose(out.forces_n, [f / 2, 0.0, f / 2, f], atol=1e-9)
 
 
 def test_non_finite_request_raises():
