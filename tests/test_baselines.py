@@ -226,9 +226,12 @@ def test_registry_builds_every_controller():
     for name in names:
         ctrl = make_controller(name, VEHICLE_FILE)
         assert ctrl.name == name
-        sp = ctrl.update(_state(), _ref())
-        assert sp.thrust_n == pytest.approx(M * G, rel=1e-3), name
-        assert np.all(np.isfinite(sp.rotor_speeds_rad_s)), name
+        sp = ctrl.update(_state(), _ref())  # on the reference at rest: exact hover, every law
+        assert sp.thrust_n == pytest.approx(M * G, rel=1e-12), name
+        np.testing.assert_allclose(sp.torque_flu_nm, 0.0, atol=1e-12, err_msg=name)
+        np.testing.assert_allclose(
+            sp.rotor_speeds_rad_s, VEHICLE.omega_hover_rad_s, rtol=1e-12, err_msg=name
+        )
     assert not make_controller("motor_sta_no_estimator", VEHICLE_FILE).gains.estimator.enabled
     assert make_controller("motor_sta_linear", VEHICLE_FILE).gains.twisting == "linear"
     with pytest.raises(KeyError, match="unknown controller 'lqr'"):
