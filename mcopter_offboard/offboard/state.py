@@ -23,6 +23,7 @@ import numpy as np
 
 from .. import frames
 from ..control.interface import VehicleState
+from ..control.reference import yaw_of as yaw_of  # the heading of q_enu_flu, re-exported
 from .mav import mavlink
 
 ODOMETRY = "ODOMETRY"
@@ -163,12 +164,6 @@ class StateAssembler:
 def tilt_cos(q_enu_flu: np.ndarray) -> float:
     """cos(tilt): the world-z component of the body z axis, 1 - 2 (x^2 + y^2)."""
     return float(1.0 - 2.0 * (q_enu_flu[1] ** 2 + q_enu_flu[2] ** 2))
-
-
-def yaw_of(q_enu_flu: np.ndarray) -> float:
-    """Heading of the body x axis in ENU (from east, counter-clockwise) [rad]."""
-    w, x, y, z = (float(c) for c in q_enu_flu)
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 def level_attitude(yaw_enu_rad: float) -> np.ndarray:
