@@ -124,9 +124,3 @@ class ActuatorOutput:
         q = sp.q_enu_flu_d if sp is not None else level_attitude(yaw)
         w = sp.w_flu_d if sp is not None else np.zeros(3)
         return msg, SentOutput(u, q, w, controls)
-
-
-def make_actuator_output(
-    mode: str, mav: object, target: tuple[int, int], vehicle: VehicleConfig, model: ThrustModel
-) -> ActuatorOutput:
-    return ActuatorOutput(mode, mav, target, vehicle, model)

@@ -121,7 +121,6 @@ class _Timing:
     state_cycles: int = 0
     missed_deadlines: int = 0
     superseded: int = 0
-    skipped_fast: int = 0
     latencies: list = field(default_factory=list)
     computes: list = field(default_factory=list)
 
@@ -435,8 +434,7 @@ class Flight:
         for name, default in zip(p.attitude_p_params, p.attitude_p_defaults, strict=True):
             value = self._read_param(name, attempts=2)
             gains.append(value if value is not None and value > 0 else default)
-        self.attitude_p = tuple(gains)
-        return self.attitude_p
+        return tuple(gains)
 
     def _make_output(self) -> Output:
         mode = self.options.output
@@ -458,9 +456,9 @@ class Flight:
                 attitude_gain=self.cfg.attitude_gain,
                 autopilot_p=lead,
             )
-        from .actuators import make_actuator_output
+        from .actuators import ActuatorOutput
 
-        return make_actuator_output(mode, self.link.mav, target, self.vehicle, self.thrust_model)
+        return ActuatorOutput(mode, self.link.mav, target, self.vehicle, self.thrust_model)
 
     # =========================================================================================
     # message pump and periodic duties (used by set-up and loop)
@@ -549,7 +547,6 @@ class Flight:
         sample = samples[-1]
         last = self._last_used_stamp
         if last is not None and sample.stamp_s - last < 0.5 * self.period_s:
-            self.timing.skipped_fast += 1
             return None
         self._last_used_stamp = sample.stamp_s
         return sample
@@ -744,7 +741,7 @@ class Flight:
         thrust, thrust_fault = self.safety.limit_thrust(sp.thrust_n, st.t_s)
         if thrust_fault is not None:
             self._react(thrust_fault, st)
-        self._hover_update(st, thrust)
+        self._hover_update(st)
         cmd = self.hover.corrected_thrust_n(thrust) if self.cfg.hover_correction else thrust
         self._last_thrust_n = thrust
         self._send(*self.output.setpoint(sp, cmd, st.q_enu_flu, self._time_ms()))
@@ -777,8 +774,7 @@ class Flight:
         """Turn a fault into a hold-then-land; True if the plan changed (re-evaluate)."""
         if self.phase in (Phase.TAKEOFF, Phase.SETTLE, Phase.TRAJECTORY):
             self._note_fault(fault)
-            point = clamp_into_fence(st.p_enu, self.mission.safety.geofence, FENCE_MARGIN_M)
-            self.plan.hold_then_land(st.t_s, point, self.mission.safety.hold_s, Phase.FAULT_LAND)
+            self._hold_then_land(st, self.mission.safety.hold_s, Phase.FAULT_LAND)
             if self.exit_code == errors.EXIT_OK:
                 self.exit_code, self.outcome = errors.EXIT_FAULT_LANDED, f"fault_{fault.kind}"
                 self.message = f"{fault}: held, then landed"
@@ -793,6 +789,11 @@ class Flight:
             if st.t_s - self._limit_since > LIMIT_GRACE_S:
                 self._autopilot_land(f"{fault} persists while holding/landing")
         return False
+
+    def _hold_then_land(self, st: VehicleState, hold_s: float, landing: Phase) -> None:
+        """Re-plan: hold where the vehicle is (kept inside the geofence), then land."""
+        point = clamp_into_fence(st.p_enu, self.mission.safety.geofence, FENCE_MARGIN_M)
+        self.plan.hold_then_land(st.t_s, point, hold_s, landing)
 
     def _note_fault(self, fault: Fault) -> None:
         text = f"{self.phase.name}: {fault}"
@@ -821,7 +822,7 @@ class Flight:
         self._send(*self.output.idle(self._yaw_last, self._time_ms()))
         return True
 
-    def _hover_update(self, st: VehicleState, thrust_n: float) -> None:
+    def _hover_update(self, st: VehicleState) -> None:
         airborne = st.p_enu[2] - self.plan.ground_enu[2] > 0.15
         self.hover.update(
             st.t_s, float(st.v_enu[2]), self._last_thrust_n, tilt_cos(st.q_enu_flu), airborne
@@ -858,8 +859,7 @@ class Flight:
             st = sample.state
             self.options.echo("state is fresh again: holding, then landing")
             self.controller.reset()
-            point = clamp_into_fence(st.p_enu, self.mission.safety.geofence, FENCE_MARGIN_M)
-            self.plan.hold_then_land(st.t_s, point, self.mission.safety.hold_s, Phase.FAULT_LAND)
+            self._hold_then_land(st, self.mission.safety.hold_s, Phase.FAULT_LAND)
             self._set_stop_code(
                 errors.EXIT_FAULT_LANDED, "fault_stale", "state went stale: held, then landed"
             )
@@ -922,8 +922,7 @@ class Flight:
             self._abort_on_ground(code, "interrupted", f"{name} before take-off")
         elif self.phase in (Phase.TAKEOFF, Phase.SETTLE, Phase.TRAJECTORY, Phase.HOLD):
             st = self.states.latest.state
-            point = clamp_into_fence(st.p_enu, self.mission.safety.geofence, FENCE_MARGIN_M)
-            self.plan.hold_then_land(st.t_s, point, INTERRUPT_HOLD_S, Phase.LAND)
+            self._hold_then_land(st, INTERRUPT_HOLD_S, Phase.LAND)
             self._set_stop_code(code, "interrupted", f"{name}: landed and disarmed")
             self.options.echo(f"{name}: landing here ({name} again stops streaming at once)")
         else:
