@@ -17,7 +17,7 @@ from mcopter_offboard.control.estimator import (
     kronecker_features,
 )
 from mcopter_offboard.control.interface import Reference, VehicleState
-from mcopter_offboard.control.motor_sta import MotorSTAController
+from mcopter_offboard.control.motor_sta import MotorSTAController, _xi_hat
 from mcopter_offboard.control.reference import (
     desired_attitude,
     limit_tilt,
@@ -210,7 +210,7 @@ def _controller(**updates):
 def test_omega_sd_without_estimator_is_2_k1_z1():
     ctrl = _controller(estimator=GAINS.estimator.model_copy(update={"enabled": False}))
     z1 = np.array([0.01, -0.02, 0.03])
-    w_sd, w_sd_dot = ctrl._omega_sd(None, z1, (0.1, 0.2, 0.3))
+    w_sd, w_sd_dot = ctrl._omega_sd(None, z1, (0.1, 0.2, 0.3), _xi_hat(None, (0.1, 0.2, 0.3)))
     k1 = np.array(GAINS.k1_rotation)
     np.testing.assert_allclose(w_sd, 2.0 * k1 * z1)
     np.testing.assert_allclose(w_sd_dot, -k1 * np.array([0.1, 0.2, 0.3]))
@@ -229,10 +229,14 @@ def test_omega_sd_with_b2_hand_case():
         error=zero3,
     )
     z1 = np.array([0.0, 0.02, 0.0])
-    w_sd, _ = ctrl._omega_sd(est, z1, (0.0, 0.0, 0.0))
+    xi = _xi_hat(est, zero3)
+    assert xi == est.f  # B2 Omega + f with Omega = 0
+    w_sd, w_sd_dot = ctrl._omega_sd(est, z1, zero3, xi)
     k1 = np.array(GAINS.k1_rotation)
     # (B2 - I/2)^-1 = -2.5 I: Omega_sd = 2.5 (f + k1 z1)
     np.testing.assert_allclose(w_sd, 2.5 * (np.array(est.f) + k1 * z1))
+    # B2' = 0, f' = 0, z1' = xi - Omega / 2 = f: Omega_sd' = 2.5 k1 f
+    np.testing.assert_allclose(w_sd_dot, 2.5 * k1 * np.array(est.f))
 
 
 def test_torque_cancels_the_drift_of_eq47():

@@ -172,6 +172,26 @@ class MotorSTAController:
         self._max_tilt = math.radians(gains.max_tilt_deg)
         self._min_up = 0.2 * vehicle.gravity_m_s2
         self._lp = float(gains.position_filter_rad_s)
+        # eq. (56) per block, (k2, alpha, limit, phi) or the ablation's (k, ki, limit)
+        g, lin = gains, gains.linear
+        self._super = g.twisting == "super"
+        if self._super:
+            self._twist_r = (
+                g.k2_rotation,
+                g.alpha_rotation,
+                g.integral_limit_rotation,
+                g.boundary_layer_rotation,
+            )
+            self._twist_t = (
+                g.k2_translation,
+                g.alpha_translation,
+                g.integral_limit_translation,
+                g.boundary_layer_translation,
+            )
+        else:
+            assert lin is not None  # the config validator requires it
+            self._twist_r = (lin.k_rotation, lin.ki_rotation, g.integral_limit_rotation)
+            self._twist_t = (lin.k_translation, lin.ki_translation, g.integral_limit_translation)
         self.state = self._initial_state()
         self._diagnostics: Diagnostics | None = None
 
@@ -229,28 +249,24 @@ class MotorSTAController:
         R_d = rotor_of(q_d)
         R_s = rotor_of(q)
         z1_r = (R_d * R_s.reverse()).log()[:3].tolist()
-        # 4-5. estimator, rotational pseudo-control, super-twisting
+        # 4-5. estimator (eqs. 49-52), rotational pseudo-control, super-twisting (eq. 56)
         est, est_state = self._estimate(law.estimator, R_d, R_s, q, w_s)
-        w_sd, w_sd_dot = self._omega_sd(est, z1_r, w_s)
+        xi = _xi_hat(est, w_s)
+        w_sd, w_sd_dot = self._omega_sd(est, z1_r, w_s, xi)
         z2_r = (w_sd[0] - w_s[0], w_sd[1] - w_s[1], w_sd[2] - w_s[2])
-        sta_r, nu_r = self._twist(z2_r, law.nu_rotation, rotation=True)
+        sta_r, nu_r = self._twist(z2_r, law.nu_rotation, rotation=True)  # eq. (56)
         # Omega_S' = F_R + U_T = Omega_sd' + STA(z2), i.e. omega' = -(Omega_sd' + STA)
         alpha_w = (
             -(w_sd_dot[0] + sta_r[0]),
             -(w_sd_dot[1] + sta_r[1]),
             -(w_sd_dot[2] + sta_r[2]),
         )
-        torque = self._torque(mat_t_vec(rot, alpha_w), w_b, law.rotor_speeds)
+        torque = self._torque(mat_t_vec(rot, alpha_w), w_b, law.rotor_speeds)  # final equation
         # 6. allocation and the rotor commands
         alloc = self.allocator.allocate(thrust, torque)
         speeds = tuple(alloc.rotor_speeds_rad_s.tolist())
 
-        if est is not None:
-            b2w = mat_vec(est.B2, w_s)
-            xi = (b2w[0] + est.f[0], b2w[1] + est.f[1], b2w[2] + est.f[2])
-            est_err = est.error
-        else:
-            xi = est_err = _ZERO
+        est_err = _ZERO if est is None else est.error
         # body-rate feed-forward: the rate of R_d (2 xi = -omega_d), in the desired body frame
         w_ff = mat_t_vec(quat_to_matrix(q_d), (-2.0 * xi[0], -2.0 * xi[1], -2.0 * xi[2]))
         setpoint = Setpoint(
@@ -300,28 +316,12 @@ class MotorSTAController:
 
     def _twist(self, s: Vec, nu: Vec, *, rotation: bool) -> tuple[Vec, Vec]:
         """Eq. (56) on one block: super-twisting (or the linear ablation) of ``s``."""
-        g = self.gains
-        if rotation:
-            k2, alpha, limit, phi = (
-                g.k2_rotation,
-                g.alpha_rotation,
-                g.integral_limit_rotation,
-                g.boundary_layer_rotation,
-            )
-        else:
-            k2, alpha, limit, phi = (
-                g.k2_translation,
-                g.alpha_translation,
-                g.integral_limit_translation,
-                g.boundary_layer_translation,
-            )
-        if g.twisting == "super":
+        gains = self._twist_r if rotation else self._twist_t
+        if self._super:
+            k2, alpha, limit, phi = gains
             return super_twisting(s, nu, k2, alpha, self.dt, limit, phi)
-        lin = g.linear
-        assert lin is not None  # the config validator requires it
-        if rotation:
-            return linear_pi(s, nu, lin.k_rotation, lin.ki_rotation, self.dt, limit)
-        return linear_pi(s, nu, lin.k_translation, lin.ki_translation, self.dt, limit)
+        k, ki, limit = gains
+        return linear_pi(s, nu, k, ki, self.dt, limit)
 
     def _translation(self, nu: Vec, p: Vec, v: Vec, ref: Reference) -> tuple[Vec, Vec, Vec, Vec]:
         """U_F (world, gravity included) [m/s^2], z1' [m], z2' [m/s], next integral."""
@@ -354,13 +354,14 @@ class MotorSTAController:
         return estimator_step(est, self.gains.estimator, R_d, r, r_dot, w_s, self.dt)
 
     def _omega_sd(
-        self, est: EstimatorOutput | None, z1: Sequence[float], w_s: Vec
+        self, est: EstimatorOutput | None, z1: Sequence[float], w_s: Vec, xi: Vec
     ) -> tuple[Vec, Vec]:
         """Omega_sd and its time derivative (bivector coefficients, world) [rad/s, rad/s^2].
 
         ``Omega_sd = -A^-1 (f + k1R z1)`` with ``A = B2 - I/2``; its derivative
-        ``-A^-1 (A' Omega_sd + f' + k1R z1')`` with ``z1' = B2 Omega + f - Omega / 2``
-        (the estimator's model of the error dynamics).
+        ``-A^-1 (A' Omega_sd + f' + k1R z1')`` with ``z1' = xi - Omega / 2``, ``xi`` the
+        estimate ``B2 Omega + f`` of :func:`_xi_hat` (the estimator's model of the error
+        dynamics).
         """
         k1 = self.gains.k1_rotation
         z = (float(z1[0]), float(z1[1]), float(z1[2]))
@@ -378,8 +379,7 @@ class MotorSTAController:
         )
         gv = (f[0] + k1[0] * z[0], f[1] + k1[1] * z[1], f[2] + k1[2] * z[2])
         w_sd = _neg(mat_vec(a_inv, gv))
-        b2w = mat_vec(b2, w_s)
-        z1_dot = tuple(b2w[i] + f[i] - 0.5 * w_s[i] for i in range(3))
+        z1_dot = tuple(xi[i] - 0.5 * w_s[i] for i in range(3))
         ad = mat_vec(est.B2_dot, w_sd)
         fd = est.f_dot
         rhs = tuple(ad[i] + fd[i] + k1[i] * z1_dot[i] for i in range(3))
@@ -393,6 +393,15 @@ class MotorSTAController:
         cor = cross(w_b, jw)
         gyro = gyro_torque(self.params, w_b, rotor_speeds)
         return (ja[0] + cor[0] + gyro[0], ja[1] + cor[1] + gyro[1], ja[2] + cor[2] + gyro[2])
+
+
+def _xi_hat(est: EstimatorOutput | None, w_s: Vec) -> Vec:
+    """The estimate ``B2 Omega_S + f`` of S{d/dt log R_d} [rad/s] (zero without estimator)."""
+    if est is None:
+        return _ZERO
+    b2w = mat_vec(est.B2, w_s)
+    f = est.f
+    return (b2w[0] + f[0], b2w[1] + f[1], b2w[2] + f[2])
 
 
 def _neg(v: Sequence[float]) -> Vec:
