@@ -103,19 +103,23 @@ class PIDGains(Frozen):
 
     def position_poles(self, axis: int = 0) -> np.ndarray:
         """Closed-loop translational poles of one ENU axis (ideal inner loops) [rad/s]."""
-        pp, vp = self.position_p[axis], self.velocity_p[axis]
-        vi, vd = self.velocity_i[axis], self.velocity_d[axis]
-        if vi == 0.0:
-            return _roots([1.0 + vd, vp, vp * pp])
-        return _roots([1.0 + vd, vp, vp * pp + vi, vi * pp])
+        a = axis
+        return _p_pid_poles(
+            self.position_p[a], self.velocity_p[a], self.velocity_i[a], self.velocity_d[a]
+        )
 
     def attitude_poles(self, axis: int = 0) -> np.ndarray:
         """Closed-loop rotational poles of one body axis [rad/s]."""
-        ap, rp = self.attitude_p[axis], self.rate_p[axis]
-        ri, rd = self.rate_i[axis], self.rate_d[axis]
-        if ri == 0.0:
-            return _roots([1.0 + rd, rp, rp * ap])
-        return _roots([1.0 + rd, rp, rp * ap + ri, ri * ap])
+        a = axis
+        return _p_pid_poles(self.attitude_p[a], self.rate_p[a], self.rate_i[a], self.rate_d[a])
+
+
+def _p_pid_poles(outer_p: float, p: float, i: float, d: float) -> np.ndarray:
+    """Poles of a P loop around a PID loop on a double integrator:
+    ``(1 + d) s^3 + p s^2 + (p outer_p + i) s + i outer_p`` (second order when i = 0)."""
+    if i == 0.0:
+        return _roots([1.0 + d, p, p * outer_p])
+    return _roots([1.0 + d, p, p * outer_p + i, i * outer_p])
 
 
 Poles = Sequence[complex]
