@@ -28,6 +28,8 @@ import sys
 import time
 from pathlib import Path
 
+from .fly import OUTPUTS
+
 ROOT = Path(__file__).resolve().parents[2]
 VEHICLE = ROOT / "configs/paper_quad.yaml"
 SCENARIO = ROOT / "configs/scenarios/paper_square.yaml"
@@ -61,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
     from ..config.mission import load_mission
 
     outputs = [o.strip() for o in args.outputs.split(",") if o.strip()]
-    bad = [o for o in outputs if o not in ("attitude", "rates", "thrust_torque", "rotors")]
+    bad = [o for o in outputs if o not in OUTPUTS]
     if bad or not outputs:
         print(f"mcopter-offboard demo: error: --outputs: unknown {bad or outputs}", file=sys.stderr)
         return 2
@@ -193,7 +195,6 @@ def fly_once(
         controller = make_controller(controller_name, vehicle_file)
         result = fly_on_link(link, vehicle_file, mission, controller, options)
     except OffboardError as exc:
-        bar.close()
         return {"output": output, "exit_code": exc.exit_code, "message": str(exc)}
     finally:
         wall = time.monotonic() - t0

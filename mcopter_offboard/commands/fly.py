@@ -9,6 +9,8 @@ import argparse
 import sys
 from pathlib import Path
 
+#: the setpoint forms (mcopter_offboard.offboard.outputs); kept here so that building the
+#: parser imports nothing heavy
 OUTPUTS = ("attitude", "rates", "thrust_torque", "rotors")
 
 

@@ -27,7 +27,6 @@ from ..control.interface import Setpoint
 from .state import level_attitude
 from .thrust import ThrustModel
 
-OUTPUT_MODES = ("attitude", "rates", "thrust_torque", "rotors")
 #: SET_ATTITUDE_TARGET type_mask bits.
 MASK_IGNORE_RATES = 0b0000_0111
 MASK_IGNORE_ATTITUDE = 0b1000_0000
