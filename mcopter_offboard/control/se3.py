@@ -27,6 +27,7 @@ import numpy as np
 
 from ..config import VehicleConfig
 from ..config.baseline_gains import SE3Gains
+from ..model import quat_to_matrix
 from .allocation import Allocator
 from .interface import Reference, Setpoint, VehicleState
 
@@ -37,14 +38,7 @@ _MIN_FORCE_N = 1e-6
 
 def rotation_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrix (3, 3), body -> world, of a unit quaternion (w, x, y, z)."""
-    w, x, y, z = (float(c) for c in q)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+    return np.array(quat_to_matrix([float(c) for c in q]))
 
 
 def quaternion_from_matrix(r: np.ndarray) -> np.ndarray:
