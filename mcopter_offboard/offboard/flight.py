@@ -44,7 +44,7 @@ from .autopilot import (
     is_vehicle_heartbeat,
 )
 from .errors import ArmingNotConfirmedError, LinkError, VehicleRefusedError
-from .flightlog import NAN3, NAN4, FlightRecorder
+from .flightlog import FlightRecorder
 from .mav import Link, mavlink
 from .outputs import AttitudeOutput, Output, SentOutput
 from .plan import AIRBORNE, LANDING, Phase, Plan
@@ -1090,4 +1090,4 @@ def _diagnostics(controller: object) -> object:
         return None
 
 
-__all__ = ["NAN3", "NAN4", "Flight", "FlightResult", "FlyOptions"]
+__all__ = ["Flight", "FlightResult", "FlyOptions"]

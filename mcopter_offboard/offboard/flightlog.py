@@ -52,9 +52,6 @@ from pathlib import Path
 
 import numpy as np
 
-NAN3 = np.full(3, np.nan)
-NAN4 = np.full(4, np.nan)
-
 
 class FlightRecorder:
     """Rows of named values in preallocated float64 columns (NaN where a row lacks a key).

@@ -21,7 +21,6 @@ import socket
 import struct
 import sys
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -377,6 +376,3 @@ def _open(spec: ConnectionSpec, source_system: int, source_component: int) -> ob
 def is_signed_frame(frame: bytes | bytearray) -> bool:
     """True for a MAVLink 2 frame with the signed flag (incompat_flags bit 0)."""
     return len(frame) > 2 and frame[0] == 0xFD and bool(frame[2] & 0x01)
-
-
-MessageHandler = Callable[[float, object], None]

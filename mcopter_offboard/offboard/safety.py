@@ -9,7 +9,7 @@ Checks (limits from :class:`~mcopter_offboard.config.mission.SafetyConfig`):
 - commanded thrust above ``max_thrust_fraction`` of the maximum (it is clipped) for longer
   than ``thrust_limit_s`` -> ``thrust``.
 
-The monitor only reports a :class:`Fault`; :mod:`~mcopter_offboard.offboard.supervisor`
+The monitor only reports a :class:`Fault`; :mod:`~mcopter_offboard.offboard.flight`
 decides what to do (hold, land, hand over to the autopilot).
 """
 
