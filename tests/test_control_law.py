@@ -171,6 +171,13 @@ def test_estimator_one_step_by_hand():
     np.testing.assert_allclose(st2.C_l(1), c1, atol=1e-15)
     # f_dot of eq. (51)-(52) at this step: gamma1 g~ (|phi_0|^2 + |phi_1|^2) = 2 gamma1 g~
     np.testing.assert_allclose(out.f_dot, 2.0 * 10.0 * err, atol=1e-15)
+    # the estimates of this step come from the zero state: xi = B2 w + f = 0
+    assert out.xi == (0.0, 0.0, 0.0)
+    out3, _ = estimator_step(st2, gains, R1, r, np.zeros(4), w, 0.01)
+    f, b2 = np.array(out3.f), np.array(out3.B2)
+    np.testing.assert_allclose(f, st2.D_l(0)[:, 0] + st2.D_l(1) @ r, atol=1e-15)
+    np.testing.assert_allclose(out3.xi, b2 @ w + f, atol=1e-15)
+    assert np.abs(out3.xi).max() > 1e-4
 
 
 def test_estimator_learns_a_constant_rate():
@@ -210,7 +217,7 @@ def _controller(**updates):
 def test_omega_sd_without_estimator_is_2_k1_z1():
     ctrl = _controller(estimator=GAINS.estimator.model_copy(update={"enabled": False}))
     z1 = np.array([0.01, -0.02, 0.03])
-    w_sd, w_sd_dot = ctrl._omega_sd(None, z1, (0.1, 0.2, 0.3), _xi_hat(None, (0.1, 0.2, 0.3)))
+    w_sd, w_sd_dot = ctrl._omega_sd(None, z1, (0.1, 0.2, 0.3), _xi_hat(None))
     k1 = np.array(GAINS.k1_rotation)
     np.testing.assert_allclose(w_sd, 2.0 * k1 * z1)
     np.testing.assert_allclose(w_sd_dot, -k1 * np.array([0.1, 0.2, 0.3]))
@@ -227,11 +234,10 @@ def test_omega_sd_with_b2_hand_case():
         f_dot=zero3,
         B2_dot=(zero3, zero3, zero3),
         error=zero3,
+        xi=(0.1, 0.0, 0.0),  # B2 Omega + f at Omega = 0
     )
     z1 = np.array([0.0, 0.02, 0.0])
-    xi = _xi_hat(est, zero3)
-    assert xi == est.f  # B2 Omega + f with Omega = 0
-    w_sd, w_sd_dot = ctrl._omega_sd(est, z1, zero3, xi)
+    w_sd, w_sd_dot = ctrl._omega_sd(est, z1, zero3, _xi_hat(est))
     k1 = np.array(GAINS.k1_rotation)
     # (B2 - I/2)^-1 = -2.5 I: Omega_sd = 2.5 (f + k1 z1)
     np.testing.assert_allclose(w_sd, 2.5 * (np.array(est.f) + k1 * z1))

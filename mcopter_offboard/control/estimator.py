@@ -101,7 +101,8 @@ class EstimatorOutput:
     float tuples (rows for matrices).
 
     ``f`` (3,) f_hat [rad/s], ``B2`` (3, 3) B2_hat, ``f_dot`` and ``B2_dot`` their time
-    derivatives (eq. 52 and the motion of R_s), ``error`` (3,) g~ [rad].
+    derivatives (eq. 52 and the motion of R_s), ``error`` (3,) g~ [rad], ``xi`` (3,) the
+    estimate ``B2_hat S{Omega} + f_hat`` of S{d/dt log R_d} [rad/s] (eq. 49 without eps).
     """
 
     f: tuple[float, float, float]
@@ -109,6 +110,7 @@ class EstimatorOutput:
     f_dot: tuple[float, float, float]
     B2_dot: tuple[tuple[float, float, float], ...]
     error: tuple[float, float, float]
+    xi: tuple[float, float, float]
 
 
 def initial_estimator(order: int) -> EstimatorState:
@@ -212,10 +214,15 @@ def estimator_step(
         new[3:] = [tuple(k * a for a in row) for row in new[3:]]
     f0, f1, f2, b00, b01, b02, b10, b11, b12, b20, b21, b22 = y
     a1, a2 = gains.alpha1, gains.alpha2
+    xi = (  # B2_hat S{Omega} + f_hat
+        b00 * w0 + b01 * w1 + b02 * w2 + f0,
+        b10 * w0 + b11 * w1 + b12 * w2 + f1,
+        b20 * w0 + b21 * w1 + b22 * w2 + f2,
+    )
     rate = (  # eq. (49) with eps of eq. (50)
-        dt * (b00 * w0 + b01 * w1 + b02 * w2 + f0 + a1 * e0 + a2 * _sign(e0)),
-        dt * (b10 * w0 + b11 * w1 + b12 * w2 + f1 + a1 * e1 + a2 * _sign(e1)),
-        dt * (b20 * w0 + b21 * w1 + b22 * w2 + f2 + a1 * e2 + a2 * _sign(e2)),
+        dt * (xi[0] + a1 * e0 + a2 * _sign(e0)),
+        dt * (xi[1] + a1 * e1 + a2 * _sign(e1)),
+        dt * (xi[2] + a1 * e2 + a2 * _sign(e2)),
     )
     # R_hat' = gamma_hat' R_hat, one exponential step; the product of unit rotors stays unit to
     # rounding (the logarithm rescales the rotor part anyway)
@@ -227,6 +234,7 @@ def estimator_step(
         f_dot=(yd[0], yd[1], yd[2]),
         B2_dot=((yd[3], yd[4], yd[5]), (yd[6], yd[7], yd[8]), (yd[9], yd[10], yd[11])),
         error=(e0, e1, e2),
+        xi=xi,
     )
     return out, nxt
 

@@ -251,7 +251,7 @@ class MotorSTAController:
         z1_r = (R_d * R_s.reverse()).log()[:3].tolist()
         # 4-5. estimator (eqs. 49-52), rotational pseudo-control, super-twisting (eq. 56)
         est, est_state = self._estimate(law.estimator, R_d, R_s, q, w_s)
-        xi = _xi_hat(est, w_s)
+        xi = _xi_hat(est)
         w_sd, w_sd_dot = self._omega_sd(est, z1_r, w_s, xi)
         z2_r = (w_sd[0] - w_s[0], w_sd[1] - w_s[1], w_sd[2] - w_s[2])
         sta_r, nu_r = self._twist(z2_r, law.nu_rotation, rotation=True)  # eq. (56)
@@ -395,13 +395,9 @@ class MotorSTAController:
         return (ja[0] + cor[0] + gyro[0], ja[1] + cor[1] + gyro[1], ja[2] + cor[2] + gyro[2])
 
 
-def _xi_hat(est: EstimatorOutput | None, w_s: Vec) -> Vec:
+def _xi_hat(est: EstimatorOutput | None) -> Vec:
     """The estimate ``B2 Omega_S + f`` of S{d/dt log R_d} [rad/s] (zero without estimator)."""
-    if est is None:
-        return _ZERO
-    b2w = mat_vec(est.B2, w_s)
-    f = est.f
-    return (b2w[0] + f[0], b2w[1] + f[1], b2w[2] + f[2])
+    return _ZERO if est is None else est.xi
 
 
 def _neg(v: Sequence[float]) -> Vec:
