@@ -4,6 +4,7 @@ safety reaction (link loss, stale state, limits, controller fault, interrupts, c
 from __future__ import annotations
 
 import math
+import re
 import signal
 import threading
 import time
@@ -186,7 +187,10 @@ def test_refused_offboard_aborts_on_the_ground(tmp_path: Path) -> None:
     rig = Rig(tmp_path)
     rig.fake.knobs.refuse_mode = True
     r = rig.fly()
-    assert r.exit_code == errors.EXIT_SETUP and "TEMPORARILY_REJECTED" in r.message
+    assert (r.exit_code, r.outcome) == (errors.EXIT_SETUP, "refused"), r.message
+    assert r.message.startswith(
+        "vehicle refused OFFBOARD: MAV_CMD_DO_SET_MODE rejected (TEMPORARILY_REJECTED)"
+    ), r.message
     assert not rig.commands(CMD.MAV_CMD_COMPONENT_ARM_DISARM) and not rig.fake.armed
 
 
@@ -223,7 +227,10 @@ def test_persistent_nan_hands_over_to_the_autopilot(tmp_path: Path) -> None:
     rig = Rig(tmp_path)
     rig.when("nan", traj_time(rig, 0.5), lambda: setattr(rig.controller, "nan_at_s", 0.0))
     r = rig.fly()
-    assert r.exit_code == errors.EXIT_AUTOPILOT_LAND and "non-finite" in r.message
+    assert (r.exit_code, r.outcome) == (errors.EXIT_AUTOPILOT_LAND, "autopilot_land"), r.message
+    assert r.message == (
+        "controller fault after reset: non-finite setpoint: landing handed to the autopilot"
+    )
     assert len(rig.commands(CMD.MAV_CMD_NAV_LAND)) >= 1
     assert all(math.isfinite(m.thrust) for _, _, m in rig.fake.rec.setpoints)
 
@@ -294,21 +301,21 @@ def _capture_flight(rig: Rig) -> None:
 
 
 @pytest.mark.parametrize(
-    ("version", "custom", "mode", "ok"),
+    ("version", "custom", "mode", "refusal"),
     [
-        ((1, 14), b"", "thrust_torque", False),
-        ((1, 13), b"", "thrust_torque", True),
-        ((1, 13), b"", "rotors", False),
-        ((1, 14), b"mcopter", "rotors", True),
-        (None, b"", "thrust_torque", False),
+        ((1, 14), b"", "thrust_torque", "output 'thrust_torque': PX4 1.14 no longer takes"),
+        ((1, 13), b"", "thrust_torque", None),
+        ((1, 13), b"", "rotors", "output 'rotors' exists only on mcopter-sim"),
+        ((1, 14), b"mcopter", "rotors", None),
+        (None, b"", "thrust_torque", "output 'thrust_torque': the vehicle did not send AUTOPILOT"),
     ],
 )
 def test_actuator_outputs_need_a_vehicle_that_takes_them(
-    tmp_path: Path, version: tuple | None, custom: bytes, mode: str, ok: bool
+    tmp_path: Path, version: tuple | None, custom: bytes, mode: str, refusal: str | None
 ) -> None:
     rig = Rig(tmp_path, version=version, custom_version=custom)
-    if not ok:
-        with pytest.raises(VehicleRefusedError, match=f"output '{mode}'"):
+    if refusal is not None:
+        with pytest.raises(VehicleRefusedError, match=re.escape(refusal)):
             rig.fly(output=mode)
         assert rig.fake.rec.setpoints == []
         return
