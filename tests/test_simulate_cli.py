@@ -86,6 +86,18 @@ def test_timeseries_and_columns(run_dir):
     assert docs["true_p_enu"] == {"shape": "(3,)", "unit": "m", "meaning": COLUMNS["true_p_enu"][2]}
     assert "diag_e_p" in series.files
     np.testing.assert_allclose(series["t_s"][-1], 10.596)
+    t = series["t_s"]
+    # the paper's disturbance (sec. 5, the scenario's description) and its +30 % mass event,
+    # which the plant applies in the physics step that starts at t = 10 s
+    dist = np.column_stack(
+        [
+            0.5 * np.sin(2 * np.pi * 0.25 * t) + 0.5 * (t >= 6.0),
+            0.5 * np.cos(2 * np.pi * 0.2 * t),
+            0.3 * np.sin(2 * np.pi * 0.5 * t),
+        ]
+    )
+    np.testing.assert_allclose(series["dist_accel_enu_m_s2"], dist, atol=1e-12)
+    np.testing.assert_array_equal(series["mass_scale"], np.where(t > 10.0, 1.3, 1.0))
     err = np.linalg.norm(series["true_p_enu"] - series["ref_p_enu"], axis=1)
     assert err[series["t_s"] >= 10.0].max() == pytest.approx(
         json.loads((run_dir / "metrics.json").read_text())["max_error_after_perturbation_m"]
