@@ -41,25 +41,18 @@ def _finite_setpoints(log) -> bool:
     )
 
 
-def test_paper_square_meets_the_targets():
-    log = run_closed_loop(VF, SCENARIOS / "paper_square.yaml", _law())
+@pytest.mark.parametrize(
+    ("scenario", "rmse_m", "max_after_m", "recovery_s"),
+    [("paper_square", 0.005, 0.015, 0.5), ("paper_square_realistic", 0.01, 0.03, 1.0)],
+)
+def test_paper_square_meets_the_targets(scenario, rmse_m, max_after_m, recovery_s):
+    log = run_closed_loop(VF, SCENARIOS / f"{scenario}.yaml", _law(), seed=0)
     m = compute_metrics(log)
     assert not m.crashed
     assert _finite_setpoints(log)
-    assert m.rmse_position_m <= 0.005, m
-    assert m.max_error_after_perturbation_m <= 0.015, m
-    assert m.recovery_time_s <= 0.5, m
-    assert m.saturation_fraction <= 0.01, m
-
-
-def test_paper_square_realistic_meets_the_targets():
-    log = run_closed_loop(VF, SCENARIOS / "paper_square_realistic.yaml", _law(), seed=0)
-    m = compute_metrics(log)
-    assert not m.crashed
-    assert _finite_setpoints(log)
-    assert m.rmse_position_m <= 0.01, m
-    assert m.max_error_after_perturbation_m <= 0.03, m
-    assert m.recovery_time_s <= 1.0, m
+    assert m.rmse_position_m <= rmse_m, m
+    assert m.max_error_after_perturbation_m <= max_after_m, m
+    assert m.recovery_time_s <= recovery_s, m
     assert m.saturation_fraction <= 0.01, m
 
 
