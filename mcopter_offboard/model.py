@@ -313,9 +313,10 @@ def split(
 
 def motor_derivative(M: Motor, V: Sequence[float]) -> Motor:
     """M' = 1/2 V_S M (eq. 41 with the space velocity of eq. 39 on the left)."""
-    B = Motor((0.0, V[0], V[1], V[2], V[3], V[4], V[5], 0.0))
-    half = Motor((0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
-    return half * B * M
+    half_v = Motor(
+        (0.0, 0.5 * V[0], 0.5 * V[1], 0.5 * V[2], 0.5 * V[3], 0.5 * V[4], 0.5 * V[5], 0.0)
+    )
+    return half_v * M
 
 
 def derivative(
