@@ -45,6 +45,7 @@ __all__ = [
     "cross",
     "derivative",
     "gyro_torque",
+    "mat_t_vec",
     "mat_vec",
     "motor_derivative",
     "predict",
