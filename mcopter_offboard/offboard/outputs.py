@@ -149,7 +149,6 @@ class AttitudeOutput:
         self._max_rate = max_rate_rad_s
         self._k_att = np.asarray(attitude_gain, dtype=float)
         self._p_autopilot = None if autopilot_p is None else np.asarray(autopilot_p, dtype=float)
-        self.tilt_clips = 0
 
     def setpoint(
         self, sp: Setpoint, thrust_n: float, q_enu_flu: np.ndarray, time_ms: int
@@ -176,8 +175,7 @@ class AttitudeOutput:
     ) -> tuple[object, SentOutput]:
         """SET_ATTITUDE_TARGET from a desired attitude, rate feedforward, thrust in [0, 1];
         ``q_enu_flu`` (measured) closes the attitude loop of the rates form (None: open)."""
-        q_d, clipped = clip_tilt(q_enu_flu_d, self._max_tilt)
-        self.tilt_clips += int(clipped)
+        q_d, _ = clip_tilt(q_enu_flu_d, self._max_tilt)
         u = float(min(max(thrust_norm, 0.0), 1.0))
         w_cmd = np.asarray(w_flu_d, dtype=float)
         if q_enu_flu is not None:
@@ -186,7 +184,7 @@ class AttitudeOutput:
         w_cmd = np.array([min(max(c, -lim), lim) for c in w_cmd.tolist()])
         if self.mode == "attitude":
             if self._p_autopilot is not None and q_enu_flu is not None:
-                q_d, clipped = clip_tilt(
+                q_d, _ = clip_tilt(
                     lead_attitude(q_enu_flu, w_cmd, self._p_autopilot), self._max_tilt
                 )
             w_cmd = np.zeros(3)

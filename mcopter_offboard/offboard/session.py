@@ -47,19 +47,26 @@ def fly_on_link(
         raise
     finally:
         if options.log_dir is not None:
-            final = result if result is not None and result.columns else flight._result()
-            if result is not None and not result.columns:
-                final = dataclasses.replace(
-                    final,
-                    exit_code=result.exit_code,
-                    outcome=result.outcome,
-                    message=result.message,
-                )
-                final.meta.update(
-                    exit_code=result.exit_code, outcome=result.outcome, message=result.message
-                )
+            final = _logged_result(flight, result)
             save_log(options.log_dir, final.columns, final.meta)
         link.close()
+
+
+def _logged_result(flight: Flight, result: FlightResult | None) -> FlightResult:
+    """What the log records: ``result`` if it has rows, else what the flight recorded so
+    far under ``result``'s exit code, outcome and message (a set-up failure), if any."""
+    if result is not None and result.columns:
+        return result
+    final = flight._result()
+    if result is None:
+        return final
+    outcome = {
+        "exit_code": result.exit_code,
+        "outcome": result.outcome,
+        "message": result.message,
+    }
+    final.meta.update(outcome)
+    return dataclasses.replace(final, **outcome)
 
 
 def fly(
