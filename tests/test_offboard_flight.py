@@ -150,6 +150,10 @@ def test_ardupilot_without_guid_options_bit_3_is_refused(tmp_path: Path) -> None
     ):
         rig.fly()
     assert rig.fake.rec.setpoints == [] and not rig.commands(CMD.MAV_CMD_COMPONENT_ARM_DISARM)
+    _, meta = load_log(rig.log_dir)  # a set-up failure is logged under its own code
+    assert (meta["exit_code"], meta["outcome"]) == (errors.EXIT_SETUP, "setup_failed")
+    assert meta["message"].startswith("ArduPilot GUID_OPTIONS = 0 lacks bit 3")
+    assert meta["autopilot"] == "ArduPilot"
 
 
 def test_ardupilot_cannot_take_thrust_torque(tmp_path: Path) -> None:
