@@ -81,13 +81,19 @@ class Personality:
 
     @property
     def offboard_mode_name(self) -> str:
-        return "OFFBOARD" if self.autopilot_id == mavlink.MAV_AUTOPILOT_PX4 else "GUIDED_NOGPS"
+        if self.autopilot_id == mavlink.MAV_AUTOPILOT_PX4:
+            return PX4_MAIN_MODES[PX4_OFFBOARD]
+        return ARDUPILOT_COPTER_MODES[ARDUPILOT_GUIDED_NOGPS]
 
 
 PX4 = Personality(
     name="PX4",
     autopilot_id=mavlink.MAV_AUTOPILOT_PX4,
-    offboard_mode_params=(float(mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), 6.0, 0.0),
+    offboard_mode_params=(
+        float(mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED),
+        float(PX4_OFFBOARD),
+        0.0,
+    ),
     outputs=("attitude", "rates", "thrust_torque", "rotors"),
     thrust_model_param="THR_MDL_FAC",
     attitude_p_params=("MC_ROLL_P", "MC_PITCH_P", "MC_YAW_P"),
@@ -96,7 +102,11 @@ PX4 = Personality(
 ARDUPILOT = Personality(
     name="ArduPilot",
     autopilot_id=mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
-    offboard_mode_params=(float(mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), 20.0, 0.0),
+    offboard_mode_params=(
+        float(mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED),
+        float(ARDUPILOT_GUIDED_NOGPS),
+        0.0,
+    ),
     outputs=("attitude", "rates"),
     thrust_model_param="MOT_THST_EXPO",
     attitude_p_params=("ATC_ANG_RLL_P", "ATC_ANG_PIT_P", "ATC_ANG_YAW_P"),
