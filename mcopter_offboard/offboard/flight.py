@@ -621,7 +621,7 @@ class Flight:
     def _ground_cycle(self, stale: Fault | None, latest: StateSample) -> None:
         """On the ground: stream idle setpoints; advance mode and arming on fresh state only
         (stale state waits, up to GROUND_STALE_ABORT_S, then the flight is called off)."""
-        self._send(*self.output.idle(self._yaw_last, self._time_ms()))
+        self._send_idle()
         if stale is not None:
             now = time.monotonic()
             if self._ground_stale_since is None:
@@ -707,9 +707,7 @@ class Flight:
 
     def _abort_on_ground(self, code: int, outcome: str, text: str) -> None:
         if self.view.armed:
-            self.commander.send(
-                mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0.0, 0.0, now_mono_s=time.monotonic()
-            )
+            self._disarm(time.monotonic())
             self._wait_for_disarm(1.0)
         self._stop(code, outcome, text)
 
@@ -815,11 +813,9 @@ class Flight:
                 return True
             return False
         self.options.echo(f"touchdown at height {height:.3f} m: disarming")
-        self._pending = self.commander.send(
-            mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0.0, 0.0, now_mono_s=time.monotonic()
-        )
+        self._pending = self._disarm(time.monotonic())
         self._set_phase(Phase.DISARM)
-        self._send(*self.output.idle(self._yaw_last, self._time_ms()))
+        self._send_idle()
         return True
 
     def _hover_update(self, st: VehicleState) -> None:
@@ -829,7 +825,7 @@ class Flight:
         )
 
     def _disarm_cycle(self, now: float) -> None:
-        self._send(*self.output.idle(self._yaw_last, self._time_ms()))
+        self._send_idle()
         if not self.view.armed:
             self._set_phase(Phase.DONE)
         elif now - self._phase_since_mono > DISARM_TIMEOUT_S:
@@ -838,9 +834,7 @@ class Flight:
             )
             self._set_phase(Phase.DONE)
         elif self._pending is not None and self._pending.done and self._pending.status != ACCEPTED:
-            self._pending = self.commander.send(
-                mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0.0, 0.0, now_mono_s=now
-            )
+            self._pending = self._disarm(now)
 
     # -- stale state, autopilot landing --------------------------------------------------------
     def _enter_blind_hold(self, now: float, stale: Fault) -> None:
@@ -850,9 +844,7 @@ class Flight:
             return
         self._blind_since_mono = now
         self._set_phase(Phase.BLIND_HOLD)
-        self._send(
-            *self.output.level_hold(self._yaw_last, self.hover.hover_thrust, self._time_ms())
-        )
+        self._send_level_hold()
 
     def _blind_cycle(self, now: float, stale: Fault | None, sample: StateSample | None) -> None:
         if stale is None and sample is not None:
@@ -869,9 +861,7 @@ class Flight:
         if now - self._blind_since_mono > BLIND_HOLD_S:
             self._autopilot_land("state stayed stale")
             return
-        self._send(
-            *self.output.level_hold(self._yaw_last, self.hover.hover_thrust, self._time_ms())
-        )
+        self._send_level_hold()
 
     def _autopilot_land(self, reason: str) -> None:
         """Stop streaming and ask the autopilot to land with its own estimator."""
@@ -952,6 +942,18 @@ class Flight:
         self.link.send(msg)
         self._last_msg, self._last_sent = msg, sent
         self._sent_mono = self.link.last_write_mono_s
+
+    def _send_idle(self) -> None:
+        """On the ground: level at the last heading, no thrust."""
+        self._send(*self.output.idle(self._yaw_last, self._time_ms()))
+
+    def _send_level_hold(self) -> None:
+        """Without state: level at the last heading, the estimated hover thrust."""
+        hover = self.hover.hover_thrust
+        self._send(*self.output.level_hold(self._yaw_last, hover, self._time_ms()))
+
+    def _disarm(self, now: float) -> PendingCommand:
+        return self.commander.send(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0.0, 0.0, now_mono_s=now)
 
     def _resend(self) -> None:
         if self._last_msg is not None:
