@@ -66,7 +66,6 @@ DISARM_TIMEOUT_S = 5.0
 FIRST_STATE_TIMEOUT_S = 5.0
 HEARTBEAT_PERIOD_S = 1.0
 TIMESYNC_PERIOD_S = 0.5
-EXIT_MODE_CHANGED = errors.EXIT_MODE_CHANGED
 #: PX4's default onboard-link streams the controller does not read.
 UNUSED_STREAMS = tuple(
     getattr(mavlink, f"MAVLINK_MSG_ID_{name}")
@@ -575,18 +574,20 @@ class Flight:
             return
         if self.view.heartbeats <= self._heartbeats_at_arming:
             if time.monotonic() - self.view.last_heartbeat_mono_s > 3.0:
-                self._stop(EXIT_MODE_CHANGED, "no_heartbeat", "no HEARTBEAT since arming")
+                self._stop(errors.EXIT_MODE_CHANGED, "no_heartbeat", "no HEARTBEAT since arming")
             return
         if not self.view.armed:
             if self.phase in LANDING:
                 self._set_phase(Phase.DONE)  # the autopilot's landing detector disarmed
                 return
             self._stop(
-                EXIT_MODE_CHANGED, "disarmed", "vehicle disarmed in flight: streaming stopped"
+                errors.EXIT_MODE_CHANGED,
+                "disarmed",
+                "vehicle disarmed in flight: streaming stopped",
             )
         elif not self.view.in_offboard:
             self._stop(
-                EXIT_MODE_CHANGED,
+                errors.EXIT_MODE_CHANGED,
                 "mode_changed",
                 f"vehicle left {self.view.personality.offboard_mode_name} for "
                 f"{self.view.mode_name} (pilot or autopilot): streaming stopped",

@@ -94,11 +94,7 @@ class StateAssembler:
         if (
             q_ned_frd is None
             or not _finite(*values)
-            or m.frame_id
-            not in (
-                _FRAME_LOCAL_NED,
-                _FRAME_LOCAL_FRD,
-            )
+            or m.frame_id not in (_FRAME_LOCAL_NED, _FRAME_LOCAL_FRD)
         ):
             self.rejected += 1
             return None
