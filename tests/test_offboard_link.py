@@ -201,6 +201,11 @@ def test_arrival_time_is_the_kernel_receive_time() -> None:
     peer = mavutil.mavlink_connection(f"udpout:127.0.0.1:{link.local_address[1]}", source_system=1)
     try:
         assert link.kernel_timestamps
+        # Linux turns receive timestamping on through deferred work (netstamp static key):
+        # a datagram arriving in the first moments after setsockopt is stamped when read.
+        peer.mav.heartbeat_send(2, 12, 0, 0, 3)
+        time.sleep(0.05)
+        assert len(link.recv()) == 1
         sent = time.monotonic()
         peer.mav.heartbeat_send(2, 12, 0, 0, 3)
         sent_after = time.monotonic()  # a preempted send widens the window, not the test
