@@ -121,7 +121,8 @@ def test_fly_against_the_scripted_vehicle_then_plot(tmp_path: Path) -> None:
     assert len(pngs) == 6 and "fig4_position.png" in pngs and "fig8_loop_timing.png" in pngs
     metrics = json.loads((log / "metrics.json").read_text())
     with np.load(log / "flight.npz") as c:
-        rows = (c["trigger"] == 0) & (c["t_traj_s"] >= 2.0) & (c["t_traj_s"] <= 3.0)
+        # the plot window of commands/plot.py (_window): t_traj in [0, duration + 1e-9]
+        rows = (c["trigger"] == 0) & (c["t_traj_s"] >= 2.0) & (c["t_traj_s"] <= 3.0 + 1e-9)
         err = np.linalg.norm(c["p_enu"][rows] - c["ref_p_enu"][rows], axis=1)
     assert metrics["rmse_position_m"] == pytest.approx(float(np.sqrt(np.mean(err**2))), rel=1e-9)
     assert metrics["rmse_position_m"] < 0.01
