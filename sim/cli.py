@@ -58,9 +58,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--lockstep-timeout",
         type=float,
-        default=0.1,
         metavar="S",
-        help="wall seconds without a setpoint after which lockstep runs in real time",
+        help="wall seconds without a setpoint after which lockstep runs in real time "
+        "(default 0.5: mcopter_sim.mavlink.server.LOCKSTEP_TIMEOUT_S)",
     )
     p.add_argument("--physics-rate", type=float, metavar="HZ", help="RK4 rate (default 1000)")
     p.add_argument("--seed", type=int, default=0, help="seed of turbulence and sensor noise")
@@ -118,13 +118,10 @@ def main(argv: list[str] | None = None) -> int:
             control_rate_hz=rate,
             params=params,
         )
-        server = SimServer(
-            core,
-            args.mavlink,
-            lockstep=args.lockstep,
-            speed=args.speed,
-            lockstep_timeout_s=args.lockstep_timeout,
+        timeout = (
+            {} if args.lockstep_timeout is None else {"lockstep_timeout_s": args.lockstep_timeout}
         )
+        server = SimServer(core, args.mavlink, lockstep=args.lockstep, speed=args.speed, **timeout)
         server.open()
     except (ValueError, OSError) as exc:
         return _error(str(exc))

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import json
 import os
 import signal
 import subprocess
@@ -102,13 +103,67 @@ def test_paper_scenario_over_mavlink(output: str, in_process: dict, tmp_path: Pa
     assert row["exit_code"] == 0 and row["outcome"] == "landed", row.get("message")
     m = row["metrics"]
     # the same tracking as in-process, within a small tolerance (same law, same scenario)
-    assert m["rmse_position_m"] <= 1.1 * in_process["rmse_position_m"] + 0.0005, m
+    assert m["rmse_position_m"] <= 1.1 * in_process["rmse_position_m"] + 0.0005, row
     assert m["max_error_after_perturbation_m"] <= (
         1.1 * in_process["max_error_after_perturbation_m"] + 0.001
-    ), m
+    ), row
     assert m["saturation_fraction"] <= in_process["saturation_fraction"] + 0.01
     assert row["timing"]["state_cycles"] > 0.97 * row["timing"]["cycles"]
     assert row["sim_s"] > 28.0  # 8 s + the 20 s square + landing, on the vehicle clock
+
+
+STALLED_FLIGHT = """
+import argparse, json, sys
+from pathlib import Path
+from mcopter_offboard.commands import demo
+from mcopter_offboard.config import load_scenario, load_vehicle_file
+from mcopter_offboard.config.mission import load_mission
+tmp = Path(sys.argv[1])
+scenario = demo.write_mavlink_scenario(load_scenario(demo.SCENARIO), 8.0, tmp / "s.yaml")
+mission = load_mission(demo.MISSION)
+mission = mission.model_copy(
+    update={"safety": mission.safety.model_copy(update={"max_state_age_s": 0.3})}
+)
+row = demo.fly_once("thrust_torque", sys.argv[2], load_vehicle_file(demo.VEHICLE), mission,
+                    scenario, argparse.Namespace(personality="px4", start=8.0), tmp,
+                    figures=False)
+print(json.dumps({k: row.get(k) for k in ("exit_code", "outcome", "metrics", "timing")}))
+"""
+
+
+def test_controller_stalls_do_not_move_the_lockstep_vehicle(in_process: dict, tmp_path: Path):
+    """The controller process is stopped (SIGSTOP) for 0.2 s every 0.5 s through the whole
+    flight, as a loaded machine may deschedule it: in lockstep the vehicle waits for it (the
+    simulator's 0.5 s lockstep timeout exceeds the 0.3 s state-age limit), so the tracking
+    is that of the in-process run. With a 0.1 s timeout the vehicle flew on the stale
+    setpoint in real time during each stall (39 mm instead of 9 mm after the mass event)."""
+    proc = subprocess.Popen(
+        [sys.executable, "-c", STALLED_FLIGHT, str(tmp_path), CONTROLLER],
+        stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, cwd=ROOT, text=True,
+    )  # fmt: skip
+    stalls, deadline = 0, time.monotonic() + 120.0
+    try:
+        time.sleep(1.0)
+        while proc.poll() is None and time.monotonic() < deadline:
+            os.kill(proc.pid, signal.SIGSTOP)
+            time.sleep(0.2)
+            os.kill(proc.pid, signal.SIGCONT)
+            stalls += 1
+            time.sleep(0.5)
+        out, _ = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            os.kill(proc.pid, signal.SIGCONT)
+            proc.kill()
+            proc.wait()
+    row = json.loads(out.strip().splitlines()[-1])
+    assert (row["exit_code"], row["outcome"]) == (0, "landed"), row
+    assert stalls >= 10  # about 10 s of flight: the trajectory saw several stalls
+    m = row["metrics"]
+    assert m["rmse_position_m"] <= 1.1 * in_process["rmse_position_m"] + 0.0005, row
+    assert m["max_error_after_perturbation_m"] <= (
+        1.1 * in_process["max_error_after_perturbation_m"] + 0.001
+    ), row
 
 
 # -- personalities -------------------------------------------------------------------------------

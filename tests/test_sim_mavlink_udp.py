@@ -220,14 +220,27 @@ def test_mcopter_sim_command_as_a_subprocess():
     assert "ardupilot vehicle paper_quad" in err and "stopped at t =" in err
 
 
-@pytest.mark.parametrize("bad_arg", ["config", "param"])
-def test_mcopter_sim_bad_input_is_one_line_exit_2(tmp_path, bad_arg):
+@pytest.mark.parametrize(
+    ("bad_arg", "reason"),
+    [
+        ("config", "mass_kg"),
+        ("param", "COM_OF_LOSS_T"),
+        ("lockstep_timeout", "lockstep timeout must be a positive number, got -1.0"),
+        ("speed", "--speed must be > 0 (got nan)"),
+    ],
+)
+def test_mcopter_sim_bad_input_is_one_line_exit_2(tmp_path, bad_arg, reason):
     bad = tmp_path / "bad.yaml"
     bad.write_text("vehicle: {mass_kg: -1}\n")
-    args = ["--config", str(bad)]
-    if bad_arg == "param":
-        args = ["--config", "configs/paper_quad.yaml", "--param", "COM_OF_LOSS_T=-5"]
+    good = ["--config", "configs/paper_quad.yaml", "--mavlink", "udpin:127.0.0.1:0"]
+    args = {
+        "config": ["--config", str(bad)],
+        "param": [*good, "--param", "COM_OF_LOSS_T=-5"],
+        "lockstep_timeout": [*good, "--lockstep", "--lockstep-timeout", "-1"],
+        "speed": [*good, "--speed", "nan"],
+    }[bad_arg]
     res = subprocess.run([*_mcopter_sim(), *args], capture_output=True, text=True, timeout=60)
     assert res.returncode == 2
     assert res.stderr.startswith("mcopter-sim: error: ") and "Traceback" not in res.stderr
+    assert reason in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1

@@ -15,9 +15,12 @@ Pacing:
   simulated time, which then advances by exactly one control period 1 / SIM_CTRL_HZ
   (default: the controller rate of the scenario or vehicle file, 250 Hz); the telemetry
   due in that period goes out before the loop reads the next datagram. When no setpoint
-  has arrived for ``lockstep_timeout_s`` of wall time (default 0.1 s), time advances in
+  has arrived for ``lockstep_timeout_s`` of wall time (default 0.5 s), time advances in
   real time (times ``speed``) until one does, so heartbeats, command handling and the
-  offboard-loss failsafe never stall.
+  offboard-loss failsafe never stall. The default is longer than the state-age limit a
+  client flies with (0.1-0.3 s), so a client that is descheduled for a while, and
+  survives it, finds the vehicle where it left it instead of having flown on its stale
+  setpoint (a 0.2 s stall with a 0.1 s timeout turned 9 mm into 39 mm of error).
 """
 
 from __future__ import annotations
@@ -40,6 +43,8 @@ CHUNK_S = 0.02
 MAX_LAG_S = 0.25
 #: Datagrams handled before simulated time gets its turn (a flood cannot stall the loop).
 MAX_DATAGRAMS_PER_TURN = 256
+#: Wall time without a setpoint after which lockstep runs in real time [s].
+LOCKSTEP_TIMEOUT_S = 0.5
 
 
 class SimServer:
@@ -52,10 +57,14 @@ class SimServer:
         *,
         lockstep: bool = False,
         speed: float = 1.0,
-        lockstep_timeout_s: float = 0.1,
+        lockstep_timeout_s: float = LOCKSTEP_TIMEOUT_S,
     ) -> None:
         if not (speed > 0 and math.isfinite(speed)):
             raise ValueError(f"speed must be a positive number, got {speed}")
+        if not (lockstep_timeout_s > 0 and math.isfinite(lockstep_timeout_s)):
+            raise ValueError(
+                f"lockstep timeout must be a positive number, got {lockstep_timeout_s}"
+            )
         self.core = core
         self.connection = connection
         self.lockstep = lockstep
