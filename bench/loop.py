@@ -1,7 +1,7 @@
 """Offboard loop timing against ``mcopter-sim`` in real time (issue 6).
 
     .venv/bin/python bench/loop.py [--seconds 60] [--rate 250] [--output attitude]
-                                   [--controller NAME] [--repeats 1] [--no-pin]
+                                   [--controller NAME] [--repeats 1] [--no-pin] [--no-spin]
 
 Starts ``mcopter-sim`` (PX4 personality, real time, no lockstep) as a subprocess sending to
 a free port on 127.0.0.1, and flies with the real offboard process (in this process): take-off
@@ -23,7 +23,9 @@ part) it reports, from the flight log:
 On a machine with two or more CPUs the simulator is pinned to one CPU and this process to
 another (``--no-pin`` turns this off): on a vehicle the autopilot runs on its own flight
 controller, not on the companion computer's cores, so sharing a core would measure the
-simulator's load, not the loop.
+simulator's load, not the loop. Pinned, the simulator busy-waits its pacing (``--spin``, on
+its own CPU; ``--no-spin`` sleeps in ``select`` instead, whose wake-ups on this VM can come
+several ms late and show up as late or skipped samples).
 
 Targets: latency p99 <= 2 ms, zero missed deadlines.
 """
@@ -80,12 +82,15 @@ def _pin(sim_pid: int) -> bool:
     return True
 
 
-def run_once(seconds: float, rate: float, output: str, controller: str, pin: bool) -> dict:
+def run_once(
+    seconds: float, rate: float, output: str, controller: str, pin: bool, spin: bool
+) -> dict:
     vehicle = load_vehicle_file(VEHICLE)
     link = open_link("udpin:127.0.0.1:0", signing_key=None, log_dir=None)
     cmd = [
         sys.executable, "-m", "mcopter_sim.cli", "--mavlink",
         f"udpout:127.0.0.1:{link.local_address[1]}", "--config", str(VEHICLE), "--quiet",
+        *(["--spin"] if spin else []),
     ]  # fmt: skip
     sim = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
     pinned = pin and _pin(sim.pid)
@@ -127,6 +132,7 @@ def run_once(seconds: float, rate: float, output: str, controller: str, pin: boo
         / max(cycles, 1),
         "load_average": (load0, os.getloadavg()[0]),
         "pinned": pinned,
+        "spin": spin,
     }
 
 
@@ -167,15 +173,20 @@ def main() -> int:
     ap.add_argument("--controller", default=None)
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--no-pin", dest="pin", action="store_false", help="share the CPUs")
+    ap.add_argument(
+        "--no-spin", dest="spin", action="store_false", help="the simulator sleeps when pinned"
+    )
     args = ap.parse_args()
     controller = args.controller or (
         "motor_sta" if "motor_sta" in controller_names() else controller_names()[0]
     )
+    spin = args.spin and args.pin and len(CPUS) >= 2
     runs = [
-        run_once(args.seconds, args.rate, args.output, controller, args.pin)
+        run_once(args.seconds, args.rate, args.output, controller, args.pin, spin)
         for _ in range(args.repeats)
     ]
     placement = "own CPUs" if all(r["pinned"] for r in runs) else "shared CPUs"
+    placement += ", busy-waiting" if all(r["spin"] for r in runs) else ", sleeping"
     print(
         f"offboard loop: {args.rate:g} Hz, {args.output} output, controller {controller}, "
         f"mcopter-sim real time ({placement}), {args.seconds:g} s hover x {len(runs)}"

@@ -49,6 +49,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="real-time factor of the wall-clock pacing (default 1)",
     )
     p.add_argument(
+        "--spin",
+        action="store_true",
+        help="busy-wait the real-time pacing instead of sleeping in select (a CPU of its "
+        "own: waits of a VM's scheduler can overshoot by several ms)",
+    )
+    p.add_argument(
         "--rate",
         type=float,
         metavar="HZ",
@@ -121,7 +127,9 @@ def main(argv: list[str] | None = None) -> int:
         timeout = (
             {} if args.lockstep_timeout is None else {"lockstep_timeout_s": args.lockstep_timeout}
         )
-        server = SimServer(core, args.mavlink, lockstep=args.lockstep, speed=args.speed, **timeout)
+        server = SimServer(
+            core, args.mavlink, lockstep=args.lockstep, speed=args.speed, spin=args.spin, **timeout
+        )
         server.open()
     except (ValueError, OSError) as exc:
         return _error(str(exc))

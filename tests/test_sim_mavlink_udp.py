@@ -133,9 +133,10 @@ def test_telemetry_rates_in_real_time_within_10_percent(vehicle):
           + f"; overruns {overruns}")  # fmt: skip
 
 
-def test_real_time_pacing_follows_speed(vehicle):
+@pytest.mark.parametrize("spin", [False, True])
+def test_real_time_pacing_follows_speed(vehicle, spin):
     core = VehicleCore(vehicle)
-    with serve(core, speed=2.0) as (_, client):
+    with serve(core, speed=2.0, spin=spin) as (_, client):
         first = client.wait("ATTITUDE", 5.0)
         t0 = time.monotonic()
         time.sleep(1.5)

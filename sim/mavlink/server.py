@@ -57,6 +57,7 @@ class SimServer:
         *,
         lockstep: bool = False,
         speed: float = 1.0,
+        spin: bool = False,
         lockstep_timeout_s: float = LOCKSTEP_TIMEOUT_S,
     ) -> None:
         if not (speed > 0 and math.isfinite(speed)):
@@ -69,6 +70,7 @@ class SimServer:
         self.connection = connection
         self.lockstep = lockstep
         self.speed = float(speed)
+        self.spin = spin
         self.lockstep_timeout_s = float(lockstep_timeout_s)
         core.lockstep = lockstep
         self.lock = threading.Lock()
@@ -176,7 +178,7 @@ class SimServer:
             else:
                 wait = max(self.lockstep_timeout_s - (now - last_setpoint), 0.0)
                 wait = min(wait, 0.05)
-            _wait_readable(fd, wait)
+            (_spin_until_readable if self.spin else _wait_readable)(fd, wait)
         self._flush(conn)
 
     def _flush(self, conn) -> None:
@@ -218,3 +220,11 @@ def _wait_readable(fd: int | None, timeout_s: float) -> None:
         select.select([fd], [], [], timeout_s)
     except (OSError, ValueError):
         time.sleep(min(timeout_s, 0.001))
+
+
+def _spin_until_readable(fd: int | None, timeout_s: float) -> None:
+    """Busy-wait (non-blocking polls) up to ``timeout_s``: no oversleeping past the due time."""
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if fd is not None and fd >= 0 and select.select([fd], [], [], 0.0)[0]:
+            return
