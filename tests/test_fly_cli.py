@@ -126,6 +126,11 @@ def test_fly_against_the_scripted_vehicle_then_plot(tmp_path: Path) -> None:
         err = np.linalg.norm(c["p_enu"][rows] - c["ref_p_enu"][rows], axis=1)
     assert metrics["rmse_position_m"] == pytest.approx(float(np.sqrt(np.mean(err**2))), rel=1e-9)
     assert metrics["rmse_position_m"] < 0.01
+    bad = tmp_path / "bad_scenario.yaml"
+    bad.write_text("name: x\nduration_s: -1\n")
+    p = subprocess.run([EXE, "plot", str(log), "--scenario", str(bad)], capture_output=True,
+                       text=True, timeout=120)  # fmt: skip
+    _assert_clean_error(p, 2, "bad_scenario.yaml: duration_s:")
 
 
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143)])  # SIGINT: test_offboard_sitl

@@ -41,13 +41,8 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         columns, meta = load_log(args.log_dir)
-    except (OSError, ValueError) as exc:
-        print(f"mcopter-offboard plot: error: {args.log_dir}: {exc}", file=sys.stderr)
-        return 2
-    scenario = _scenario(args.scenario or meta.get("scenario_file"))
-    try:
-        log = harness_log(columns, meta, scenario)
-    except ValueError as exc:
+        log = harness_log(columns, meta, _scenario(args.scenario or meta.get("scenario_file")))
+    except (OSError, ValueError) as exc:  # ConfigError is a ValueError: it names its file
         print(f"mcopter-offboard plot: error: {args.log_dir}: {exc}", file=sys.stderr)
         return 2
     out = args.out or args.log_dir

@@ -257,8 +257,6 @@ class Flight:
         self.view.system = msg.get_srcSystem()
         self.view.component = msg.get_srcComponent()
         self.view.personality = personality
-        self.view.autopilot = msg.autopilot
-        self.view.mav_type = msg.type
         update_view(self.view, msg, rx)
         self.options.echo(
             f"vehicle {self.view.system}/{self.view.component}: {personality.name}, "

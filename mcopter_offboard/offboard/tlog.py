@@ -23,7 +23,6 @@ class TlogWriter:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file: BinaryIO | None = open(self.path, "wb")  # noqa: SIM115 (closed in close())
-        self.frames = 0
 
     def write(self, frame: bytes | bytearray, t_unix_s: float | None = None) -> None:
         """Record one raw frame; ``t_unix_s`` defaults to now (``time.time()``) [s]."""
@@ -32,11 +31,6 @@ class TlogWriter:
         t = time.time() if t_unix_s is None else t_unix_s
         # MAVProxy clears the two low bits of the timestamp; readers rely on nothing else.
         self._file.write(_STAMP.pack(int(t * 1.0e6) & ~3) + bytes(frame))
-        self.frames += 1
-
-    def flush(self) -> None:
-        if self._file is not None:
-            self._file.flush()
 
     def close(self) -> None:
         if self._file is not None:

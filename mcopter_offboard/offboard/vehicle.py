@@ -61,11 +61,8 @@ class VehicleView:
     system: int = 0
     component: int = 0
     personality: Personality | None = None
-    autopilot: int = 0
-    mav_type: int = 0
     base_mode: int = 0
     custom_mode: int = 0
-    system_status: int = 0
     heartbeats: int = 0
     last_heartbeat_mono_s: float = -math.inf
     last_message_mono_s: float = -math.inf
@@ -156,7 +153,6 @@ def update_view(view: VehicleView, msg: object, rx_mono_s: float) -> None:
             return
         view.base_mode = msg.base_mode
         view.custom_mode = msg.custom_mode
-        view.system_status = msg.system_status
         view.heartbeats += 1
         view.last_heartbeat_mono_s = rx_mono_s
     elif kind == "EXTENDED_SYS_STATE":
