@@ -371,3 +371,34 @@ def test_motor_rate_of_the_rotor_is_eq41():
     fd = (rotor_of(q2).coeffs[:4] - rotor_of(q).coeffs[:4]) / h
     half_w = Motor((0.0, *(-0.5 * omega), 0.0, 0.0, 0.0, 0.0))
     np.testing.assert_allclose((half_w * rotor_of(q)).coeffs[:4], fd, atol=1e-6)
+
+
+def test_integrals_use_the_measured_step_clipped_to_four_periods() -> None:
+    """The super-twisting integral grows by ``dt alpha sign(z2')`` with dt the measured stamp
+    difference (a late or skipped sample is integrated over its real length), 1 / rate_hz
+    on the first step, at most 4 periods after a gap, nothing on a repeated stamp."""
+    law = MotorSTAController.from_config(VEHICLE, VF.controller)  # 250 Hz: 4 ms
+    ref = Reference(np.zeros(3), np.zeros(3), np.zeros(3), 0.0, 0.0)
+    alpha = np.array(GAINS.alpha_translation)
+
+    def step(t_s: float) -> np.ndarray:
+        """Vehicle 1 m/s off in each axis (|z2'| >> phi_T): the integral's increment."""
+        before = np.array(law.state.nu_translation)
+        law.update(VehicleState(t_s, np.zeros(3), np.array([1.0, -1.0, 1.0]),
+                                np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3)), ref)  # fmt: skip
+        return np.array(law.state.nu_translation) - before
+
+    sign = np.array([-1.0, 1.0, -1.0])  # z2' = v_r + k1 z1 - v
+    assert step(10.0) == pytest.approx(0.004 * alpha * sign, rel=1e-9)  # first: nominal
+    assert step(10.010) == pytest.approx(0.010 * alpha * sign, rel=1e-9)  # 100 Hz stamps
+    assert step(11.0) == pytest.approx(0.016 * alpha * sign, rel=1e-9)  # 0.99 s gap: 4 periods
+    assert step(11.0) == pytest.approx(np.zeros(3), abs=1e-15)  # the same stamp again
+    assert step(10.5) == pytest.approx(np.zeros(3), abs=1e-15)  # out of order: no step
+
+
+def test_make_controller_takes_the_loop_rate() -> None:
+    from mcopter_offboard.control.registry import make_controller
+
+    assert make_controller("motor_sta", VF).dt == pytest.approx(1.0 / VF.controller.rate_hz)
+    assert make_controller("motor_sta", VF, 100.0).dt == pytest.approx(0.01)
+    assert VF.controller.rate_hz == 250.0  # the file's value is left alone

@@ -70,10 +70,10 @@ def run(args: argparse.Namespace) -> int:
         parse_connection(args.connect)
         vehicle_file = load_vehicle_file(args.config)
         mission = load_mission(args.mission)
-        controller = _controller(args.controller, vehicle_file)
         rate = float(args.rate) if args.rate is not None else vehicle_file.controller.rate_hz
         if not 1.0 <= rate <= 1000.0:
             raise errors.OffboardError(f"--rate {rate:g}: must be within 1 .. 1000 Hz")
+        controller = _controller(args.controller, vehicle_file, rate)
         key = load_signing_key(key_file=args.signing_key_file, key_env=args.signing_key_env)
         options = FlyOptions(
             output=args.output,
@@ -94,12 +94,12 @@ def run(args: argparse.Namespace) -> int:
     return result.exit_code
 
 
-def _controller(name: str, vehicle_file: object) -> object:
+def _controller(name: str, vehicle_file: object, rate_hz: float) -> object:
     from ..control.registry import make_controller
     from ..offboard.errors import OffboardError
 
     try:
-        return make_controller(name, vehicle_file)
+        return make_controller(name, vehicle_file, rate_hz)
     except KeyError as exc:
         raise OffboardError(str(exc.args[0]) if exc.args else str(exc)) from None
 

@@ -83,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         return _error(f"--out: cannot create {out} ({exc.strerror or exc})")
-    controller = make_controller(args.controller, vehicle_file)
+    controller = make_controller(args.controller, vehicle_file, scenario.controller_rate_hz)
     try:
         log = run_closed_loop(vehicle_file, scenario, controller, seed=args.seed)
     except ValueError as exc:  # the controller refused a state (NaN ...): a fault, not a setpoint

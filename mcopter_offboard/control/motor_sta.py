@@ -65,6 +65,8 @@ __all__ = ["Diagnostics", "LawState", "MotorSTAController", "check_finite"]
 Vec = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 _ZERO: Vec = (0.0, 0.0, 0.0)
+#: Longest integration step, in nominal periods (a longer gap is integrated as this) [-].
+MAX_STEP_PERIODS = 4.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -76,7 +78,8 @@ class LawState:
     (the paper's rotors follow it instantly), used for T_gyro; ``q_prev`` the last
     measured quaternion (its sign is kept continuous: R and -R are one rotation but not
     one Kronecker feature of eq. 51);
-    ``p_hat``/``v_prev`` the position filter's estimate [m] and the last velocity [m/s].
+    ``p_hat``/``v_prev`` the position filter's estimate [m] and the last velocity [m/s];
+    ``t_prev_s`` the time stamp of the last state [s] (the integration step is measured).
     """
 
     nu_rotation: Vec
@@ -86,6 +89,7 @@ class LawState:
     q_prev: Quat | None = None
     p_hat: Vec | None = None
     v_prev: Vec | None = None
+    t_prev_s: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -156,8 +160,11 @@ class MotorSTAController:
     """The paper's law on the :class:`~mcopter_offboard.control.interface.Controller` protocol.
 
     ``vehicle`` nominal parameters (the law is not told of later mass changes), ``gains``
-    the ``controller.motor_sta`` section, ``rate_hz`` the loop rate: the estimator and
-    super-twisting ODEs are integrated with ``dt = 1 / rate_hz``.
+    the ``controller.motor_sta`` section, ``rate_hz`` the nominal loop rate. The estimator,
+    the super-twisting integrals and the position filter are integrated over the measured
+    step between state stamps (as PX4's controllers use their measured dt: a skipped or
+    late sample is integrated over its real length), ``1 / rate_hz`` on the first step,
+    clipped to ``[0, MAX_STEP_PERIODS / rate_hz]`` so that a gap cannot wind them up.
     """
 
     name = "motor_sta"
@@ -166,6 +173,7 @@ class MotorSTAController:
         self.vehicle = vehicle
         self.gains = gains
         self.dt = 1.0 / float(rate_hz)
+        self._max_dt = MAX_STEP_PERIODS * self.dt
         self.params = ModelParams.from_vehicle(vehicle)
         self.allocator = Allocator(vehicle)
         self._k1r = np.asarray(gains.k1_rotation, dtype=float)
@@ -231,8 +239,10 @@ class MotorSTAController:
         self, law: LawState, state: VehicleState, ref: Reference
     ) -> tuple[Setpoint, LawState, Diagnostics]:
         """Pure step: the setpoint, the next law state and the diagnostics."""
+        t_s = float(state.t_s)
+        dt = self._step_length(law.t_prev_s, t_s)
         v = _v3(state.v_enu)
-        p = self._filter_position(law, _v3(state.p_enu), v)
+        p = self._filter_position(law, _v3(state.p_enu), v, dt)
         q = _continuous(law.q_prev, state.q_enu_flu)
         w_b = _v3(state.w_flu)
         rot = quat_to_matrix(q)
@@ -240,7 +250,7 @@ class MotorSTAController:
         w_s = (-omega[0], -omega[1], -omega[2])  # S{Omega_S}, world
 
         # 1-2. translational block, then R_d and sum F_i from m^-1 R_d F_prop ~R_d = U_F
-        u_f, z1_t, z2_t, nu_t = self._translation(law.nu_translation, p, v, ref)
+        u_f, z1_t, z2_t, nu_t = self._translation(law.nu_translation, p, v, ref, dt)
         a_lim = limit_tilt(u_f, self._max_tilt, self._min_up)
         q_d = desired_attitude(a_lim, float(ref.yaw_rad))  # eq. (48) + final equation
         thrust = self.params.mass_kg * math.sqrt(a_lim[0] ** 2 + a_lim[1] ** 2 + a_lim[2] ** 2)
@@ -250,11 +260,11 @@ class MotorSTAController:
         R_s = rotor_of(q)
         z1_r = (R_d * R_s.reverse()).log()[:3].tolist()
         # 4-5. estimator (eqs. 49-52), rotational pseudo-control, super-twisting (eq. 56)
-        est, est_state = self._estimate(law.estimator, R_d, R_s, q, w_s)
+        est, est_state = self._estimate(law.estimator, R_d, R_s, q, w_s, dt)
         xi = _xi_hat(est)
         w_sd, w_sd_dot = self._omega_sd(est, z1_r, w_s, xi)
         z2_r = (w_sd[0] - w_s[0], w_sd[1] - w_s[1], w_sd[2] - w_s[2])
-        sta_r, nu_r = self._twist(z2_r, law.nu_rotation, rotation=True)  # eq. (56)
+        sta_r, nu_r = self._twist(z2_r, law.nu_rotation, dt, rotation=True)  # eq. (56)
         # Omega_S' = F_R + U_T = Omega_sd' + STA(z2), i.e. omega' = -(Omega_sd' + STA)
         alpha_w = (
             -(w_sd_dot[0] + sta_r[0]),
@@ -285,6 +295,7 @@ class MotorSTAController:
             q_prev=q,
             p_hat=p if self._lp > 0.0 else None,
             v_prev=v,
+            t_prev_s=t_s,
         )
         diag = Diagnostics(
             z1=(*z1_r, *z1_t),
@@ -301,12 +312,17 @@ class MotorSTAController:
 
     # -- blocks ---------------------------------------------------------------------------
 
-    def _filter_position(self, law: LawState, p: Vec, v: Vec) -> Vec:
+    def _step_length(self, t_prev_s: float | None, t_s: float) -> float:
+        """The integration step [s]: the measured stamp difference, clipped."""
+        if t_prev_s is None:
+            return self.dt
+        return min(max(t_s - t_prev_s, 0.0), self._max_dt)
+
+    def _filter_position(self, law: LawState, p: Vec, v: Vec, dt: float) -> Vec:
         """Velocity-aided position ``p_hat' = v + L (p - p_hat)`` (trapezoid in v), or p."""
         lp = self._lp
         if lp <= 0.0 or law.p_hat is None or law.v_prev is None:
             return p
-        dt = self.dt
         ph, vp = law.p_hat, law.v_prev
         return (
             ph[0] + dt * (0.5 * (vp[0] + v[0]) + lp * (p[0] - ph[0])),
@@ -314,16 +330,18 @@ class MotorSTAController:
             ph[2] + dt * (0.5 * (vp[2] + v[2]) + lp * (p[2] - ph[2])),
         )
 
-    def _twist(self, s: Vec, nu: Vec, *, rotation: bool) -> tuple[Vec, Vec]:
+    def _twist(self, s: Vec, nu: Vec, dt: float, *, rotation: bool) -> tuple[Vec, Vec]:
         """Eq. (56) on one block: super-twisting (or the linear ablation) of ``s``."""
         gains = self._twist_r if rotation else self._twist_t
         if self._super:
             k2, alpha, limit, phi = gains
-            return super_twisting(s, nu, k2, alpha, self.dt, limit, phi)
+            return super_twisting(s, nu, k2, alpha, dt, limit, phi)
         k, ki, limit = gains
-        return linear_pi(s, nu, k, ki, self.dt, limit)
+        return linear_pi(s, nu, k, ki, dt, limit)
 
-    def _translation(self, nu: Vec, p: Vec, v: Vec, ref: Reference) -> tuple[Vec, Vec, Vec, Vec]:
+    def _translation(
+        self, nu: Vec, p: Vec, v: Vec, ref: Reference, dt: float
+    ) -> tuple[Vec, Vec, Vec, Vec]:
         """U_F (world, gravity included) [m/s^2], z1' [m], z2' [m/s], next integral."""
         k1 = self.gains.k1_translation
         pr, vr, ar = _v3(ref.p_enu), _v3(ref.v_enu), _v3(ref.a_enu)
@@ -333,7 +351,7 @@ class MotorSTAController:
             vr[1] + k1[1] * z1[1] - v[1],
             vr[2] + k1[2] * z1[2] - v[2],
         )
-        sta, nu_next = self._twist(z2, nu, rotation=False)
+        sta, nu_next = self._twist(z2, nu, dt, rotation=False)
         grav = self.params.gravity_m_s2
         u_f = (  # eq. (56), dual part: d/dt Omega'_sd - F' + STA, F' = -g e3
             ar[0] + k1[0] * (vr[0] - v[0]) + sta[0],
@@ -343,7 +361,7 @@ class MotorSTAController:
         return u_f, z1, z2, nu_next
 
     def _estimate(
-        self, est: EstimatorState, R_d: Motor, R_s: Motor, q: Quat, w_s: Vec
+        self, est: EstimatorState, R_d: Motor, R_s: Motor, q: Quat, w_s: Vec, dt: float
     ) -> tuple[EstimatorOutput | None, EstimatorState]:
         """Eqs. (49)-(52) driven by R_d and the vehicle's rotor R_s and Omega_S."""
         if not self.gains.estimator.enabled:
@@ -351,7 +369,7 @@ class MotorSTAController:
         half_w = Motor((0.0, 0.5 * w_s[0], 0.5 * w_s[1], 0.5 * w_s[2], 0.0, 0.0, 0.0, 0.0))
         r_dot = (half_w * R_s).coeffs[:4].tolist()  # R_s' = 1/2 Omega_S R_s (eq. 41, rotor part)
         r = (q[0], -q[1], -q[2], -q[3])
-        return estimator_step(est, self.gains.estimator, R_d, r, r_dot, w_s, self.dt)
+        return estimator_step(est, self.gains.estimator, R_d, r, r_dot, w_s, dt)
 
     def _omega_sd(
         self, est: EstimatorOutput | None, z1: Sequence[float], w_s: Vec, xi: Vec

@@ -85,11 +85,19 @@ def controller_names() -> tuple[str, ...]:
     return tuple(CONTROLLERS)
 
 
-def make_controller(name: str, vehicle_file: VehicleFile) -> Controller:
-    """A new controller ``name`` for ``vehicle_file``; KeyError lists the known names."""
+def make_controller(
+    name: str, vehicle_file: VehicleFile, rate_hz: float | None = None
+) -> Controller:
+    """A new controller ``name`` for ``vehicle_file``; KeyError lists the known names.
+
+    ``rate_hz`` [Hz] replaces the file's ``controller.rate_hz`` (a loop run at another rate,
+    ``fly --rate`` or a scenario's ``controller_rate_hz``)."""
     try:
         factory = CONTROLLERS[name]
     except KeyError:
         known = ", ".join(CONTROLLERS)
         raise KeyError(f"unknown controller {name!r} (known: {known})") from None
+    if rate_hz is not None:
+        controller = vehicle_file.controller.model_copy(update={"rate_hz": float(rate_hz)})
+        vehicle_file = vehicle_file.model_copy(update={"controller": controller})
     return factory(vehicle_file)
