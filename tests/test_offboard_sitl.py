@@ -94,9 +94,7 @@ def test_paper_scenario_over_mavlink(output: str, in_process: dict, tmp_path: Pa
         load_scenario(demo.SCENARIO), start, tmp_path / "scenario.yaml"
     )
     args = argparse.Namespace(personality="px4", start=start)
-    mission = load_mission(demo.MISSION)
-    safety = mission.safety.model_copy(update={"max_state_age_s": 0.3})  # loaded machine
-    mission = mission.model_copy(update={"safety": safety})
+    mission = demo.lockstep_mission(load_mission(demo.MISSION))  # as make demo flies it
     row = demo.fly_once(
         output, CONTROLLER, VEHICLE, mission, scenario_file, args, tmp_path, figures=False
     )
@@ -120,10 +118,7 @@ from mcopter_offboard.config import load_scenario, load_vehicle_file
 from mcopter_offboard.config.mission import load_mission
 tmp = Path(sys.argv[1])
 scenario = demo.write_mavlink_scenario(load_scenario(demo.SCENARIO), 8.0, tmp / "s.yaml")
-mission = load_mission(demo.MISSION)
-mission = mission.model_copy(
-    update={"safety": mission.safety.model_copy(update={"max_state_age_s": 0.3})}
-)
+mission = demo.lockstep_mission(load_mission(demo.MISSION))
 row = demo.fly_once("thrust_torque", sys.argv[2], load_vehicle_file(demo.VEHICLE), mission,
                     scenario, argparse.Namespace(personality="px4", start=8.0), tmp,
                     figures=False)

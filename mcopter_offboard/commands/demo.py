@@ -41,6 +41,12 @@ TARGETS = {
     "recovery_time_s": 0.5,
     "saturation_fraction": 0.01,
 }
+#: State-age limit of the demo's flights [s]: in lockstep the vehicle waits for the
+#: controller, so a desktop that deschedules it for 0.1-0.3 s is not a stale vehicle
+#: (mcopter-sim's lockstep timeout, 0.5 s, is longer still).
+LOCKSTEP_STATE_AGE_S = 0.3
+#: A trajectory start later than requested by more than this shifts the disturbances [s].
+LATE_START_TOLERANCE_S = 0.05
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -52,16 +58,39 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--controller", help="control law (default motor_sta)")
     p.add_argument("--personality", choices=("px4", "ardupilot"), default="px4")
     p.add_argument(
-        "--start", type=float, default=12.0, metavar="S",
-        help="vehicle time at which the trajectory starts (default 12 s)",
+        "--start", type=_seconds, default=12.0, metavar="S",
+        help="vehicle time at which the trajectory starts (default 12 s; set-up and "
+        "take-off need about 6 s)",
     )  # fmt: skip
     p.set_defaults(run=run)
+
+
+def _seconds(text: str) -> float:
+    """argparse type: a finite, non-negative time [s]."""
+    value = float(text)
+    if not (math.isfinite(value) and value >= 0.0):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite time >= 0 s")
+    return value
+
+
+def lockstep_mission(mission: object) -> object:
+    """``mission`` with its state-age limit raised to :data:`LOCKSTEP_STATE_AGE_S`."""
+    age = max(mission.safety.max_state_age_s, LOCKSTEP_STATE_AGE_S)
+    safety = mission.safety.model_copy(update={"max_state_age_s": age})
+    return mission.model_copy(update={"safety": safety})
 
 
 def run(args: argparse.Namespace) -> int:
     from ..config import ConfigError, load_scenario, load_vehicle_file
     from ..config.mission import load_mission
+    from ..control.registry import controller_names
 
+    controller_name = _controller_name(args.controller)
+    if controller_name not in controller_names():
+        known = ", ".join(controller_names())
+        print(f"mcopter-offboard demo: error: --controller: unknown {controller_name!r} "
+              f"(known: {known})", file=sys.stderr)  # fmt: skip
+        return 2
     outputs = [o.strip() for o in args.outputs.split(",") if o.strip()]
     bad = [o for o in outputs if o not in OUTPUTS]
     if bad or not outputs:
@@ -70,11 +99,10 @@ def run(args: argparse.Namespace) -> int:
     try:
         vehicle_file = load_vehicle_file(VEHICLE)
         scenario = load_scenario(SCENARIO)
-        mission = load_mission(MISSION)
+        mission = lockstep_mission(load_mission(MISSION))
     except ConfigError as exc:
         print(f"mcopter-offboard demo: error: {exc}", file=sys.stderr)
         return 2
-    controller_name = _controller_name(args.controller)
     root = Path(args.out) / "demo"
     root.mkdir(parents=True, exist_ok=True)
     scenario_file = write_mavlink_scenario(scenario, args.start, root / "scenario_mavlink.yaml")
@@ -204,6 +232,9 @@ def fly_once(
     row.update(message=result.message, timing=result.meta["timing"], wall_s=wall)
     t_v = result.columns.get("t_vehicle_s")
     row["sim_s"] = float(t_v[-1] - t_v[0]) if t_v is not None and t_v.size else math.nan
+    late = _late_start(result.columns, args.start)
+    if late is not None and row["exit_code"] == 0:
+        row.update(exit_code=2, message=late)
     with contextlib.suppress(ValueError):
         log = harness_log(result.columns, result.meta, load_scenario(scenario_file))
         if figures:
@@ -213,6 +244,23 @@ def fly_once(
 
             row["metrics"] = compute_metrics(log).to_json_dict()
     return row
+
+
+def _late_start(columns: dict, start_s: float) -> str | None:
+    """Why the metrics are not the scenario's if the trajectory began after ``start_s``."""
+    from ..offboard.plan import Phase
+
+    t_v, phase = columns.get("t_vehicle_s"), columns.get("phase")
+    if t_v is None or phase is None or not (phase == Phase.TRAJECTORY).any():
+        return None
+    t0 = float(t_v[phase == Phase.TRAJECTORY][0])
+    if t0 <= start_s + LATE_START_TOLERANCE_S:
+        return None
+    return (
+        f"the trajectory began at vehicle time {t0:.2f} s, after --start {start_s:g} s: the "
+        f"disturbances were not where the scenario puts them; use --start {math.ceil(t0)} "
+        "or later"
+    )
 
 
 def _progress(bar: object):

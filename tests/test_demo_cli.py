@@ -1,0 +1,55 @@
+"""``mcopter-offboard demo``'s own checks: bad arguments are one-line exit-2 errors before
+anything starts, and a trajectory that began after ``--start`` is reported (its
+disturbances were shifted), not passed off as the paper scenario."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mcopter_offboard.commands import demo
+from mcopter_offboard.config.mission import load_mission
+from mcopter_offboard.offboard.plan import Phase
+
+EXE = str(Path(sys.executable).with_name("mcopter-offboard"))
+
+
+@pytest.mark.parametrize(
+    ("args", "reason"),
+    [
+        (["--controller", "nope"], "--controller: unknown 'nope' (known: motor_sta"),
+        (["--start", "nan"], "argument --start: 'nan' is not a finite time >= 0 s"),
+        (["--start", "-5"], "argument --start: '-5' is not a finite time >= 0 s"),
+        (["--outputs", "rotor"], "--outputs: unknown ['rotor']"),
+    ],
+)
+def test_bad_arguments_exit_2_before_flying(tmp_path: Path, args: list[str], reason: str):
+    p = subprocess.run([EXE, "demo", "--out", str(tmp_path), *args], capture_output=True,
+                       text=True, timeout=60)  # fmt: skip
+    assert p.returncode == 2 and reason in p.stderr, p.stderr
+    assert "Traceback" not in p.stderr and not any(tmp_path.iterdir())
+
+
+def test_late_trajectory_start_is_an_error() -> None:
+    t = np.arange(0.0, 20.0, 0.004)
+    phase = np.where(t < 9.0, int(Phase.TAKEOFF), int(Phase.TRAJECTORY))
+    columns = {"t_vehicle_s": t, "phase": phase}
+    assert demo._late_start(columns, 9.0) is None
+    assert demo._late_start(columns, 8.96) is None  # within 50 ms
+    msg = demo._late_start(columns, 8.0)
+    assert msg is not None and "began at vehicle time 9.00 s, after --start 8 s" in msg
+    assert "use --start 9 or later" in msg
+
+
+def test_lockstep_mission_raises_only_the_state_age() -> None:
+    mission = load_mission(demo.MISSION)
+    relaxed = demo.lockstep_mission(mission)
+    assert mission.safety.max_state_age_s == pytest.approx(0.1)
+    assert relaxed.safety.max_state_age_s == pytest.approx(demo.LOCKSTEP_STATE_AGE_S)
+    same = relaxed.model_dump()
+    same["safety"]["max_state_age_s"] = mission.safety.max_state_age_s
+    assert same == mission.model_dump()
