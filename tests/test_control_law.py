@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -402,3 +403,33 @@ def test_make_controller_takes_the_loop_rate() -> None:
     assert make_controller("motor_sta", VF).dt == pytest.approx(1.0 / VF.controller.rate_hz)
     assert make_controller("motor_sta", VF, 100.0).dt == pytest.approx(0.01)
     assert VF.controller.rate_hz == 250.0  # the file's value is left alone
+
+
+def test_position_filter_is_exact_on_exact_state_and_predicts_through_a_held_sample() -> None:
+    """With p the integral of v the filter returns p (it once ran a step ahead: p_hat - p
+    = dt v, 4 ms of along-track lead, 3 mm on the figure-eight); a held sample is not
+    pulled back to, the estimate moves on with v; a new one is corrected by 1 - exp(-L age)."""
+    law = MotorSTAController.from_config(VEHICLE, VF.controller)
+    lp, dt = GAINS.position_filter_rad_s, law.dt
+    assert lp > 0.0
+    v = (0.7, -0.3, 0.2)
+    p_hat = p_sample = None
+    state = law.state
+    for k in range(200):  # exact ramp p = v t: the trapezoid integrates it exactly
+        t = k * dt
+        p = (v[0] * t, v[1] * t, v[2] * t)
+        p_hat, p_sample, age = law._filter_position(state, p, v, dt)
+        assert p_hat == pytest.approx(p, abs=1e-12) and age == 0.0
+        state = dataclasses.replace(state, p_hat=p_hat, v_prev=v, p_sample=p_sample,
+                                    sample_age_s=age)  # fmt: skip
+    held = p_sample
+    for n in range(1, 8):  # the sample is held (a 30 Hz position at 250 Hz)
+        p_hat, p_sample, age = law._filter_position(state, held, v, dt)
+        assert p_hat == pytest.approx(np.add(held, np.multiply(v, n * dt)), abs=1e-12)
+        assert age == pytest.approx(n * dt) and p_sample == held
+        state = dataclasses.replace(state, p_hat=p_hat, v_prev=v, p_sample=p_sample,
+                                    sample_age_s=age)  # fmt: skip
+    off = tuple(np.add(held, np.multiply(v, 8 * dt)) + np.array([0.01, 0.0, 0.0]))
+    p_hat, _, age = law._filter_position(state, off, v, dt)  # new sample, 1 cm off the prediction
+    k = 1.0 - math.exp(-lp * 8 * dt)
+    assert p_hat[0] - (off[0] - 0.01) == pytest.approx(k * 0.01, rel=1e-9) and age == 0.0

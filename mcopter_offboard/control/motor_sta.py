@@ -78,7 +78,9 @@ class LawState:
     (the paper's rotors follow it instantly), used for T_gyro; ``q_prev`` the last
     measured quaternion (its sign is kept continuous: R and -R are one rotation but not
     one Kronecker feature of eq. 51);
-    ``p_hat``/``v_prev`` the position filter's estimate [m] and the last velocity [m/s];
+    ``p_hat``/``v_prev`` the position filter's estimate [m] and the last velocity [m/s],
+    ``p_sample``/``sample_age_s`` the last position sample it corrected with [m] and the
+    time since [s];
     ``t_prev_s`` the time stamp of the last state [s] (the integration step is measured).
     """
 
@@ -88,6 +90,8 @@ class LawState:
     rotor_speeds: tuple[float, ...]
     q_prev: Quat | None = None
     p_hat: Vec | None = None
+    p_sample: Vec | None = None
+    sample_age_s: float = 0.0
     v_prev: Vec | None = None
     t_prev_s: float | None = None
 
@@ -242,7 +246,7 @@ class MotorSTAController:
         t_s = float(state.t_s)
         dt = self._step_length(law.t_prev_s, t_s)
         v = _v3(state.v_enu)
-        p = self._filter_position(law, _v3(state.p_enu), v, dt)
+        p, p_sample, sample_age = self._filter_position(law, _v3(state.p_enu), v, dt)
         q = _continuous(law.q_prev, state.q_enu_flu)
         w_b = _v3(state.w_flu)
         rot = quat_to_matrix(q)
@@ -294,6 +298,8 @@ class MotorSTAController:
             rotor_speeds=speeds,
             q_prev=q,
             p_hat=p if self._lp > 0.0 else None,
+            p_sample=p_sample,
+            sample_age_s=sample_age,
             v_prev=v,
             t_prev_s=t_s,
         )
@@ -318,17 +324,34 @@ class MotorSTAController:
             return self.dt
         return min(max(t_s - t_prev_s, 0.0), self._max_dt)
 
-    def _filter_position(self, law: LawState, p: Vec, v: Vec, dt: float) -> Vec:
-        """Velocity-aided position ``p_hat' = v + L (p - p_hat)`` (trapezoid in v), or p."""
+    def _filter_position(self, law: LawState, p: Vec, v: Vec, dt: float) -> tuple[Vec, Vec, float]:
+        """Velocity-aided position: ``(p_hat, p_sample, sample_age_s)`` of the next state.
+
+        Every step predicts ``p_hat += dt (v_prev + v) / 2``; a new position sample (``p``
+        differs from the last one: a held 30 Hz sample repeats bit for bit) corrects it by
+        ``(1 - exp(-L age)) (p - p_pred)``, ``age`` the time since the previous sample, so
+        the correction is L per second whatever the sample rate, and with exact state the
+        filter returns ``p``. L = 0: no filter, ``p`` itself.
+        """
         lp = self._lp
         if lp <= 0.0 or law.p_hat is None or law.v_prev is None:
-            return p
+            return p, p, 0.0
         ph, vp = law.p_hat, law.v_prev
-        return (
-            ph[0] + dt * (0.5 * (vp[0] + v[0]) + lp * (p[0] - ph[0])),
-            ph[1] + dt * (0.5 * (vp[1] + v[1]) + lp * (p[1] - ph[1])),
-            ph[2] + dt * (0.5 * (vp[2] + v[2]) + lp * (p[2] - ph[2])),
+        pred = (
+            ph[0] + dt * 0.5 * (vp[0] + v[0]),
+            ph[1] + dt * 0.5 * (vp[1] + v[1]),
+            ph[2] + dt * 0.5 * (vp[2] + v[2]),
         )
+        age = law.sample_age_s + dt
+        if p == law.p_sample:  # the held sample: predict only
+            return pred, p, age
+        k = 1.0 - math.exp(-lp * age)
+        return (
+            (pred[0] + k * (p[0] - pred[0]), pred[1] + k * (p[1] - pred[1]),
+             pred[2] + k * (p[2] - pred[2])),
+            p,
+            0.0,
+        )  # fmt: skip
 
     def _twist(self, s: Vec, nu: Vec, dt: float, *, rotation: bool) -> tuple[Vec, Vec]:
         """Eq. (56) on one block: super-twisting (or the linear ablation) of ``s``."""
