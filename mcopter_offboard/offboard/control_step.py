@@ -1,0 +1,143 @@
+"""The control step of an airborne cycle on a fresh state sample (world ENU, body FLU, SI).
+
+Phase and reference from the :class:`~.plan.Plan` at the state's vehicle time -> in a
+landing phase, touchdown detection (below ``land.touchdown_height_m`` above the take-off
+point and slower than ``land.touchdown_speed_m_s`` vertically, or the autopilot's landed
+state, for ``land.touchdown_s``: disarm; none ``land.timeout_s`` into the current landing
+segment: the autopilot lands) -> tilt / rate / geofence check -> the control law (on an
+exception or a non-finite setpoint: reset, hold-then-land and one retry, then the
+autopilot lands) -> thrust [N] clipped by the safety monitor and corrected by the
+hover-thrust estimate -> the setpoint sent.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from ..config.mission import MissionConfig
+from ..control.interface import Controller, Reference, Setpoint, VehicleState
+from .ground import GroundSequence
+from .plan import AIRBORNE, LANDING, Plan
+from .reactions import Reactions
+from .safety import Fault, SafetyMonitor, setpoint_is_finite
+from .setpoints import SetpointStream
+from .state import StateSample, tilt_cos
+from .status import FlightStatus
+from .thrust import HoverThrustEstimator
+from .vehicle import VehicleView
+
+#: height above the take-off point from which the hover-thrust estimator learns [m]
+HOVER_LEARN_HEIGHT_M = 0.15
+
+
+@dataclass(frozen=True, slots=True)
+class Commanded:
+    """What a control step sent: the reference, the law's setpoint, the thrust [N]."""
+
+    ref: Reference
+    sp: Setpoint
+    thrust_n: float
+
+
+class ControlStep:
+    """Runs the control law of one flight on each fresh airborne sample."""
+
+    def __init__(
+        self,
+        *,
+        status: FlightStatus,
+        mission: MissionConfig,
+        controller: Controller,
+        safety: SafetyMonitor,
+        hover: HoverThrustEstimator,
+        stream: SetpointStream,
+        reactions: Reactions,
+        ground: GroundSequence,
+        view: VehicleView,
+        echo: Callable[[str], None],
+    ) -> None:
+        self.status = status
+        self.mission = mission
+        self.controller = controller
+        self.safety = safety
+        self.hover = hover
+        self.stream = stream
+        self.reactions = reactions
+        self.ground = ground
+        self.view = view
+        self.echo = echo
+        self._last_thrust_n = 0.0
+        self._touchdown_since: float | None = None
+
+    def run(self, sample: StateSample, plan: Plan) -> Commanded | None:
+        """One step on ``sample``; what was sent, or None if no setpoint of the law was."""
+        st = sample.state
+        phase, ref = plan.reference(st.t_s)
+        self.status.set_phase(phase)
+        if self.status.phase in LANDING and self._landing_done(st, plan):
+            return None
+        fault = self.safety.check_state(st)
+        if fault is None:
+            self.reactions.within_limits()
+        elif self.reactions.react(fault, st, plan):
+            phase, ref = plan.reference(st.t_s)
+            self.status.set_phase(phase)
+        if self.status.phase not in AIRBORNE:
+            return None
+        sp = self._run_controller(st, ref, plan)
+        if sp is None:
+            return None
+        thrust, thrust_fault = self.safety.limit_thrust(sp.thrust_n, st.t_s)
+        if thrust_fault is not None:
+            self.reactions.react(thrust_fault, st, plan)
+        self._hover_update(st, plan)
+        hover_correction = self.mission.offboard.hover_correction
+        cmd = self.hover.corrected_thrust_n(thrust) if hover_correction else thrust
+        self._last_thrust_n = thrust
+        self.stream.setpoint(sp, cmd, st.q_enu_flu)
+        return Commanded(ref, sp, cmd)
+
+    def _run_controller(self, st: VehicleState, ref: Reference, plan: Plan) -> Setpoint | None:
+        """The law's setpoint; on an exception or NaN: reset, hold/land, and try once more."""
+        for attempt in range(2):
+            try:
+                sp = self.controller.update(st, ref)
+                if setpoint_is_finite(sp):
+                    return sp
+                problem = "non-finite setpoint"
+            except Exception as exc:  # a controller fault is a safety event, not a crash
+                problem = f"{type(exc).__name__}: {exc}"
+            fault = Fault("controller", problem)
+            if attempt == 1 or not self.reactions.react(fault, st, plan):
+                self.reactions.autopilot_land(f"controller fault after reset: {problem}")
+                return None
+            self.controller.reset()
+            phase, ref = plan.reference(st.t_s)
+            self.status.set_phase(phase)
+        return None
+
+    def _hover_update(self, st: VehicleState, plan: Plan) -> None:
+        airborne = st.p_enu[2] - plan.ground_enu[2] > HOVER_LEARN_HEIGHT_M
+        self.hover.update(
+            st.t_s, float(st.v_enu[2]), self._last_thrust_n, tilt_cos(st.q_enu_flu), airborne
+        )
+
+    def _landing_done(self, st: VehicleState, plan: Plan) -> bool:
+        """Touchdown for long enough (disarm) or never detected (the autopilot lands)."""
+        land = self.mission.land
+        height = st.p_enu[2] - plan.ground_enu[2]
+        down = height < land.touchdown_height_m and abs(st.v_enu[2]) < land.touchdown_speed_m_s
+        if down or self.view.on_ground:
+            if self._touchdown_since is None:
+                self._touchdown_since = st.t_s
+        else:
+            self._touchdown_since = None
+        if self._touchdown_since is None or st.t_s - self._touchdown_since < land.touchdown_s:
+            if plan.segment_at(st.t_s).t0_s + land.timeout_s < st.t_s:
+                self.reactions.autopilot_land("touchdown not detected in time")
+                return True
+            return False
+        self.echo(f"touchdown at height {height:.3f} m: disarming")
+        self.ground.start_disarm()
+        return True

@@ -1,0 +1,216 @@
+"""What the flight does about a fault, a stale state, a lost link or a mode change.
+
+The checks are :mod:`~mcopter_offboard.offboard.safety`'s; the reactions (docs/offboard.md,
+"Safety"):
+
+- a fault during take-off, settle or trajectory: hold ``safety.hold_s`` where the vehicle
+  is (inside the geofence by ``FENCE_MARGIN_M``), then land -> exit 4; tilt or rate beyond
+  the limits for ``LIMIT_GRACE_S`` while already holding or landing: the autopilot lands;
+- state stale in flight: BLIND_HOLD, open loop level at the last heading with the hover
+  thrust estimate for ``BLIND_HOLD_S``; fresh again: hold, then land (exit 4); still
+  stale, or an output the autopilot does not stabilise: the autopilot lands (exit 5);
+- the autopilot lands: MAV_CMD_NAV_LAND (PX4) / LAND mode (ArduPilot), streaming stops,
+  the disarm is awaited up to ``land.timeout_s``;
+- link silent for ``safety.link_timeout_s`` or closed: stop streaming (exit 3); in
+  flight, the vehicle out of the offboard mode or disarmed: stop streaming (exit 6).
+
+Positions are world ENU [m]; times are ``time.monotonic()`` [s] unless named vehicle time.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+
+from ..config.mission import MissionConfig
+from ..control.interface import Controller, VehicleState
+from . import errors
+from .autopilot import ARDUPILOT_LAND, PX4
+from .exchange import Exchange
+from .mav import mavlink
+from .plan import AIRBORNE, LANDING, Phase, Plan
+from .safety import Fault, clamp_into_fence
+from .setpoints import SetpointStream
+from .state import StateSample
+from .status import TERMINAL, FlightStatus
+
+FENCE_MARGIN_M = 0.2
+LIMIT_GRACE_S = 0.5
+BLIND_HOLD_S = 0.5
+NO_HEARTBEAT_AFTER_ARMING_S = 3.0
+
+
+class Reactions:
+    """The safety reactions of one flight; they change its plan and status."""
+
+    def __init__(
+        self,
+        status: FlightStatus,
+        exchange: Exchange,
+        stream: SetpointStream,
+        mission: MissionConfig,
+        controller: Controller,
+        echo: Callable[[str], None],
+    ) -> None:
+        self.status = status
+        self.exchange = exchange
+        self.view = exchange.view
+        self.stream = stream
+        self.mission = mission
+        self.controller = controller
+        self.echo = echo
+        #: HEARTBEATs counted when arming was accepted; the next one must confirm it
+        self.heartbeats_at_arming = 0
+        self._limit_since: float | None = None
+        self._blind_since_mono: float | None = None
+        self._land_deadline_mono = math.inf
+
+    # -- faults in flight -------------------------------------------------------------------
+    def within_limits(self) -> None:
+        """The state check found nothing: a tilt / rate grace period ends."""
+        self._limit_since = None
+
+    def react(self, fault: Fault, st: VehicleState, plan: Plan) -> bool:
+        """Turn a fault into a hold-then-land; True if the plan changed (re-evaluate)."""
+        status = self.status
+        if status.phase in (Phase.TAKEOFF, Phase.SETTLE, Phase.TRAJECTORY):
+            self._note_fault(fault)
+            self.hold_then_land(plan, st, self.mission.safety.hold_s, Phase.FAULT_LAND)
+            if status.exit_code == errors.EXIT_OK:
+                status.exit_code, status.outcome = errors.EXIT_FAULT_LANDED, f"fault_{fault.kind}"
+                status.message = f"{fault}: held, then landed"
+            self._limit_since = None
+            return True
+        if fault.kind == "controller":
+            self._note_fault(fault)
+            return True  # caller resets and retries once, then hands over
+        if fault.kind in ("tilt", "rate"):
+            if self._limit_since is None:
+                self._limit_since = st.t_s
+            if st.t_s - self._limit_since > LIMIT_GRACE_S:
+                self.autopilot_land(f"{fault} persists while holding/landing")
+        return False
+
+    def hold_then_land(self, plan: Plan, st: VehicleState, hold_s: float, landing: Phase) -> None:
+        """Re-plan: hold where the vehicle is (kept inside the geofence), then land."""
+        point = clamp_into_fence(st.p_enu, self.mission.safety.geofence, FENCE_MARGIN_M)
+        plan.hold_then_land(st.t_s, point, hold_s, landing)
+
+    def _note_fault(self, fault: Fault) -> None:
+        text = f"{self.status.phase.name}: {fault}"
+        self.status.faults.append(text)
+        self.echo(f"safety: {text}")
+
+    # -- stale state ------------------------------------------------------------------------
+    def enter_blind_hold(self, now: float, stale: Fault) -> None:
+        """State went stale in flight: level hold open loop (or the autopilot lands)."""
+        self._note_fault(stale)
+        output = self.stream.output
+        if not output.stabilised:
+            self.autopilot_land(f"{stale} (no open-loop hold with {output.mode} output)")
+            return
+        self._blind_since_mono = now
+        self.status.set_phase(Phase.BLIND_HOLD)
+        self.stream.level_hold()
+
+    def blind_cycle(
+        self, now: float, stale: Fault | None, sample: StateSample | None, plan: Plan
+    ) -> bool:
+        """One BLIND_HOLD cycle; True if the state is fresh again and a hold-then-land is
+        planned (the caller then runs the control step on ``sample``)."""
+        if stale is None and sample is not None:
+            st = sample.state
+            self.echo("state is fresh again: holding, then landing")
+            self.controller.reset()
+            self.hold_then_land(plan, st, self.mission.safety.hold_s, Phase.FAULT_LAND)
+            self.status.set_stop_code(
+                errors.EXIT_FAULT_LANDED, "fault_stale", "state went stale: held, then landed"
+            )
+            self.status.set_phase(Phase.HOLD)
+            return True
+        if now - self._blind_since_mono > BLIND_HOLD_S:
+            self.autopilot_land("state stayed stale")
+            return False
+        self.stream.level_hold()
+        return False
+
+    # -- the autopilot lands ----------------------------------------------------------------
+    def autopilot_land(self, reason: str) -> None:
+        """Stop streaming and ask the autopilot to land with its own estimator."""
+        self.echo(f"safety: {reason}: handing the landing to the autopilot")
+        now = time.monotonic()
+        commander = self.exchange.commander
+        if self.view.personality is PX4:
+            nan = float("nan")
+            commander.send(
+                mavlink.MAV_CMD_NAV_LAND, 0.0, 0.0, 0.0, nan, nan, nan, nan, now_mono_s=now
+            )
+        else:
+            commander.send(
+                mavlink.MAV_CMD_DO_SET_MODE,
+                float(mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED),
+                float(ARDUPILOT_LAND),
+                now_mono_s=now,
+            )
+        status = self.status
+        status.exit_code, status.outcome = errors.EXIT_AUTOPILOT_LAND, "autopilot_land"
+        status.message = f"{reason}: landing handed to the autopilot"
+        self._land_deadline_mono = now + self.mission.land.timeout_s
+        status.set_phase(Phase.AUTOPILOT_LAND)
+
+    def autopilot_land_cycle(self, now: float) -> None:
+        """Wait for the disarm of the autopilot's landing, up to ``land.timeout_s``."""
+        if not self.view.armed:
+            self.status.set_phase(Phase.DONE)
+        elif now > self._land_deadline_mono:
+            self.status.message += "; the vehicle had not disarmed when we stopped waiting"
+            self.status.set_phase(Phase.DONE)
+
+    # -- link and vehicle -------------------------------------------------------------------
+    def watch_link(self, now: float) -> None:
+        """Stop streaming on a silent or closed link; in flight, watch mode and arming."""
+        status = self.status
+        if status.phase in TERMINAL:
+            return
+        link = self.exchange.link
+        silent = now - self.view.last_message_mono_s
+        if link.closed_by_peer or silent > self.mission.safety.link_timeout_s:
+            why = "connection closed" if link.closed_by_peer else f"nothing for {silent:.1f} s"
+            status.stop(
+                errors.EXIT_LINK_LOST,
+                "link_lost",
+                f"link lost ({why}) in phase {status.phase.name}: setpoint streaming stopped, "
+                "the autopilot's own failsafe is in charge",
+            )
+            return
+        self._watch_vehicle_mode()
+
+    def _watch_vehicle_mode(self) -> None:
+        """In flight, a mode change or a disarm not made by us ends offboard control.
+
+        Mode switch and arming proceed on their COMMAND_ACK; the first HEARTBEAT after the
+        arming ACK must then show the offboard mode and armed, as every later one."""
+        status, view = self.status, self.view
+        if status.phase not in AIRBORNE and status.phase != Phase.BLIND_HOLD:
+            return
+        if view.heartbeats <= self.heartbeats_at_arming:
+            if time.monotonic() - view.last_heartbeat_mono_s > NO_HEARTBEAT_AFTER_ARMING_S:
+                status.stop(errors.EXIT_MODE_CHANGED, "no_heartbeat", "no HEARTBEAT since arming")
+            return
+        if not view.armed:
+            if status.phase in LANDING:
+                status.set_phase(Phase.DONE)  # the autopilot's landing detector disarmed
+                return
+            status.stop(
+                errors.EXIT_MODE_CHANGED,
+                "disarmed",
+                "vehicle disarmed in flight: streaming stopped",
+            )
+        elif not view.in_offboard:
+            status.stop(
+                errors.EXIT_MODE_CHANGED,
+                "mode_changed",
+                f"vehicle left {view.personality.offboard_mode_name} for "
+                f"{view.mode_name} (pilot or autopilot): streaming stopped",
+            )

@@ -1,0 +1,43 @@
+"""Where a flight is and how it will end: the phase, the exit code, outcome word and message.
+
+Shared by the loop (:mod:`~mcopter_offboard.offboard.flight`), the ground sequence
+(:mod:`~mcopter_offboard.offboard.ground`) and the safety reactions
+(:mod:`~mcopter_offboard.offboard.reactions`); times are ``time.monotonic()`` [s].
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+from . import errors
+from .plan import Phase
+
+TERMINAL = frozenset({Phase.DONE, Phase.STOPPED})
+
+
+@dataclass
+class FlightStatus:
+    """The current phase (and since when), the result so far, the faults noted."""
+
+    phase: Phase = Phase.PRESTREAM
+    phase_since_mono_s: float = 0.0
+    exit_code: int = errors.EXIT_OK
+    outcome: str = "landed"
+    message: str = ""
+    faults: list[str] = field(default_factory=list)
+
+    def set_phase(self, phase: Phase) -> None:
+        if phase != self.phase:
+            self.phase = phase
+            self.phase_since_mono_s = time.monotonic()
+
+    def stop(self, code: int, outcome: str, text: str) -> None:
+        """End the flight at once (streaming stops) with this result."""
+        self.exit_code, self.outcome, self.message = code, outcome, text
+        self.set_phase(Phase.STOPPED)
+
+    def set_stop_code(self, code: int, outcome: str, text: str) -> None:
+        """This result, unless an earlier one is worse than a fault landing."""
+        if self.exit_code in (errors.EXIT_OK, errors.EXIT_FAULT_LANDED):
+            self.exit_code, self.outcome, self.message = code, outcome, text
