@@ -13,12 +13,16 @@ Matplotlib's object API with the Agg canvas (no pyplot, no global state, no disp
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib.figure import Figure
 
 from .harness import FlightLog
 from .metrics import position_error_m
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
 
 _AXES = ("x (east)", "y (north)", "z (up)")
 _DPI = 110
@@ -39,7 +43,7 @@ def _event_times(log: FlightLog) -> np.ndarray:
     return log.t_s[change]
 
 
-def _mark_events(ax, log: FlightLog) -> None:
+def _mark_events(ax: Axes, log: FlightLog) -> None:
     for t in _event_times(log):
         ax.axvline(t, color="0.5", lw=0.8, ls=":")
 

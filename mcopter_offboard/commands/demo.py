@@ -26,9 +26,14 @@ import math
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .fly import OUTPUTS
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 ROOT = Path(__file__).resolve().parents[2]
 VEHICLE = ROOT / "configs/paper_quad.yaml"
@@ -263,7 +268,7 @@ def _late_start(columns: dict, start_s: float) -> str | None:
     )
 
 
-def _progress(bar: object):
+def _progress(bar: tqdm) -> Callable[[float, str], None]:
     def update(fraction: float, phase: str) -> None:
         n = round(100 * fraction)
         if n != bar.n:

@@ -211,13 +211,17 @@ def pid_gains_from_poles(xy: Poles, z: Poles, rp: Poles, yaw: Poles) -> PIDGains
     )
 
 
-def se3_gains_for_bandwidth(position_rad_s: float, attitude_rad_s: float, yaw_rad_s: float):
+def se3_gains_for_bandwidth(
+    position_rad_s: float, attitude_rad_s: float, yaw_rad_s: float
+) -> SE3Gains:
     """SE(3): triple translational pole at -w, double attitude poles at -a and -yaw."""
     w, a, y = position_rad_s, attitude_rad_s, yaw_rad_s
     return se3_gains_from_poles((-w, -w, -w), (-w, -w, -w), (-a, -a), (-y, -y))
 
 
-def pid_gains_for_bandwidth(position_rad_s: float, attitude_rad_s: float, yaw_rad_s: float):
+def pid_gains_for_bandwidth(
+    position_rad_s: float, attitude_rad_s: float, yaw_rad_s: float
+) -> PIDGains:
     """Cascade: double translational pole at -w (the integrator then at -w/4, the nearest
     to -w the structure admits), attitude as SE(3)."""
     w, a, y = position_rad_s, attitude_rad_s, yaw_rad_s

@@ -28,6 +28,7 @@ import numpy as np
 
 from ..config import VehicleConfig
 from ..config.baseline_gains import PIDGains
+from ..config.types import Vec3
 from .allocation import Allocator
 from .interface import Reference, Setpoint, VehicleState
 from .se3 import check_state, desired_attitude, quaternion_from_matrix, rotation_matrix
@@ -66,7 +67,7 @@ class _Pid:
     """PID on a (3,) error: integral clamped to +-``i_limit`` (in output units), derivative
     of the measurement through a first-order low-pass at ``cutoff_hz``."""
 
-    def __init__(self, p, i, d, i_limit: float, cutoff_hz: float) -> None:
+    def __init__(self, p: Vec3, i: Vec3, d: Vec3, i_limit: float, cutoff_hz: float) -> None:
         self._p, self._i, self._d = np.array(p), np.array(i), np.array(d)
         self._i_limit = i_limit
         self._tau_s = 1.0 / (2.0 * math.pi * cutoff_hz)

@@ -37,12 +37,12 @@ class Command:
     frame: int = 0
 
     @classmethod
-    def from_long(cls, msg) -> Command:
+    def from_long(cls, msg: mavlink.MAVLink_message) -> Command:
         p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
         return cls(msg.command, tuple(float(x) for x in p))  # type: ignore[arg-type]
 
     @classmethod
-    def from_int(cls, msg) -> Command:
+    def from_int(cls, msg: mavlink.MAVLink_message) -> Command:
         p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x * 1e-7, msg.y * 1e-7, msg.z)
         return cls(msg.command, tuple(float(x) for x in p), msg.frame)  # type: ignore[arg-type]
 

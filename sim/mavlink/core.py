@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from mcopter_offboard.config import ScenarioConfig, VehicleConfig
@@ -175,7 +176,7 @@ class VehicleCore:
         def ro(name: str, value: float, kind: str = "f", doc: str = "") -> ParamSpec:
             return ParamSpec(name, value, kind, doc=doc, readonly=True)
 
-        def live(name: str, getter, doc: str) -> ParamSpec:
+        def live(name: str, getter: Callable[[], float], doc: str) -> ParamSpec:
             return ParamSpec(name, 0, "i", doc=doc, getter=getter)
 
         sim = [
@@ -282,7 +283,7 @@ class VehicleCore:
             self.params.force(self._hover_param, self.autopilot.true_hover_thrust(f))
 
     # -- output ----------------------------------------------------------------------
-    def send(self, msg) -> None:
+    def send(self, msg: mavlink.MAVLink_message) -> None:
         self.mav.send(msg)
         self.counters.sent += 1
 
@@ -309,7 +310,7 @@ class VehicleCore:
         self.send(msg)
         return True
 
-    def _autopilot_version(self):
+    def _autopilot_version(self) -> mavlink.MAVLink_autopilot_version_message:
         caps = (
             M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
             | M.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
@@ -362,7 +363,7 @@ class VehicleCore:
             self._reported.add(what)
             self.say(M.MAV_SEVERITY_NOTICE, f"sim: ignored {text} (SIM_ERR_*)")
 
-    def handle(self, msg) -> int:
+    def handle(self, msg: mavlink.MAVLink_message) -> int:
         """Handle one decoded message; 1 if it was a setpoint that advances lockstep time."""
         kind = msg.get_type()
         if kind == "BAD_DATA":
@@ -387,7 +388,7 @@ class VehicleCore:
         return handler(msg) if handler is not None else 0
 
     # -- commands --------------------------------------------------------------------
-    def _ack(self, msg, command: int, result: int) -> None:
+    def _ack(self, msg: mavlink.MAVLink_message, command: int, result: int) -> None:
         self.send(
             self.mav.command_ack_encode(
                 command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()
@@ -396,7 +397,7 @@ class VehicleCore:
         if result != ACCEPTED:
             self.counters.rejected += 1
 
-    def _on_command(self, msg, cmd: commands.Command) -> int:
+    def _on_command(self, msg: mavlink.MAVLink_message, cmd: commands.Command) -> int:
         self.counters.commands += 1
         if not commands.target_ok(
             self.personality, cmd.command, msg.target_system, msg.target_component
@@ -408,13 +409,13 @@ class VehicleCore:
         self._ack(msg, cmd.command, commands.execute(self, cmd))
         return 0
 
-    def _on_command_long(self, msg) -> int:
+    def _on_command_long(self, msg: mavlink.MAVLink_message) -> int:
         return self._on_command(msg, commands.Command.from_long(msg))
 
-    def _on_command_int(self, msg) -> int:
+    def _on_command_int(self, msg: mavlink.MAVLink_message) -> int:
         return self._on_command(msg, commands.Command.from_int(msg))
 
-    def _on_set_mode(self, msg) -> int:
+    def _on_set_mode(self, msg: mavlink.MAVLink_message) -> int:
         if msg.target_system != SYSTEM_ID:
             self.counters.wrong_target += 1
             return 0
@@ -428,7 +429,7 @@ class VehicleCore:
         return 0
 
     # -- setpoints -------------------------------------------------------------------
-    def _setpoint_target_ok(self, msg) -> bool:
+    def _setpoint_target_ok(self, msg: mavlink.MAVLink_message) -> bool:
         ok = msg.target_system in (0, SYSTEM_ID) and msg.target_component in (0, COMPONENT_ID)
         if not ok:
             self.counters.wrong_target += 1
@@ -455,12 +456,12 @@ class VehicleCore:
             c.ignored += 1
         return 1
 
-    def _on_attitude_target(self, msg) -> int:
+    def _on_attitude_target(self, msg: mavlink.MAVLink_message) -> int:
         if not self._setpoint_target_ok(msg):
             return 0
         return self._submit(decode.attitude_target(msg, self.personality, self.params))
 
-    def _on_position_target(self, msg) -> int:
+    def _on_position_target(self, msg: mavlink.MAVLink_message) -> int:
         if not self._setpoint_target_ok(msg):
             return 0
         s = self.plant.state
@@ -470,13 +471,13 @@ class VehicleCore:
             )
         )
 
-    def _on_actuator_target(self, msg) -> int:
+    def _on_actuator_target(self, msg: mavlink.MAVLink_message) -> int:
         if not self._setpoint_target_ok(msg):
             return 0
         return self._submit(decode.actuator_control_target(msg, self.vehicle))
 
     # -- parameters ------------------------------------------------------------------
-    def _param_target_ok(self, msg) -> bool:
+    def _param_target_ok(self, msg: mavlink.MAVLink_message) -> bool:
         systems = (SYSTEM_ID,) if self.personality is Personality.PX4 else (0, SYSTEM_ID)
         ok = msg.target_system in systems and msg.target_component in (0, COMPONENT_ID)
         if not ok:
@@ -486,13 +487,13 @@ class VehicleCore:
     def _send_param(self, name: str) -> None:
         self.send(param_value(self.mav, self.params, name, self.personality))
 
-    def _on_param_list(self, msg) -> int:
+    def _on_param_list(self, msg: mavlink.MAVLink_message) -> int:
         if self._param_target_ok(msg):
             for name in self.params.names:
                 self._send_param(name)
         return 0
 
-    def _on_param_read(self, msg) -> int:
+    def _on_param_read(self, msg: mavlink.MAVLink_message) -> int:
         if not self._param_target_ok(msg):
             return 0
         if msg.param_index >= 0:
@@ -506,7 +507,7 @@ class VehicleCore:
         self._send_param(name)
         return 0
 
-    def _on_param_set(self, msg) -> int:
+    def _on_param_set(self, msg: mavlink.MAVLink_message) -> int:
         if not self._param_target_ok(msg):
             return 0
         name = _param_name(msg.param_id)
@@ -521,12 +522,12 @@ class VehicleCore:
         return 0
 
     # -- time ------------------------------------------------------------------------
-    def _on_timesync(self, msg) -> int:
+    def _on_timesync(self, msg: mavlink.MAVLink_message) -> int:
         if msg.tc1 == 0:
             self.send(self.mav.timesync_encode(round(self.t_s * 1e9), msg.ts1))
         return 0
 
-    def _on_ping(self, msg) -> int:
+    def _on_ping(self, msg: mavlink.MAVLink_message) -> int:
         if msg.target_system == 0 and msg.target_component == 0:
             self.send(
                 self.mav.ping_encode(
@@ -536,7 +537,7 @@ class VehicleCore:
         return 0
 
 
-def _param_name(raw) -> str:
+def _param_name(raw: str | bytes) -> str:
     if isinstance(raw, bytes):
         raw = raw.decode("ascii", "replace")
     return str(raw).rstrip("\x00")

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -24,6 +25,9 @@ from ..autopilot.modes import Personality
 from ..autopilot.position_control import NAN, NAN3, PositionTarget
 from ..autopilot.setpoints import ActuatorSetpoint, AttitudeSetpoint, RotorSetpoint, Setpoint
 from .dialect import mavlink
+
+if TYPE_CHECKING:
+    from ..autopilot.params import ParamStore
 
 M = mavlink
 #: SET_ACTUATOR_CONTROL_TARGET groups: 0 = PX4 flight controls, 1 = rotor speeds (sim).
@@ -49,7 +53,9 @@ def _clip(x: float, lo: float, hi: float) -> tuple[float, int]:
     return x, 0
 
 
-def attitude_target(msg, personality: Personality, params) -> Decoded:
+def attitude_target(
+    msg: mavlink.MAVLink_message, personality: Personality, params: ParamStore
+) -> Decoded:
     """SET_ATTITUDE_TARGET (q is q_ned_frd, body rates FRD, thrust normalised)."""
     if personality is Personality.PX4:
         return _attitude_px4(msg)
@@ -62,7 +68,7 @@ def _q_enu_flu(q_ned_frd: list[float]) -> quat.Quat:
     return tuple(float(c) for c in frames.q_enu_flu_from_ned_frd(q))  # type: ignore[return-value]
 
 
-def _attitude_px4(msg) -> Decoded:
+def _attitude_px4(msg: mavlink.MAVLink_message) -> Decoded:
     mask = msg.type_mask
     use_att = not mask & M.ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE
     use_rates = not (mask & M.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE) and not (
@@ -96,7 +102,7 @@ def _attitude_px4(msg) -> Decoded:
     return Decoded("ok", sp, clipped)
 
 
-def _attitude_ardupilot(msg, params) -> Decoded:
+def _attitude_ardupilot(msg: mavlink.MAVLink_message, params: ParamStore) -> Decoded:
     mask = msg.type_mask
     if mask & M.ATTITUDE_TARGET_TYPEMASK_THROTTLE_IGNORE:
         return Decoded("reinit")
@@ -138,15 +144,19 @@ def _attitude_ardupilot(msg, params) -> Decoded:
     return Decoded("ok", sp, clipped)
 
 
-def _ned_vec(mask: int, bits: tuple[int, int, int], values: tuple[float, float, float]):
+def _ned_vec(
+    mask: int, bits: tuple[int, int, int], values: tuple[float, float, float]
+) -> tuple[quat.Vec, bool]:
     """An NED vector with NaN on masked axes, as ENU; and whether any axis is used."""
     ned = [NAN if mask & b else float(v) for b, v in zip(bits, values, strict=True)]
-    return tuple(float(c) for c in frames.ned_to_enu(np.array(ned))), any(
+    return tuple(float(c) for c in frames.ned_to_enu(np.array(ned))), any(  # type: ignore[return-value]
         not mask & b for b in bits
     )
 
 
-def position_target(msg, personality: Personality, q_enu_flu: quat.Quat, p_enu) -> Decoded:
+def position_target(
+    msg: mavlink.MAVLink_message, personality: Personality, q_enu_flu: quat.Quat, p_enu: quat.Vec
+) -> Decoded:
     """SET_POSITION_TARGET_LOCAL_NED (frames LOCAL_NED, BODY_NED; ArduPilot also *_OFFSET)."""
     mask = msg.type_mask
     pos_bits = (
@@ -233,7 +243,7 @@ def _body_to_world(q: quat.Quat, v_enu_like: tuple) -> tuple:
     return tuple(float(c) for c in world)
 
 
-def actuator_control_target(msg, vehicle: VehicleConfig) -> Decoded:
+def actuator_control_target(msg: mavlink.MAVLink_message, vehicle: VehicleConfig) -> Decoded:
     """SET_ACTUATOR_CONTROL_TARGET: group 0 normalised torque FRD + thrust (PX4 <= 1.13);
     group 1 rotor speeds ``omega_i = controls[i] * omega_max`` (simulator extension)."""
     controls = list(msg.controls)

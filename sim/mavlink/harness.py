@@ -13,8 +13,9 @@ import os
 import select
 import socket
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
+from typing import TYPE_CHECKING
 
 os.environ["MAVLINK20"] = "1"
 
@@ -22,6 +23,9 @@ from pymavlink import mavutil
 
 from .core import VehicleCore
 from .server import SimServer
+
+if TYPE_CHECKING:
+    from .dialect import mavlink
 
 
 def free_udp_port() -> int:
@@ -46,7 +50,7 @@ class MavClient:
     def close(self) -> None:
         self.conn.close()
 
-    def recv(self, timeout_s: float = 0.1):
+    def recv(self, timeout_s: float = 0.1) -> mavlink.MAVLink_message | None:
         """The next message, or None after ``timeout_s`` (waits in select, no polling)."""
         deadline = time.monotonic() + timeout_s
         while True:
@@ -62,9 +66,9 @@ class MavClient:
         self,
         kind: str | tuple[str, ...],
         timeout_s: float = 5.0,
-        condition: Callable[[object], bool] | None = None,
-        on_other: Callable[[object], None] | None = None,
-    ):
+        condition: Callable[[mavlink.MAVLink_message], bool] | None = None,
+        on_other: Callable[[mavlink.MAVLink_message], None] | None = None,
+    ) -> mavlink.MAVLink_message:
         """The first message of ``kind`` (meeting ``condition``); TimeoutError otherwise."""
         kinds = (kind,) if isinstance(kind, str) else kind
         deadline = time.monotonic() + timeout_s
@@ -78,7 +82,13 @@ class MavClient:
                 on_other(msg)
         raise TimeoutError(f"no {kinds} within {timeout_s} s")
 
-    def command(self, command: int, *params: float, timeout_s: float = 3.0, target=None):
+    def command(
+        self,
+        command: int,
+        *params: float,
+        timeout_s: float = 3.0,
+        target: tuple[int, int] | None = None,
+    ) -> mavlink.MAVLink_message:
         """COMMAND_LONG with up to 7 params (default 0); the matching COMMAND_ACK."""
         p = [float(x) for x in params] + [0.0] * (7 - len(params))
         ts, tc = target if target is not None else self.target
@@ -87,17 +97,17 @@ class MavClient:
 
     def attitude_target(
         self,
-        q_ned_frd=(1.0, 0.0, 0.0, 0.0),
+        q_ned_frd: Sequence[float] = (1.0, 0.0, 0.0, 0.0),
         thrust: float = 0.5,
         type_mask: int = 7,
-        rates_frd=(0.0, 0.0, 0.0),
+        rates_frd: tuple[float, float, float] = (0.0, 0.0, 0.0),
     ) -> None:
         """SET_ATTITUDE_TARGET (type_mask 7: attitude + thrust)."""
         self.mav.set_attitude_target_send(
             0, *self.target, type_mask, [float(c) for c in q_ned_frd], *rates_frd, thrust
         )
 
-    def param(self, name: str, timeout_s: float = 3.0):
+    def param(self, name: str, timeout_s: float = 3.0) -> mavlink.MAVLink_message:
         """PARAM_REQUEST_READ by name -> PARAM_VALUE."""
         self.mav.param_request_read_send(*self.target, name.encode(), -1)
         return self.wait("PARAM_VALUE", timeout_s, lambda m: m.param_id == name)
@@ -123,10 +133,10 @@ class LockstepPilot:
         self.t_ms = 0
         self.acks: dict[int, int] = {}
         self.texts: list[tuple[int, str]] = []
-        self.heartbeat = None
+        self.heartbeat: mavlink.MAVLink_message | None = None
         self.sent = 0
 
-    def _other(self, msg) -> None:
+    def _other(self, msg: mavlink.MAVLink_message) -> None:
         kind = msg.get_type()
         if kind == "COMMAND_ACK":
             self.acks[msg.command] = msg.result
@@ -135,7 +145,7 @@ class LockstepPilot:
         elif kind == "HEARTBEAT":
             self.heartbeat = msg
 
-    def sample(self, timeout_s: float = 2.0):
+    def sample(self, timeout_s: float = 2.0) -> mavlink.MAVLink_message:
         """Wait for the next (newer) LOCAL_POSITION_NED."""
         msg = self.c.wait(
             "LOCAL_POSITION_NED", timeout_s, lambda m: m.time_boot_ms > self.last_ms, self._other
@@ -144,7 +154,12 @@ class LockstepPilot:
         self.z, self.climb = -msg.z, -msg.vz
         return msg
 
-    def fly(self, seconds: float, z_ref: float | None, commands=()) -> None:
+    def fly(
+        self,
+        seconds: float,
+        z_ref: float | None,
+        commands: Iterable[tuple[float, int, Sequence[float]]] = (),
+    ) -> None:
         """``seconds`` of simulated time (None: zero thrust); ``commands`` =
         [(t_from_start_s, command, params)] sent as COMMAND_LONG on the way."""
         pending = sorted(commands)

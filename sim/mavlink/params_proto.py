@@ -44,7 +44,9 @@ def decode_value(wire: float, kind: str, personality: Personality) -> float | No
     return float(wire)
 
 
-def param_value(mav, store: ParamStore, name: str, personality: Personality):
+def param_value(
+    mav: mavlink.MAVLink, store: ParamStore, name: str, personality: Personality
+) -> mavlink.MAVLink_param_value_message:
     """PARAM_VALUE of parameter ``name``."""
     spec = store.spec(name)
     return mav.param_value_encode(

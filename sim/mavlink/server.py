@@ -79,7 +79,7 @@ class SimServer:
         self.error: BaseException | None = None
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
-        self._conn = None
+        self._conn: mavutil.mavfile | None = None
 
     # -- life cycle ------------------------------------------------------------------
     def open(self) -> None:
@@ -181,14 +181,14 @@ class SimServer:
             (_spin_until_readable if self.spin else _wait_readable)(fd, wait)
         self._flush(conn)
 
-    def _flush(self, conn) -> None:
+    def _flush(self, conn: mavutil.mavfile) -> None:
         with self.lock:
             frames = self.core.take_output()
         for frame in frames:
             conn.write(frame)
 
 
-def _fileno(conn) -> int | None:
+def _fileno(conn: mavutil.mavfile) -> int | None:
     for attr in ("port", "fd"):
         obj = getattr(conn, attr, None)
         if obj is None:
@@ -200,7 +200,7 @@ def _fileno(conn) -> int | None:
     return None
 
 
-def _recv(conn) -> bytes:
+def _recv(conn: mavutil.mavfile) -> bytes:
     try:
         data = conn.recv()
     except (OSError, ValueError):

@@ -114,7 +114,7 @@ class Telemetry:
             "BATTERY_STATUS": self.battery_status,
         }
 
-    def build(self, name: str):
+    def build(self, name: str) -> mavlink.MAVLink_message | None:
         """The message of stream ``name`` now, or None if there is nothing to report."""
         return self.builders[name]()
 
@@ -131,7 +131,7 @@ class Telemetry:
     def _us(t_s: float) -> int:
         return round(t_s * 1e6)
 
-    def _att(self):
+    def _att(self) -> tuple[float, np.ndarray, np.ndarray]:
         """(t, q_ned_frd, w_frd) of the newest attitude sample (converted once per sample)."""
         m = self.core.measurement("attitude")
         if self._att_cache[0] is not m:
@@ -139,7 +139,7 @@ class Telemetry:
             self._att_cache = (m, (m.t_s, q_ned_frd, frames.flu_to_frd(m.w_flu)))
         return self._att_cache[1]
 
-    def _pos(self):
+    def _pos(self) -> tuple[float, np.ndarray, np.ndarray]:
         """(t, p_ned, v_ned) of the newest position sample."""
         m = self.core.measurement("position")
         if self._pos_cache[0] is not m:
@@ -147,7 +147,7 @@ class Telemetry:
         return self._pos_cache[1]
 
     # -- messages --------------------------------------------------------------------
-    def heartbeat(self):
+    def heartbeat(self) -> mavlink.MAVLink_heartbeat_message:
         ap = self.core.autopilot
         M = mavlink
         base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
@@ -177,14 +177,14 @@ class Telemetry:
             3,
         )
 
-    def attitude(self):
+    def attitude(self) -> mavlink.MAVLink_attitude_message:
         t, q, w = self._att()
         roll, pitch, yaw = euler_ned_frd(q)
         return self.mav.attitude_encode(
             self._ms(t), roll, pitch, yaw, float(w[0]), float(w[1]), float(w[2])
         )
 
-    def attitude_quaternion(self):
+    def attitude_quaternion(self) -> mavlink.MAVLink_attitude_quaternion_message:
         t, q, w = self._att()
         return self.mav.attitude_quaternion_encode(
             self._ms(t),
@@ -198,7 +198,7 @@ class Telemetry:
             [0.0, 0.0, 0.0, 0.0],
         )
 
-    def highres_imu(self):
+    def highres_imu(self) -> mavlink.MAVLink_highres_imu_message:
         m = self.core.measurement("imu")
         acc = frames.flu_to_frd(m.accel_flu)
         gyro = frames.flu_to_frd(m.gyro_flu)
@@ -219,11 +219,11 @@ class Telemetry:
             0,
         )
 
-    def local_position_ned(self):
+    def local_position_ned(self) -> mavlink.MAVLink_local_position_ned_message:
         t, p, v = self._pos()
         return self.mav.local_position_ned_encode(self._ms(t), *map(float, p), *map(float, v))
 
-    def odometry(self):
+    def odometry(self) -> mavlink.MAVLink_odometry_message:
         t, p, v = self._pos()
         _, q, w = self._att()
         sensors = self.core.sensor_sigmas
@@ -247,7 +247,7 @@ class Telemetry:
             100,
         )
 
-    def global_position_int(self):
+    def global_position_int(self) -> mavlink.MAVLink_global_position_int_message:
         t, p, v = self._pos()
         _, q, _ = self._att()
         lat, lon, alt = self.core.origin.to_global(p)
@@ -264,7 +264,7 @@ class Telemetry:
             round(yaw * 100.0) % 36000,
         )
 
-    def gps_raw_int(self):
+    def gps_raw_int(self) -> mavlink.MAVLink_gps_raw_int_message:
         t, p, v = self._pos()
         lat, lon, alt = self.core.origin.to_global(p)
         speed = math.hypot(float(v[0]), float(v[1]))
@@ -287,7 +287,7 @@ class Telemetry:
             0,
         )
 
-    def attitude_target(self):
+    def attitude_target(self) -> mavlink.MAVLink_attitude_target_message:
         ap = self.core.autopilot
         q = frames.q_ned_frd_from_enu_flu(np.array(ap.q_sp))
         w = frames.flu_to_frd(np.array(ap.rates_sp))
@@ -295,7 +295,7 @@ class Telemetry:
             self._t_ms, 0, [float(c) for c in q], *map(float, w), float(ap.thrust_sp)
         )
 
-    def position_target_local_ned(self):
+    def position_target_local_ned(self) -> mavlink.MAVLink_position_target_local_ned_message | None:
         sp = self.core.autopilot.position_sp
         if sp is None:
             return None
@@ -328,7 +328,7 @@ class Telemetry:
             self._t_ms, M.MAV_FRAME_LOCAL_NED, mask, *vecs, yaw, yaw_rate
         )
 
-    def servo_output_raw(self):
+    def servo_output_raw(self) -> mavlink.MAVLink_servo_output_raw_message:
         ap = self.core.autopilot
         omega = self.core.plant.state.omega_rad_s
         wmax = self.core.vehicle.omega_max_rad_s
@@ -339,17 +339,17 @@ class Telemetry:
         pwm = (pwm + [0] * 16)[:16]
         return self.mav.servo_output_raw_encode(round(self.core.t_s * 1e6) & 0xFFFFFFFF, 0, *pwm)
 
-    def actuator_output_status(self):
+    def actuator_output_status(self) -> mavlink.MAVLink_actuator_output_status_message:
         omega = [float(w) for w in self.core.plant.state.omega_rad_s][:32]
         active = len(omega)
         return self.mav.actuator_output_status_encode(
             self._us(self.core.t_s), active, (omega + [0.0] * 32)[:32]
         )
 
-    def timesync_request(self):
+    def timesync_request(self) -> mavlink.MAVLink_timesync_message:
         return self.mav.timesync_encode(0, round(self.core.t_s * 1e9))
 
-    def vfr_hud(self):
+    def vfr_hud(self) -> mavlink.MAVLink_vfr_hud_message:
         _, p, v = self._pos()
         _, q, _ = self._att()
         speed = math.hypot(float(v[0]), float(v[1]))
@@ -363,7 +363,7 @@ class Telemetry:
             -float(v[2]),
         )
 
-    def sys_status(self):
+    def sys_status(self) -> mavlink.MAVLink_sys_status_message:
         c = self.core.counters
         health = SENSOR_BITS
         if not self.core.autopilot.prearm_ok():
@@ -384,16 +384,16 @@ class Telemetry:
             min(c.rejected, 65535),
         )
 
-    def extended_sys_state(self):
+    def extended_sys_state(self) -> mavlink.MAVLink_extended_sys_state_message:
         return self.mav.extended_sys_state_encode(
             mavlink.MAV_VTOL_STATE_UNDEFINED, self.core.autopilot.landed_state
         )
 
-    def system_time(self):
+    def system_time(self) -> mavlink.MAVLink_system_time_message:
         t = self.core.t_s
         return self.mav.system_time_encode(self.core.boot_unix_us + round(t * 1e6), self._t_ms)
 
-    def home_position(self):
+    def home_position(self) -> mavlink.MAVLink_home_position_message:
         home_ned = frames.enu_to_ned(np.array(self.core.autopilot.home, dtype=float))
         lat, lon, alt = self.core.origin.to_global(home_ned)
         return self.mav.home_position_encode(
@@ -408,7 +408,7 @@ class Telemetry:
             self._us(self.core.t_s),
         )
 
-    def battery_status(self):
+    def battery_status(self) -> mavlink.MAVLink_battery_status_message:
         return self.mav.battery_status_encode(
             0,
             mavlink.MAV_BATTERY_FUNCTION_ALL,
