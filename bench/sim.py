@@ -22,9 +22,9 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from mcopter_sim import BatchPlant, Plant
 
 from mcopter_offboard.config import ScenarioConfig, VehicleConfig, load_scenario, load_vehicle_file
+from mcopter_sim import BatchPlant, Plant
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ("paper_square", "paper_square_realistic", "figure_eight_wind")

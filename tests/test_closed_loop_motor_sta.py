@@ -12,9 +12,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mcopter_sim.plant import Plant
-from mcopter_sim.simulate import simulate
-from mcopter_sim.state import RigidBodyState
 
 from mcopter_offboard.config import load_scenario, load_vehicle_file
 from mcopter_offboard.config.scenario import DisturbanceConfig, DragConfig
@@ -22,6 +19,9 @@ from mcopter_offboard.control.interface import Reference, VehicleState
 from mcopter_offboard.control.motor_sta import MotorSTAController
 from mcopter_offboard.harness import run_closed_loop
 from mcopter_offboard.metrics import compute_metrics
+from mcopter_sim.plant import Plant
+from mcopter_sim.simulate import simulate
+from mcopter_sim.state import RigidBodyState
 
 ROOT = Path(__file__).resolve().parents[1]
 VF = load_vehicle_file(ROOT / "configs" / "paper_quad.yaml")

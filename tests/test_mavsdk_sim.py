@@ -12,10 +12,10 @@ from mavsdk import ComponentType, Configuration, Mavsdk
 from mavsdk.plugins.action import Action
 from mavsdk.plugins.offboard import Attitude, Offboard
 from mavsdk.plugins.telemetry import FlightMode, Telemetry
-from mcopter_sim.mavlink import SimServer, VehicleCore
-from mcopter_sim.mavlink.harness import free_udp_port
 
 from mcopter_offboard.config import load_vehicle_file
+from mcopter_sim.mavlink import SimServer, VehicleCore
+from mcopter_sim.mavlink.harness import free_udp_port
 
 os.environ["MAVLINK20"] = "1"
 

@@ -13,8 +13,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mcopter_sim.plant import Plant
-from mcopter_sim.state import RigidBodyState
 
 from mcopter_offboard.algebra import Motor
 from mcopter_offboard.config import load_vehicle_file
@@ -28,6 +26,8 @@ from mcopter_offboard.model import (
     rotor_wrench,
     split,
 )
+from mcopter_sim.plant import Plant
+from mcopter_sim.state import RigidBodyState
 
 ROOT = Path(__file__).resolve().parents[1]
 VEHICLE = load_vehicle_file(ROOT / "configs" / "paper_quad.yaml").vehicle

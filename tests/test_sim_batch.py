@@ -6,10 +6,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mcopter_sim import BatchPlant, Plant, RigidBodyState
 
 from mcopter_offboard.config import VehicleConfig, load_scenario
 from mcopter_offboard.config.scenario import ParameterEvent
+from mcopter_sim import BatchPlant, Plant, RigidBodyState
 
 ROOT = Path(__file__).resolve().parents[1]
 

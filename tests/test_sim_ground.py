@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mcopter_sim import Plant, RigidBodyState
 
 from mcopter_offboard.config import ScenarioConfig
+from mcopter_sim import Plant, RigidBodyState
 
 ROOT = Path(__file__).resolve().parents[1]
 G = 9.81

@@ -8,6 +8,8 @@ import struct
 
 import numpy as np
 import pytest
+
+from mcopter_offboard.config import VehicleConfig, load_vehicle_file
 from mcopter_sim.autopilot import quat
 from mcopter_sim.autopilot.allocation import Allocation
 from mcopter_sim.autopilot.attitude_control import AttitudeGains, rate_setpoint
@@ -27,8 +29,6 @@ from mcopter_sim.autopilot.position_control import PositionTarget
 from mcopter_sim.autopilot.thrust_model import normalised_thrust, relative_thrust
 from mcopter_sim.mavlink.params_proto import decode_value, encode_value
 from mcopter_sim.plant import Plant
-
-from mcopter_offboard.config import VehicleConfig, load_vehicle_file
 
 
 @pytest.fixture(scope="module")

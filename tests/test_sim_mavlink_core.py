@@ -13,10 +13,9 @@ import pytest
 
 os.environ["MAVLINK20"] = "1"
 
+from mcopter_offboard.config import ScenarioConfig, load_vehicle_file
 from mcopter_sim.mavlink import VehicleCore
 from mcopter_sim.mavlink.dialect import mavlink as M
-
-from mcopter_offboard.config import ScenarioConfig, load_vehicle_file
 
 GCS = (255, 190)
 

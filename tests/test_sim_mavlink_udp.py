@@ -19,11 +19,10 @@ import pytest
 
 os.environ["MAVLINK20"] = "1"
 
+from mcopter_offboard.config import load_vehicle_file
 from mcopter_sim.mavlink import VehicleCore
 from mcopter_sim.mavlink.dialect import mavlink as M
 from mcopter_sim.mavlink.harness import Q_EAST, LockstepPilot, MavClient, free_udp_port, serve
-
-from mcopter_offboard.config import load_vehicle_file
 
 
 @pytest.fixture(scope="module")

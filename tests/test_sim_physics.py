@@ -7,10 +7,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mcopter_sim import Plant, RigidBodyState, RotorSet
-from mcopter_sim.state import rotation_matrix
 
 from mcopter_offboard.config import ScenarioConfig, VehicleConfig
+from mcopter_sim import Plant, RigidBodyState, RotorSet
+from mcopter_sim.state import rotation_matrix
 
 ROOT = Path(__file__).resolve().parents[1]
 G = 9.81

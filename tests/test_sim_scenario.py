@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from mcopter_sim import Plant
-from mcopter_sim.disturbances import AeroAcceleration
 
 from mcopter_offboard.config import ConfigError, load_scenario, load_vehicle_file
+from mcopter_sim import Plant
+from mcopter_sim.disturbances import AeroAcceleration
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted((ROOT / "configs/scenarios").glob("*.yaml"))

@@ -7,10 +7,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mcopter_sim import Plant, RigidBodyState, SensorModel
 
 from mcopter_offboard.config import load_scenario
 from mcopter_offboard.config.scenario import SensorsConfig
+from mcopter_sim import Plant, RigidBodyState, SensorModel
 
 ROOT = Path(__file__).resolve().parents[1]
 

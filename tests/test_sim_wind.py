@@ -7,11 +7,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mcopter_sim import Plant, RigidBodyState
-from mcopter_sim.wind import WindField
 
 from mcopter_offboard.config import ScenarioConfig
 from mcopter_offboard.config.scenario import DrydenConfig, mil_f_8785c_low_altitude
+from mcopter_sim import Plant, RigidBodyState
+from mcopter_sim.wind import WindField
 
 ROOT = Path(__file__).resolve().parents[1]
 
