@@ -50,13 +50,22 @@ def test_mavsdk_discovers_reads_telemetry_arms_and_flies_offboard():
         assert pos.longitude_deg == pytest.approx(8.545594, abs=1e-7)
         assert pos.absolute_altitude_m == pytest.approx(488.0, abs=0.01)
         assert pos.relative_altitude_m == pytest.approx(0.0, abs=0.01)
+        # each stream arrives on its own: wait for the first quaternion too (NaN until then)
+        assert wait_for(lambda: math.isfinite(telemetry.attitude_quaternion().w), 5.0)
         q = telemetry.attitude_quaternion()
         c = math.cos(math.pi / 4)
         assert (q.w, q.x, q.y, q.z) == pytest.approx((c, 0.0, 0.0, c), abs=1e-6)
-        assert wait_for(lambda: telemetry.health().is_armable, 5.0)
-        health = telemetry.health()
-        assert health.is_local_position_ok and health.is_global_position_ok
-        assert health.is_home_position_ok and health.is_gyrometer_calibration_ok
+
+        def healthy() -> bool:  # the flags come from several messages: wait for them all
+            h = telemetry.health()
+            return (
+                h.is_armable
+                and h.is_local_position_ok
+                and h.is_global_position_ok
+                and (h.is_home_position_ok and h.is_gyrometer_calibration_ok)
+            )
+
+        assert wait_for(healthy, 5.0), telemetry.health()
         assert telemetry.flight_mode() == FlightMode.POSCTL and not telemetry.armed()
         action.arm()  # raises ActionError unless the vehicle accepts
         assert wait_for(telemetry.armed, 3.0)
