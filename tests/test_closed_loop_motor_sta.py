@@ -56,6 +56,29 @@ def test_paper_square_meets_the_targets(scenario, rmse_m, max_after_m, recovery_
     assert m.saturation_fraction <= 0.01, m
 
 
+@pytest.fixture(scope="module")
+def realistic_law_metrics():
+    log = run_closed_loop(VF, SCENARIOS / "paper_square_realistic.yaml", _law(), seed=0)
+    return compute_metrics(log)
+
+
+@pytest.mark.parametrize("baseline", ["se3", "pid", "se3_realistic", "pid_realistic"])
+def test_realistic_twin_beats_every_baseline_after_the_mass_step(realistic_law_metrics, baseline):
+    """Issue 5: on paper_square_realistic the law is better than every baseline on the largest
+    error after t = 10 s and on the recovery time (never recovered counts as infinite)."""
+    from mcopter_offboard.control.registry import make_controller
+
+    scenario = SCENARIOS / "paper_square_realistic.yaml"
+    other = compute_metrics(run_closed_loop(VF, scenario, make_controller(baseline, VF), seed=0))
+    law = realistic_law_metrics
+
+    def recovery(m) -> float:
+        return math.inf if m.recovery_time_s is None else m.recovery_time_s
+
+    assert law.max_error_after_perturbation_m < other.max_error_after_perturbation_m, other
+    assert recovery(law) < recovery(other), other
+
+
 def _tilted(axis, angle_deg: float) -> np.ndarray:
     axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
     h = math.radians(angle_deg) / 2.0
