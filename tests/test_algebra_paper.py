@@ -98,6 +98,17 @@ def test_eq2_to_6_rotor_reverse_norm_inverse(n: np.ndarray, theta: float) -> Non
     close(Motor.exp(np.r_[theta / 2 * n, 0, 0, 0]), R, atol=1e-15)  # eq. (6): e^{theta/2 n}
 
 
+@PROPS
+@given(unit3, unit3)
+def test_eq5_rotor_of_two_vectors(m: np.ndarray, n: np.ndarray) -> None:
+    """R = m n = m . n + m ^ n (with m ^ n = S{m x n}) is a unit rotor; R n ~R = m n m is
+    n reflected in m, 2 (m . n) m - n: the rotation by twice the angle from n to m."""
+    R = rot(float(m @ n), np.cross(m, n))  # eq. (5)
+    close(R * R.reverse(), Motor.identity(), atol=1e-14)  # eq. (4): ||m n|| = 1
+    np.testing.assert_allclose(R.apply(n), 2.0 * (m @ n) * m - n, atol=1e-14)
+    np.testing.assert_allclose(R.apply(np.cross(m, n)), np.cross(m, n), atol=1e-14)  # the axis
+
+
 # -- sec. 2.3 ----------------------------------------------------------------------------
 
 
