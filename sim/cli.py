@@ -11,11 +11,62 @@ from __future__ import annotations
 
 import argparse
 import gc
+import math
+import re
 import signal
 import sys
 from pathlib import Path
 
 DEFAULT_CONNECTION = "udpout:127.0.0.1:14540"
+#: Largest --speed: the loop steps as fast as it can when behind, ~20x on one core.
+MAX_SPEED = 1000.0
+#: --physics-rate range [Hz] (a 1e9 Hz RK4 is a hang, not a simulation).
+PHYSICS_RATE_HZ = (100.0, 20000.0)
+
+_HOST = re.compile(r"[A-Za-z0-9_.\-]+")
+_FORMS = (
+    "udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, tcpin:HOST:PORT or a serial device "
+    "/dev/NAME[,BAUD]"
+)
+
+
+def check_connection(text: str) -> str | None:
+    """Why pymavlink cannot open ``text`` as the simulator's link (None: it can).
+
+    ``udpin``/``udp``/``tcpin`` listen (port 0: any free one), ``udpout``/``tcp`` send to
+    a port 1-65535; a serial device is ``/dev/NAME[,BAUD]``.
+    """
+    what = f"--mavlink {text!r}"
+    scheme, sep, rest = text.partition(":")
+    if sep and scheme in ("udpin", "udp", "tcpin", "udpout", "tcp"):
+        host, sep, port = rest.rpartition(":")
+        if not (sep and _HOST.fullmatch(host) and re.fullmatch(r"[0-9]+", port)):
+            return f"{what}: expected {scheme}:HOST:PORT"
+        if int(port) > 65535:
+            return f"{what}: port {int(port)} out of range 0-65535"
+        if int(port) == 0 and scheme in ("udpout", "tcp"):
+            return f"{what}: port 0 only listens (udpin/tcpin); {scheme} needs 1-65535"
+        return None
+    device, sep, baud = text.partition(",")
+    if re.fullmatch(r"/dev/[^:,]+", device) and (not sep or re.fullmatch(r"[1-9][0-9]*", baud)):
+        return None
+    return f"{what}: expected {_FORMS}"
+
+
+def check_args(args: argparse.Namespace) -> str | None:
+    """The first command-line value out of range (or None)."""
+    if (bad := check_connection(args.mavlink)) is not None:
+        return bad
+    if not args.speed > 0:
+        return f"--speed must be > 0 (got {args.speed})"
+    if not args.speed <= MAX_SPEED:
+        return f"--speed must be at most {MAX_SPEED:g} (got {args.speed:g})"
+    if args.duration is not None and not 0 < args.duration < math.inf:
+        return f"--duration must be a finite number of seconds > 0 (got {args.duration:g})"
+    lo, hi = PHYSICS_RATE_HZ
+    if args.physics_rate is not None and not lo <= args.physics_rate <= hi:
+        return f"--physics-rate must be within {lo:g}-{hi:g} Hz (got {args.physics_rate:g})"
+    return None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -46,7 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         default=1.0,
         metavar="X",
-        help="real-time factor of the wall-clock pacing (default 1)",
+        help=f"real-time factor of the wall-clock pacing, > 0 and <= {MAX_SPEED:g} (default 1)",
     )
     p.add_argument(
         "--spin",
@@ -58,8 +109,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--rate",
         type=float,
         metavar="HZ",
-        help="lockstep control rate (default: the scenario's controller_rate_hz, else the "
-        "vehicle file's controller.rate_hz); also parameter SIM_CTRL_HZ",
+        help="lockstep control rate, 1-5000 Hz like parameter SIM_CTRL_HZ (default: the "
+        "scenario's controller_rate_hz, else the vehicle file's controller.rate_hz); in "
+        "lockstep the physics rate must be a whole multiple of it",
     )
     p.add_argument(
         "--lockstep-timeout",
@@ -68,10 +120,19 @@ def build_parser() -> argparse.ArgumentParser:
         help="wall seconds without a setpoint after which lockstep runs in real time "
         "(default 0.5: mcopter_sim.mavlink.server.LOCKSTEP_TIMEOUT_S)",
     )
-    p.add_argument("--physics-rate", type=float, metavar="HZ", help="RK4 rate (default 1000)")
+    p.add_argument(
+        "--physics-rate",
+        type=float,
+        metavar="HZ",
+        help=f"RK4 rate, {PHYSICS_RATE_HZ[0]:g}-{PHYSICS_RATE_HZ[1]:g} Hz (default: the "
+        "scenario's physics_rate_hz, else 1000)",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of turbulence and sensor noise")
     p.add_argument(
-        "--duration", type=float, metavar="S", help="stop after this much simulated time"
+        "--duration",
+        type=float,
+        metavar="S",
+        help="stop after this much simulated time (finite, > 0)",
     )
     p.add_argument(
         "--param",
@@ -91,6 +152,8 @@ def _error(msg: str) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if (bad := check_args(args)) is not None:
+        return _error(bad)
     from mcopter_offboard.config import ConfigError, load_scenario, load_vehicle_file
 
     try:
@@ -98,14 +161,27 @@ def main(argv: list[str] | None = None) -> int:
         scenario = load_scenario(Path(args.scenario)) if args.scenario else None
     except ConfigError as exc:
         return _error(str(exc))
-    if not args.speed > 0:
-        return _error(f"--speed must be > 0 (got {args.speed})")
-    rate = args.rate
-    if rate is None:
-        rate = scenario.controller_rate_hz if scenario is not None else None
-    if rate is None:
-        rate = vehicle_file.controller.rate_hz
     from .mavlink import SimServer, VehicleCore
+    from .mavlink.core import CTRL_HZ_RANGE, whole_multiple
+
+    rate, source = args.rate, "--rate"
+    if rate is None and scenario is not None:
+        rate, source = scenario.controller_rate_hz, "scenario controller_rate_hz"
+    if rate is None:
+        rate, source = vehicle_file.controller.rate_hz, "vehicle file controller.rate_hz"
+    lo, hi = CTRL_HZ_RANGE
+    if not lo <= rate <= hi:
+        return _error(f"{source} must be within {lo:g}-{hi:g} Hz like SIM_CTRL_HZ (got {rate:g})")
+    lo, hi = PHYSICS_RATE_HZ
+    if (
+        args.physics_rate is None
+        and scenario is not None
+        and not lo <= scenario.physics_rate_hz <= hi
+    ):
+        return _error(
+            f"scenario physics_rate_hz must be within {lo:g}-{hi:g} Hz (got "
+            f"{scenario.physics_rate_hz:g})"
+        )
 
     params: dict[str, float] = {}
     for item in args.param:
@@ -124,6 +200,12 @@ def main(argv: list[str] | None = None) -> int:
             control_rate_hz=rate,
             params=params,
         )
+        ctrl_hz, phys_hz = core.params.get("SIM_CTRL_HZ"), 1.0 / core.dt_s
+        if args.lockstep and not whole_multiple(phys_hz, ctrl_hz):
+            return _error(
+                f"physics rate ({phys_hz:g} Hz) must be a whole multiple of the lockstep "
+                f"control rate ({ctrl_hz:g} Hz: --rate / SIM_CTRL_HZ)"
+            )
         timeout = (
             {} if args.lockstep_timeout is None else {"lockstep_timeout_s": args.lockstep_timeout}
         )

@@ -146,6 +146,36 @@ def test_real_time_pacing_follows_speed(vehicle, spin):
     assert (last.time_boot_ms - first.time_boot_ms) / 1000 / wall == pytest.approx(2.0, rel=0.1)
 
 
+@pytest.mark.parametrize("speed", [200.0, 1e9])
+def test_real_time_pacing_beyond_the_cpu_still_advances(vehicle, speed):
+    """Both speeds are beyond what one core steps (~20x real time): turns are overruns,
+    which drop the lag beyond MAX_LAG_S and still step CHUNK_S. Re-anchoring with no step
+    froze the vehicle at t = 0 whenever a turn took more than MAX_LAG_S / speed of wall
+    time (2.5 us at 1e5: mostly; 0.25 ns at 1e9: always). ``mcopter-sim`` refuses
+    ``--speed`` above 1000; SimServer takes any finite speed."""
+    core = VehicleCore(vehicle)
+    with serve(core, speed=speed) as (server, _client):
+        t0, wall0 = core.t_s, time.monotonic()
+        time.sleep(1.0)
+        sim, wall = core.t_s - t0, time.monotonic() - wall0
+        overruns = server.overruns
+    print(f"speed {speed:g}: {sim:.2f} simulated s in {wall:.2f} wall s, {overruns} overruns")
+    assert 5.0 < sim <= speed * wall + 0.25
+    assert overruns > 10
+
+
+def test_sim_ctrl_hz_param_set_must_divide_the_physics_rate(vehicle):
+    core = VehicleCore(vehicle)  # 1 kHz physics
+    with serve(core, lockstep=True) as (_server, client):
+        client.wait("HEARTBEAT", 5.0)
+        values = []
+        for hz in (333.0, 500.0):
+            client.mav.param_set_send(1, 1, b"SIM_CTRL_HZ", hz, M.MAV_PARAM_TYPE_REAL32)
+            values.append(client.wait("PARAM_VALUE", 3.0, lambda m: m.param_id == "SIM_CTRL_HZ"))
+    assert [m.param_value for m in values] == [250.0, 500.0]  # 333 refused: 3.003 steps
+    assert core.counters.range == 1 and core.control_period_s == 0.002
+
+
 def test_garbage_datagrams_do_not_stop_the_vehicle(vehicle):
     core = VehicleCore(vehicle)
     with serve(core) as (server, client):
@@ -227,20 +257,60 @@ def test_mcopter_sim_command_as_a_subprocess():
         ("param", "COM_OF_LOSS_T"),
         ("lockstep_timeout", "lockstep timeout must be a positive number, got -1.0"),
         ("speed", "--speed must be > 0 (got nan)"),
+        ("port", "--mavlink 'udpout:127.0.0.1:99999': port 99999 out of range 0-65535"),
+        ("scheme", "--mavlink 'bogus:foo': expected udpin:HOST:PORT, udpout:HOST:PORT, tcp:"),
+        ("no_host", "--mavlink 'udpin:14540': expected udpin:HOST:PORT"),
+        ("baud", "--mavlink '/dev/ttyUSB0,fast': expected "),
+        ("rate_zero", "--rate must be within 1-5000 Hz like SIM_CTRL_HZ (got 0)"),
+        ("rate_negative", "--rate must be within 1-5000 Hz like SIM_CTRL_HZ (got -3)"),
+        ("rate_nan", "--rate must be within 1-5000 Hz like SIM_CTRL_HZ (got nan)"),
+        ("rate_inf", "--rate must be within 1-5000 Hz like SIM_CTRL_HZ (got inf)"),
+        ("speed_large", "--speed must be at most 1000 (got 100000)"),
+        ("physics_rate", "--physics-rate must be within 100-20000 Hz (got 1e+09)"),
+        ("duration", "--duration must be a finite number of seconds > 0 (got -1)"),
+        ("physics_multiple", "physics rate (333 Hz) must be a whole multiple of the lockstep "
+         "control rate (250 Hz"),
+        ("ctrl_hz_multiple", "physics rate (1000 Hz) must be a whole multiple of the lockstep "
+         "control rate (300 Hz"),
     ],
-)
+)  # fmt: skip
 def test_mcopter_sim_bad_input_is_one_line_exit_2(tmp_path, bad_arg, reason):
     bad = tmp_path / "bad.yaml"
     bad.write_text("vehicle: {mass_kg: -1}\n")
-    good = ["--config", "configs/paper_quad.yaml", "--mavlink", "udpin:127.0.0.1:0"]
+    cfg = ["--config", "configs/paper_quad.yaml"]
+    good = [*cfg, "--mavlink", "udpin:127.0.0.1:0"]
     args = {
         "config": ["--config", str(bad)],
         "param": [*good, "--param", "COM_OF_LOSS_T=-5"],
         "lockstep_timeout": [*good, "--lockstep", "--lockstep-timeout", "-1"],
         "speed": [*good, "--speed", "nan"],
+        "port": [*cfg, "--mavlink", "udpout:127.0.0.1:99999", "--duration", "0.1"],
+        "scheme": [*cfg, "--mavlink", "bogus:foo"],
+        "no_host": [*cfg, "--mavlink", "udpin:14540"],
+        "baud": [*cfg, "--mavlink", "/dev/ttyUSB0,fast"],
+        "rate_zero": [*good, "--lockstep", "--rate", "0"],
+        "rate_negative": [*good, "--lockstep", "--rate", "-3"],
+        "rate_nan": [*good, "--lockstep", "--rate", "nan"],
+        "rate_inf": [*good, "--lockstep", "--rate", "inf"],
+        "speed_large": [*good, "--speed", "1e5", "--duration", "2"],
+        "physics_rate": [*good, "--physics-rate", "1e9"],
+        "duration": [*good, "--duration", "-1"],
+        "physics_multiple": [*good, "--lockstep", "--physics-rate", "333"],
+        "ctrl_hz_multiple": [*good, "--lockstep", "--param", "SIM_CTRL_HZ=300"],
     }[bad_arg]
     res = subprocess.run([*_mcopter_sim(), *args], capture_output=True, text=True, timeout=60)
     assert res.returncode == 2
     assert res.stderr.startswith("mcopter-sim: error: ") and "Traceback" not in res.stderr
     assert reason in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    "conn",
+    ["udpin:127.0.0.1:0", "udp:0.0.0.0:14540", "udpout:127.0.0.1:14540", "tcp:localhost:5760",
+     "tcpin:0.0.0.0:5760", "/dev/ttyUSB0", "/dev/serial/by-id/usb-Hex_ProfiCNC,921600"],
+)  # fmt: skip
+def test_mcopter_sim_accepts_the_connection_forms(conn):
+    from mcopter_sim.cli import check_connection
+
+    assert check_connection(conn) is None

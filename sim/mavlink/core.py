@@ -37,6 +37,16 @@ SETPOINT_TYPES = (
     "SET_POSITION_TARGET_LOCAL_NED",
     "SET_ACTUATOR_CONTROL_TARGET",
 )
+#: Limits of SIM_CTRL_HZ, the lockstep control rate [Hz].
+CTRL_HZ_RANGE = (1.0, 5000.0)
+
+
+def whole_multiple(physics_hz: float, control_hz: float) -> bool:
+    """Whether one control period is a whole number (>= 1) of physics steps, as lockstep
+    needs: :meth:`VehicleCore.advance` rounds it to whole steps (the scenario's rule for
+    physics_rate_hz / controller_rate_hz)."""
+    ratio = physics_hz / control_hz
+    return abs(ratio - round(ratio)) <= 1e-9 and round(ratio) >= 1
 
 
 @dataclass
@@ -93,6 +103,11 @@ class VehicleCore:
         self._init_sensors(scenario, seed)
         if control_rate_hz is None:
             control_rate_hz = scenario.controller_rate_hz if scenario is not None else 250.0
+        lo, hi = CTRL_HZ_RANGE
+        if not lo <= control_rate_hz <= hi:
+            raise ValueError(
+                f"control rate {control_rate_hz:g} Hz out of SIM_CTRL_HZ's range {lo:g}-{hi:g}"
+            )
         self.params = self._make_params(float(control_rate_hz))
         self.autopilot = Autopilot(
             vehicle,
@@ -184,8 +199,7 @@ class VehicleCore:
                 "SIM_CTRL_HZ",
                 control_rate_hz,
                 "f",
-                1.0,
-                5000.0,
+                *CTRL_HZ_RANGE,
                 "lockstep: each setpoint advances 1/SIM_CTRL_HZ of simulated time",
             ),
             ro("SIM_PHYS_HZ", 1.0 / self.plant.dt_s, doc="physics rate [Hz]"),
@@ -516,6 +530,8 @@ class VehicleCore:
             return 0
         spec = self.params.spec(name)
         value = decode_value(msg.param_value, spec.kind, self.personality)
+        if name == "SIM_CTRL_HZ" and value and not whole_multiple(1.0 / self.dt_s, value):
+            value = None  # lockstep would round its period to whole physics steps
         if value is None or not self.params.set(name, value):
             self._count("range", "a refused PARAM_SET")
         self._send_param(name)
@@ -543,4 +559,4 @@ def _param_name(raw: str | bytes) -> str:
     return str(raw).rstrip("\x00")
 
 
-__all__ = ["ID_OF", "SETPOINT_TYPES", "Counters", "VehicleCore"]
+__all__ = ["CTRL_HZ_RANGE", "ID_OF", "SETPOINT_TYPES", "Counters", "VehicleCore", "whole_multiple"]

@@ -7,9 +7,12 @@ sends anywhere else.
 
 Pacing:
 
-- real time (default): simulated time follows the wall clock times ``speed``; if the
-  physics falls more than 0.25 s behind, the clock is re-anchored (``overruns`` counts it)
-  rather than catching up in a burst.
+- real time (default): simulated time follows the wall clock times ``speed``, at most
+  ``CHUNK_S`` (20 ms) of it between two looks at the socket; if the physics falls more
+  than ``MAX_LAG_S`` (0.25 s) behind, the clock is re-anchored 0.25 s ahead of the
+  vehicle (``overruns`` counts it): the excess is dropped rather than caught up in a
+  burst, and the loop keeps stepping, so a ``speed`` beyond what the CPU can do runs as
+  fast as it can.
 - lockstep: each valid setpoint message (SET_ATTITUDE_TARGET,
   SET_POSITION_TARGET_LOCAL_NED, SET_ACTUATOR_CONTROL_TARGET) is applied at the current
   simulated time, which then advances by exactly one control period 1 / SIM_CTRL_HZ
@@ -163,10 +166,10 @@ class SimServer:
                     anchor_wall, anchor_sim = now, core.t_s
                 target = anchor_sim + (now - anchor_wall) * self.speed
                 lag = target - core.t_s
-                if lag > MAX_LAG_S:
+                if lag > MAX_LAG_S:  # drop what is beyond MAX_LAG_S, catch up the rest
                     self.overruns += 1
-                    anchor_wall, anchor_sim = now, core.t_s
-                    lag = 0.0
+                    anchor_wall, anchor_sim = now, core.t_s + MAX_LAG_S
+                    lag = MAX_LAG_S
                 steps = int(min(lag, CHUNK_S) / core.dt_s + 1e-9)
                 if steps > 0:
                     with self.lock:
