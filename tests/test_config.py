@@ -85,7 +85,33 @@ BAD_INPUTS = [
     ("vehicle.rotors.2.position_m", [0, 0], r"vehicle\.rotors\[2\]\.position_m"),
     ("controller.rate_hz", 0, r"controller\.rate_hz: .*greater than 0"),
     ("controller", _DELETE, r"controller: missing required key"),
-]
+    # gains: a sign error is refused, naming the entry (0 only where it switches a term off)
+    ("controller.motor_sta.k1_rotation", [-1, 2, 3],
+     r"controller\.motor_sta\.k1_rotation\[0\]: .*greater than 0 \(got -1\)"),
+    ("controller.motor_sta.k1_translation", [5, 5, 0],
+     r"controller\.motor_sta\.k1_translation\[2\]: .*greater than 0 \(got 0\)"),
+    ("controller.motor_sta.k2_rotation", [20, -20, 3],
+     r"motor_sta\.k2_rotation\[1\]: .*greater than 0"),
+    ("controller.motor_sta.alpha_translation", [2, 2, -20],
+     r"motor_sta\.alpha_translation\[2\]: .*greater than or equal to 0"),
+    ("controller.motor_sta.boundary_layer_rotation", [0.1, -0.1, 0.1],
+     r"motor_sta\.boundary_layer_rotation\[1\]: .*greater than or equal to 0"),
+    ("controller.motor_sta.position_filter_rad_s", -2.0,
+     r"motor_sta\.position_filter_rad_s: .*greater than or equal to 0"),
+    ("controller.motor_sta.linear.k_translation", [11, 11, -31.3],
+     r"motor_sta\.linear\.k_translation\[2\]: .*greater than 0"),
+    ("controller.motor_sta.linear.ki_rotation", [-200, 200, 20],
+     r"motor_sta\.linear\.ki_rotation\[0\]: .*greater than or equal to 0"),
+    ("controller.motor_sta.k1_rotation", [30, "fast", 4],
+     r"motor_sta\.k1_rotation\[1\]: .*valid number"),
+    ("controller.se3.kx", [115.5, -115.5, 224.92], r"controller\.se3\.kx\[1\]: .*greater than 0"),
+    ("controller.se3.kw", [89.9, 89.9, 0], r"controller\.se3\.kw\[2\]: .*greater than 0"),
+    ("controller.se3.ki", [-1, 0, 0], r"controller\.se3\.ki\[0\]: .*greater than or equal to 0"),
+    ("controller.pid.rate_p", [-89.9, 89.9, 10.3],
+     r"controller\.pid\.rate_p\[0\]: .*greater than 0"),
+    ("controller.pid.velocity_i", [0, 0, -1],
+     r"controller\.pid\.velocity_i\[2\]: .*greater than or equal to 0"),
+]  # fmt: skip
 
 
 @pytest.mark.parametrize(("path", "value", "pattern"), BAD_INPUTS)
@@ -101,6 +127,22 @@ def test_bad_input_names_file_key_and_reason(
     assert re.search(pattern, message), message
 
 
+def test_gains_may_be_zero_where_zero_switches_a_term_off(tmp_path: Path) -> None:
+    data = _paper()
+    sta = data["controller"]["motor_sta"]
+    for key in ("alpha_rotation", "alpha_translation", "boundary_layer_rotation",
+                "boundary_layer_translation"):  # fmt: skip
+        sta[key] = [0.0, 0.0, 0.0]
+    sta["position_filter_rad_s"] = 0.0
+    sta["linear"]["ki_rotation"] = sta["linear"]["ki_translation"] = [0, 0, 0]
+    data["controller"]["se3"]["ki"] = [0, 0, 0]
+    pid = data["controller"]["pid"]
+    pid["velocity_i"] = pid["rate_i"] = pid["rate_d"] = pid["velocity_d"] = [0, 0, 0]
+    controller = load_vehicle_file(_write(tmp_path, data)).controller
+    assert controller.motor_sta.boundary_layer_rotation == (0.0, 0.0, 0.0)
+    assert controller.se3.ki == (0.0, 0.0, 0.0) and controller.pid.velocity_i == (0.0, 0.0, 0.0)
+
+
 def test_missing_file_and_bad_yaml_and_wrong_root(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match=r"nope\.yaml: cannot read file"):
         load_vehicle_file(tmp_path / "nope.yaml")
@@ -111,6 +153,36 @@ def test_missing_file_and_bad_yaml_and_wrong_root(tmp_path: Path) -> None:
     scalar = _write(tmp_path, 42, "scalar.yaml")
     with pytest.raises(ConfigError, match=r"<root>: expected a mapping"):
         load_vehicle_file(scalar)
+    utf16 = tmp_path / "utf16.yaml"
+    utf16.write_bytes(b"\xff\xfev\x00e\x00h\x00:\x00")  # UTF-16 with its byte-order mark
+    with pytest.raises(ConfigError) as info:
+        load_vehicle_file(utf16)
+    assert str(info.value) == f"{utf16}: not UTF-8 text (byte 0xff at offset 0)"
+    latin1 = tmp_path / "latin1.yaml"
+    latin1.write_bytes("vehicle:\n  name: quadricopt\xe8re\n".encode("latin-1"))
+    with pytest.raises(
+        ConfigError, match=r"latin1\.yaml: not UTF-8 text \(byte 0xe8 at offset 27\)"
+    ):
+        cfg.load_scenario(latin1)
+
+
+def test_non_utf8_yaml_is_a_clean_cli_error(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    """simulate (and mcopter-sim, same loader) on a non-UTF-8 file: one line, exit 2."""
+    from mcopter_offboard.cli import main
+    from mcopter_sim.cli import main as sim_main
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_bytes(b"\xff\xfe\x00\x01garbage")
+    why = f"{bad}: not UTF-8 text (byte 0xff at offset 0)"
+    hover = str(ROOT / "configs/scenarios/hover.yaml")
+    argv = ["simulate", "--config", str(bad), "--scenario", hover, "--out", str(tmp_path / "o")]
+    assert main(argv) == 2
+    assert capsys.readouterr().err == f"mcopter-offboard: error: {why}\n"
+    assert not (tmp_path / "o").exists()
+    assert sim_main(["--config", str(bad)]) == 2
+    assert capsys.readouterr().err == f"mcopter-sim: error: {why}\n"
+    assert sim_main(["--config", str(PAPER_QUAD), "--scenario", str(bad)]) == 2
+    assert capsys.readouterr().err == f"mcopter-sim: error: {why}\n"
 
 
 def test_hexacopter_is_configuration_not_code(tmp_path: Path) -> None:

@@ -158,3 +158,42 @@ def test_signal_lands_and_disarms(tmp_path: Path, sig: int, code: int) -> None:
     assert proc.returncode == code, err
     assert "landed and disarmed" in err and "Traceback" not in err
     assert not fake.armed and fake.p[2] == 0.0
+
+
+def test_log_dir_that_cannot_be_created(tmp_path: Path) -> None:
+    """--log under a regular file fails on every OS and user (root included), before any
+    connection is opened: one line, exit 2, nothing created."""
+    afile = tmp_path / "file"
+    afile.write_text("")
+    bad = afile / "sub"
+    port = free_udp_port()
+    p = _fly("--connect", f"udpin:127.0.0.1:{port}", "--config", VEHICLE, "--mission",
+             _mission(tmp_path), "--controller", "se3", "--arm", "--log", str(bad))  # fmt: skip
+    _assert_clean_error(p, 2, f"mcopter-offboard: error: --log {bad}: cannot create (")
+    assert p.stderr.count("\n") == 1 and "no HEARTBEAT" not in p.stderr
+    p = _fly("--connect", f"udpin:127.0.0.1:{port}", "--config", VEHICLE, "--mission",
+             _mission(tmp_path), "--controller", "se3", "--log", str(afile))  # fmt: skip
+    _assert_clean_error(p, 2, f"--log {afile}: cannot create (exists and is not a directory)")
+    assert afile.is_file() and afile.read_text() == ""
+
+
+def test_open_link_with_an_unwritable_log_dir_raises_link_error(tmp_path: Path) -> None:
+    from mcopter_offboard.offboard.errors import EXIT_SETUP, LinkError
+    from mcopter_offboard.offboard.session import open_link
+
+    afile = tmp_path / "file"
+    afile.write_text("")
+    with pytest.raises(LinkError, match=r"cannot write mavlink\.tlog \(") as info:
+        open_link("udpin:127.0.0.1:0", signing_key=None, log_dir=afile / "sub")
+    assert str(info.value).startswith(f"log directory {afile / 'sub'}: ")
+    assert info.value.exit_code == EXIT_SETUP
+
+
+@pytest.mark.parametrize("sysid", ["300", "0", "-1", "256"])
+def test_target_system_out_of_range(tmp_path: Path, sysid: str) -> None:
+    p = _fly("--connect", f"udpin:127.0.0.1:{free_udp_port()}", "--config", VEHICLE,
+             "--mission", _mission(tmp_path), "--target-system", sysid)  # fmt: skip
+    _assert_clean_error(
+        p, 2, f"mcopter-offboard: error: --target-system {sysid}: must be a MAVLink system id, "
+        "1 .. 255\n",
+    )  # fmt: skip

@@ -153,3 +153,69 @@ def test_bad_scenario_key_and_out_file(tmp_path, capsys):
             "--controller", "se3", "--out", str(afile)]  # fmt: skip
     assert main(argv) == 2
     assert "not a directory" in capsys.readouterr().err
+
+
+FALL = """name: fall
+description: hover at 1 m, then the mass triples (thrust-to-weight 0.67) and it falls
+duration_s: 2.0
+physics_rate_hz: 1000.0
+controller_rate_hz: 250.0
+initial: {position_m: [0.0, 0.0, 1.0]}
+trajectory: {kind: hover, position_m: [0.0, 0.0, 1.0]}
+events: [{t_s: 0.1, mass_scale: 3.0}]
+ground: {crash_speed_m_s: 1.0}
+"""
+
+
+def test_a_crash_exits_1_and_still_writes_everything(tmp_path, capsys):
+    scenario = tmp_path / "fall.yaml"
+    scenario.write_text(FALL)
+    out = tmp_path / "o"
+    argv = ["simulate", "--config", VEHICLE, "--scenario", str(scenario), "--controller", "se3",
+            "--out", str(out)]  # fmt: skip
+    assert main(argv) == 1
+    captured = capsys.readouterr()
+    assert captured.out.rstrip().endswith(f", CRASHED -> {out}")
+    err = captured.err.splitlines()
+    assert len(err) == 1 and "Traceback" not in captured.err
+    data = json.loads((out / "metrics.json").read_text())
+    assert data["crashed"] is True and data["run"]["crashed"] is True
+    series = np.load(out / "timeseries.npz")
+    t, z = series["t_s"], series["true_p_enu"][:, 2]
+    t_crash = t[np.flatnonzero(z > 0.0)[-1] + 1]  # first instant on the ground, for good
+    assert np.all(z[t >= t_crash] == 0.0)
+    # free fall from 1 m at g (1 - 2.01 / 3) = 3.2 m/s^2 after 0.1 s: about 0.9 s
+    assert 0.7 < t_crash < 1.0
+    assert err[0] == (
+        f"mcopter-offboard simulate: the vehicle crashed at t = {t_crash:.3f} s "
+        f"(metrics and figures written to {out})"
+    )
+    for name in FIGURES:
+        assert (out / name).stat().st_size > 10_000, name
+    assert (out / "columns.json").exists()
+
+
+def test_help_lists_the_exit_codes(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["simulate", "--help"])
+    assert info.value.code == 0
+    text = capsys.readouterr().out
+    assert "exit codes:" in text
+    for line in ("0  flown", "1  the vehicle crashed", "2  bad input"):
+        assert line in text
+
+
+def test_negative_gain_is_bad_input(tmp_path, capsys):
+    data = yaml.safe_load(Path(VEHICLE).read_text(encoding="utf-8"))
+    data["controller"]["motor_sta"]["k1_rotation"] = [-1, 2, 3]
+    bad = tmp_path / "bad_gains.yaml"
+    bad.write_text(yaml.safe_dump(data))
+    out = tmp_path / "o"
+    argv = ["simulate", "--config", str(bad), "--scenario", "configs/scenarios/hover.yaml",
+            "--out", str(out)]  # fmt: skip
+    assert main(argv) == 2
+    assert capsys.readouterr().err == (
+        f"mcopter-offboard: error: {bad}: controller.motor_sta.k1_rotation[0]: "
+        "Input should be greater than 0 (got -1)\n"
+    )
+    assert not out.exists()

@@ -6,6 +6,7 @@ Exit codes are listed in :mod:`mcopter_offboard.offboard.errors` and docs/offboa
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -37,7 +38,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--arm", action="store_true", help="allow arming without asking")
     p.add_argument("--log", metavar="DIR", type=Path, help="write mavlink.tlog + flight.npz")
     p.add_argument("--controller", default="motor_sta", metavar="NAME", help="control law")
-    p.add_argument("--target-system", type=int, metavar="ID", help="fly only this system id")
+    p.add_argument(
+        "--target-system", type=int, metavar="ID", help="fly only this system id (1 .. 255)"
+    )
     key = p.add_mutually_exclusive_group()
     key.add_argument(
         "--signing-key-file", metavar="PATH", help="MAVLink 2 signing key: 64 hex digits, "
@@ -68,6 +71,10 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         parse_connection(args.connect)
+        if args.target_system is not None and not 1 <= args.target_system <= 255:
+            raise errors.OffboardError(
+                f"--target-system {args.target_system}: must be a MAVLink system id, 1 .. 255"
+            )
         vehicle_file = load_vehicle_file(args.config)
         mission = load_mission(args.mission)
         rate = float(args.rate) if args.rate is not None else vehicle_file.controller.rate_hz
@@ -75,6 +82,8 @@ def run(args: argparse.Namespace) -> int:
             raise errors.OffboardError(f"--rate {rate:g}: must be within 1 .. 1000 Hz")
         controller = _controller(args.controller, vehicle_file, rate)
         key = load_signing_key(key_file=args.signing_key_file, key_env=args.signing_key_env)
+        if args.log is not None:
+            _make_log_dir(args.log)
         options = FlyOptions(
             output=args.output,
             rate_hz=rate,
@@ -92,6 +101,23 @@ def run(args: argparse.Namespace) -> int:
         return errors.EXIT_SIGINT
     _report(result, args.log)
     return result.exit_code
+
+
+def _make_log_dir(path: Path) -> None:
+    """Create ``--log DIR`` (and its parents) before connecting; one clear error if we
+    cannot, rather than an OSError once the link is being opened."""
+    from ..offboard.errors import OffboardError
+
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise OffboardError(
+            f"--log {path}: cannot create (exists and is not a directory)"
+        ) from None
+    except OSError as exc:
+        raise OffboardError(f"--log {path}: cannot create ({exc.strerror or exc})") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise OffboardError(f"--log {path}: cannot write into it (permission denied)")
 
 
 def _controller(name: str, vehicle_file: object, rate_hz: float) -> object:

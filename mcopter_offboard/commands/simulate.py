@@ -8,6 +8,8 @@ Writes into ``--out DIR``:
   plus the controller's ``diag_*`` internals), one row per controller instant;
 - ``columns.json``: name -> shape, unit and meaning (frames) of every column;
 - ``fig3_disturbance.png`` ... ``fig7_rotor_speeds.png``: the paper's Figs. 3-7.
+
+Exit codes: see :data:`EPILOG` (``mcopter-offboard simulate --help``).
 """
 
 from __future__ import annotations
@@ -16,12 +18,31 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ..harness import FlightLog
+
+EPILOG = """\
+exit codes:
+  0  flown; metrics.json, timeseries.npz, columns.json and the figures written
+  1  the vehicle crashed (all the files are still written, to look at) or the
+     controller faulted (nothing written)
+  2  bad input: unreadable or invalid YAML, unknown controller, bad --out
+"""
+
+#: exit code of a flight that crashed or whose controller faulted
+EXIT_FLIGHT_FAILED = 1
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "simulate",
         help="fly a scenario in-process: metrics.json, time series and the paper's figures",
+        description="Fly a scenario in-process (no MAVLink) and write metrics.json, the\n"
+        "time series and the paper's figures into --out.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--config", required=True, help="vehicle YAML, e.g. configs/paper_quad.yaml")
     p.add_argument("--scenario", required=True, help="scenario YAML (configs/scenarios/)")
@@ -88,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
         log = run_closed_loop(vehicle_file, scenario, controller, seed=args.seed)
     except ValueError as exc:  # the controller refused a state (NaN ...): a fault, not a setpoint
         print(f"mcopter-offboard simulate: controller fault: {exc}", file=sys.stderr)
-        return 1
+        return EXIT_FLIGHT_FAILED
     metrics = compute_metrics(log).to_json_dict()
     run_info = log.meta()
     (out / "metrics.json").write_text(json.dumps({**metrics, "run": run_info}, indent=2) + "\n")
@@ -99,4 +120,23 @@ def run(args: argparse.Namespace) -> int:
 
         write_figures(log, out)
     print(f"{summary_line(metrics, run_info)} -> {out}")
+    if metrics["crashed"]:
+        print(
+            f"mcopter-offboard simulate: the vehicle crashed at t = {crash_time_s(log):.3f} s "
+            f"(metrics and figures written to {out})",
+            file=sys.stderr,
+        )
+        return EXIT_FLIGHT_FAILED
     return 0
+
+
+def crash_time_s(log: FlightLog) -> float:
+    """When a crashed flight hit the ground [s]: the first controller instant after the
+    last one airborne (a crash leaves the vehicle at rest at z = 0 for good)."""
+    import numpy as np
+
+    t = np.asarray(log.t_s)
+    airborne = np.flatnonzero(np.asarray(log.true_p_enu)[:, 2] > 0.0)
+    if airborne.size == 0:
+        return float(t[0])
+    return float(t[min(int(airborne[-1]) + 1, t.shape[0] - 1)])

@@ -42,12 +42,18 @@ class VehicleFile(Frozen):
 
 
 def read_yaml(path: str | Path) -> dict:
-    """Read a YAML mapping; any I/O or syntax problem becomes a :class:`ConfigError`."""
+    """Read a YAML mapping; any I/O, encoding (not UTF-8) or syntax problem becomes a
+    :class:`ConfigError`."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read file ({exc.strerror or exc})") from None
+    except UnicodeDecodeError as exc:
+        byte = exc.object[exc.start]
+        raise ConfigError(
+            f"{path}: not UTF-8 text (byte 0x{byte:02x} at offset {exc.start})"
+        ) from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:

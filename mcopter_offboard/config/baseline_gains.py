@@ -17,7 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 from pydantic import Field
 
-from .types import Frozen, NonNegative, Positive, Vec3
+from .types import Frozen, NonNegative, NonNegativeVec3, Positive, PositiveVec3, Vec3
 
 
 def _vec(x: float) -> Vec3:
@@ -39,14 +39,19 @@ class SE3Gains(Frozen):
     term of the geometric PID of Goodarzi, Lee and Lee (2013).
     """
 
-    kx: Vec3 = Field(description="position gain k_x / m, per ENU axis [1/s^2]")
-    kv: Vec3 = Field(description="velocity gain k_v / m, per ENU axis [1/s]")
-    ki: Vec3 = Field(default=(0.0, 0.0, 0.0), description="position integral gain / m [1/s^3]")
+    kx: PositiveVec3 = Field(description="position gain k_x / m, per ENU axis [1/s^2] (> 0)")
+    kv: PositiveVec3 = Field(description="velocity gain k_v / m, per ENU axis [1/s] (> 0)")
+    ki: NonNegativeVec3 = Field(
+        default=(0.0, 0.0, 0.0),
+        description="position integral gain / m [1/s^3]; 0 = no integral term",
+    )
     integral_limit_m_s2: NonNegative = Field(
         default=5.0, description="bound on |ki * integral| per axis (anti-windup) [m/s^2]"
     )
-    kr: Vec3 = Field(description="attitude gain J^-1 k_R, per body FLU axis [1/s^2]")
-    kw: Vec3 = Field(description="body-rate gain J^-1 k_Omega, per body FLU axis [1/s]")
+    kr: PositiveVec3 = Field(description="attitude gain J^-1 k_R, per body FLU axis [1/s^2] (> 0)")
+    kw: PositiveVec3 = Field(
+        description="body-rate gain J^-1 k_Omega, per body FLU axis [1/s] (> 0)"
+    )
     rate_feedforward: bool = Field(
         default=True,
         description="feed Omega_d from the reference jerk and yaw rate (False: Omega_d = 0)",
@@ -73,11 +78,14 @@ class PIDGains(Frozen):
     (1 + vd) s^3 + vp s^2 + (vp pp + vi) s + vi pp = 0 (pp = ``position_p`` ...).
     """
 
-    position_p: Vec3 = Field(description="MPC_XY_P / MPC_Z_P, per ENU axis [1/s]")
-    velocity_p: Vec3 = Field(description="MPC_*_VEL_P_ACC, per ENU axis [1/s]")
-    velocity_i: Vec3 = Field(description="MPC_*_VEL_I_ACC, per ENU axis [1/s^2]")
-    velocity_d: Vec3 = Field(
-        default=(0.0, 0.0, 0.0), description="MPC_*_VEL_D_ACC, on the measured velocity [-]"
+    position_p: PositiveVec3 = Field(description="MPC_XY_P / MPC_Z_P, per ENU axis [1/s] (> 0)")
+    velocity_p: PositiveVec3 = Field(description="MPC_*_VEL_P_ACC, per ENU axis [1/s] (> 0)")
+    velocity_i: NonNegativeVec3 = Field(
+        description="MPC_*_VEL_I_ACC, per ENU axis [1/s^2]; 0 = no integral term"
+    )
+    velocity_d: NonNegativeVec3 = Field(
+        default=(0.0, 0.0, 0.0),
+        description="MPC_*_VEL_D_ACC, on the measured velocity [-]; 0 = no derivative term",
     )
     velocity_i_limit_m_s2: NonNegative = Field(
         default=5.0, description="bound on the velocity integral's acceleration [m/s^2]"
@@ -88,11 +96,17 @@ class PIDGains(Frozen):
     tilt_max_rad: Positive = Field(
         default=0.785, le=1.5, description="MPC_TILTMAX_AIR, largest commanded tilt [rad]"
     )
-    attitude_p: Vec3 = Field(description="MC_ROLL_P, MC_PITCH_P, MC_YAW_P, body FLU [1/s]")
-    rate_p: Vec3 = Field(description="MC_*RATE_P, body FLU [1/s]")
-    rate_i: Vec3 = Field(default=(0.0, 0.0, 0.0), description="MC_*RATE_I, body FLU [1/s^2]")
-    rate_d: Vec3 = Field(
-        default=(0.0, 0.0, 0.0), description="MC_*RATE_D, on the measured rate, body FLU [-]"
+    attitude_p: PositiveVec3 = Field(
+        description="MC_ROLL_P, MC_PITCH_P, MC_YAW_P, body FLU [1/s] (> 0)"
+    )
+    rate_p: PositiveVec3 = Field(description="MC_*RATE_P, body FLU [1/s] (> 0)")
+    rate_i: NonNegativeVec3 = Field(
+        default=(0.0, 0.0, 0.0),
+        description="MC_*RATE_I, body FLU [1/s^2]; 0 = no integral term",
+    )
+    rate_d: NonNegativeVec3 = Field(
+        default=(0.0, 0.0, 0.0),
+        description="MC_*RATE_D, on the measured rate, body FLU [-]; 0 = no derivative term",
     )
     rate_i_limit_rad_s2: NonNegative = Field(
         default=20.0, description="bound on the rate integral's angular acceleration [rad/s^2]"

@@ -7,7 +7,7 @@ from typing import Literal
 from pydantic import Field, model_validator
 
 from .baseline_gains import PIDGains, SE3Gains, default_pid_gains, default_se3_gains
-from .types import Frozen, NonNegative, Positive, Vec3
+from .types import Frozen, NonNegative, NonNegativeVec3, Positive, PositiveVec3
 
 
 class EstimatorGains(Frozen):
@@ -30,10 +30,16 @@ class EstimatorGains(Frozen):
 class LinearGains(Frozen):
     """The ablation where the super-twisting term of eq. (56) is a linear PI term."""
 
-    k_rotation: Vec3 = Field(description="proportional gain on z_2, rotation [1/s]")
-    k_translation: Vec3 = Field(description="proportional gain on z_2', translation [1/s]")
-    ki_rotation: Vec3 = Field(description="integral gain on z_2, rotation [1/s^2]")
-    ki_translation: Vec3 = Field(description="integral gain on z_2', translation [1/s^2]")
+    k_rotation: PositiveVec3 = Field(description="proportional gain on z_2, rotation [1/s] (> 0)")
+    k_translation: PositiveVec3 = Field(
+        description="proportional gain on z_2', translation [1/s] (> 0)"
+    )
+    ki_rotation: NonNegativeVec3 = Field(
+        description="integral gain on z_2, rotation [1/s^2]; 0 = no integral term"
+    )
+    ki_translation: NonNegativeVec3 = Field(
+        description="integral gain on z_2', translation [1/s^2]; 0 = no integral term"
+    )
 
 
 class MotorSTAGains(Frozen):
@@ -44,18 +50,26 @@ class MotorSTAGains(Frozen):
     ``k2 |z|^(1/2) sign(z) + nu``, ``nu' = alpha sign(z)``.
     """
 
-    k1_rotation: Vec3 = Field(description="k_1R, attitude error gain [1/s]")
-    k1_translation: Vec3 = Field(description="k_1T, position error gain [1/s]")
-    k2_rotation: Vec3 = Field(description="k_2R, super-twisting sqrt term [rad^1/2 s^-3/2]")
-    k2_translation: Vec3 = Field(description="k_2T, super-twisting sqrt term [m^1/2 s^-3/2]")
-    alpha_rotation: Vec3 = Field(description="alpha_R, super-twisting integral [rad/s^3]")
-    alpha_translation: Vec3 = Field(description="alpha_T, super-twisting integral [m/s^3]")
-    boundary_layer_rotation: Vec3 = Field(
+    k1_rotation: PositiveVec3 = Field(description="k_1R, attitude error gain [1/s] (> 0)")
+    k1_translation: PositiveVec3 = Field(description="k_1T, position error gain [1/s] (> 0)")
+    k2_rotation: PositiveVec3 = Field(
+        description="k_2R, super-twisting sqrt term [rad^1/2 s^-3/2] (> 0)"
+    )
+    k2_translation: PositiveVec3 = Field(
+        description="k_2T, super-twisting sqrt term [m^1/2 s^-3/2] (> 0)"
+    )
+    alpha_rotation: NonNegativeVec3 = Field(
+        description="alpha_R, super-twisting integral [rad/s^3]; 0 = no integral term"
+    )
+    alpha_translation: NonNegativeVec3 = Field(
+        description="alpha_T, super-twisting integral [m/s^3]; 0 = no integral term"
+    )
+    boundary_layer_rotation: NonNegativeVec3 = Field(
         default=(0.0, 0.0, 0.0),
         description="phi_R: below |z_2| < phi the super-twisting is its secant (linear) "
         "[rad/s]; 0 = the exact algorithm",
     )
-    boundary_layer_translation: Vec3 = Field(
+    boundary_layer_translation: NonNegativeVec3 = Field(
         default=(0.0, 0.0, 0.0),
         description="phi_T: the same for z_2' [m/s]; 0 = the exact algorithm",
     )

@@ -14,6 +14,10 @@ Positive = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0)]
 NonNegative = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0)]
 #: Three finite reals, e.g. a position in metres.
 Vec3 = tuple[Real, Real, Real]
+#: Three finite reals > 0, e.g. per-axis gains that must not vanish or change sign.
+PositiveVec3 = tuple[Positive, Positive, Positive]
+#: Three finite reals >= 0, e.g. per-axis gains where 0 switches a term off.
+NonNegativeVec3 = tuple[NonNegative, NonNegative, NonNegative]
 
 
 class Frozen(BaseModel):

@@ -8,7 +8,7 @@ from pathlib import Path
 from ..config import VehicleFile
 from ..config.mission import MissionConfig
 from ..control.interface import Controller
-from .errors import OffboardError
+from .errors import LinkError, OffboardError
 from .flight import Flight, FlightResult, FlyOptions
 from .flightlog import save_log
 from .mav import Link, parse_connection
@@ -18,9 +18,19 @@ TLOG_NAME = "mavlink.tlog"
 
 
 def open_link(connect: str, *, signing_key: bytes | None, log_dir: Path | None) -> Link:
-    """Validate the connection string and open it, logging to ``log_dir/mavlink.tlog``."""
+    """Validate the connection string and open it, logging to ``log_dir/mavlink.tlog``.
+
+    Raises :class:`~.errors.LinkError` (exit 2) if ``log_dir`` cannot be created or written.
+    """
     spec = parse_connection(connect)
-    tlog = TlogWriter(Path(log_dir) / TLOG_NAME) if log_dir is not None else None
+    tlog = None
+    if log_dir is not None:
+        try:
+            tlog = TlogWriter(Path(log_dir) / TLOG_NAME)
+        except OSError as exc:
+            raise LinkError(
+                f"log directory {log_dir}: cannot write {TLOG_NAME} ({exc.strerror or exc})"
+            ) from None
     try:
         return Link(spec, signing_key=signing_key, tlog=tlog)
     except OffboardError:
