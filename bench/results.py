@@ -55,9 +55,11 @@ def run_one(scenario: str, controller: str, out: Path, seed: int) -> dict:
         str(seed),
     ]
     code = cli_main(argv)
-    if code != 0:
+    metrics_file = cell / "metrics.json"
+    metrics = json.loads(metrics_file.read_text()) if metrics_file.exists() else {}
+    if code != 0 and not (code == 1 and metrics.get("crashed")):  # a crash is a result too
         raise SystemExit(f"simulate failed ({code}): {' '.join(argv)}")
-    return json.loads((cell / "metrics.json").read_text())
+    return metrics
 
 
 def _mm(v: float | None) -> str:
