@@ -473,3 +473,19 @@ def test_diagnostics_of_any_numeric_shape_are_logged() -> None:
     assert cols["diag_z1"].shape == (3, 6) and cols["diag_z1"][2, 0] == 2.0
     assert cols["diag_z2"].shape == (3, 2) and cols["diag_thrust_n"].tolist() == [9.5] * 3
     assert "diag_label" not in cols
+
+
+def test_a_log_that_cannot_be_written_is_reported_not_raised(tmp_path: Path) -> None:
+    """A full disk or a log directory gone mid-flight: one line, the flight's own result kept."""
+    from mcopter_offboard.offboard.flight import FlightResult, FlyOptions
+    from mcopter_offboard.offboard.session import _save
+
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    said: list[str] = []
+    options = FlyOptions(log_dir=blocker / "log", echo=said.append)
+    result = FlightResult(0, "landed", "landed and disarmed", {"t": np.zeros(3)}, {})
+    _save(None, result, options)  # type: ignore[arg-type] (a result with rows needs no flight)
+    assert len(said) == 1 and said[0].startswith(f"could not write the flight log to {blocker}")
+    _save(None, result, FlyOptions(log_dir=tmp_path / "ok", echo=said.append))  # type: ignore[arg-type]
+    assert (tmp_path / "ok" / "flight.npz").exists() and len(said) == 1

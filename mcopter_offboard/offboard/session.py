@@ -56,10 +56,21 @@ def fly_on_link(
         result = FlightResult(exc.exit_code, "setup_failed", str(exc))
         raise
     finally:
-        if options.log_dir is not None:
-            final = _logged_result(flight, result)
-            save_log(options.log_dir, final.columns, final.meta)
-        link.close()
+        try:
+            if options.log_dir is not None:
+                _save(flight, result, options)
+        finally:
+            link.close()
+
+
+def _save(flight: Flight, result: FlightResult | None, options: FlyOptions) -> None:
+    """Write the flight log; a full disk or a directory gone mid-flight is reported, and
+    does not hide how the flight ended."""
+    final = _logged_result(flight, result)
+    try:
+        save_log(options.log_dir, final.columns, final.meta)
+    except OSError as exc:
+        options.echo(f"could not write the flight log to {options.log_dir}: {exc.strerror or exc}")
 
 
 def _logged_result(flight: Flight, result: FlightResult | None) -> FlightResult:
