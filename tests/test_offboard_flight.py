@@ -23,7 +23,7 @@ from test_offboard_support import (
 
 from mcopter_offboard.config import load_vehicle_file
 from mcopter_offboard.config.mission import MissionConfig
-from mcopter_offboard.offboard import errors
+from mcopter_offboard.offboard import errors, ground
 from mcopter_offboard.offboard.errors import (
     ArmingNotConfirmedError,
     LinkError,
@@ -198,6 +198,22 @@ def test_refused_offboard_aborts_on_the_ground(tmp_path: Path) -> None:
     assert not rig.commands(CMD.MAV_CMD_COMPONENT_ARM_DISARM) and not rig.fake.armed
 
 
+def test_a_disarm_the_vehicle_never_confirms_is_exit_7(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Landed, but the vehicle stays armed past the disarm time-out: not exit 0."""
+    monkeypatch.setattr(ground, "DISARM_TIMEOUT_S", 1.0)
+    rig = Rig(tmp_path)
+    rig.fake.knobs.ignore_disarm = True
+    r = rig.fly()
+    assert (r.exit_code, r.outcome) == (errors.EXIT_NOT_DISARMED, "not_disarmed"), r.message
+    assert r.message == "the vehicle did not confirm the disarm"
+    arms = [a[0] for a in rig.commands(CMD.MAV_CMD_COMPONENT_ARM_DISARM)]
+    assert rig.fake.armed and arms[0] == 1.0 and arms[1:] and set(arms[1:]) == {0.0}
+    _, meta = load_log(rig.log_dir)
+    assert (meta["exit_code"], meta["outcome"]) == (errors.EXIT_NOT_DISARMED, "not_disarmed")
+
+
 # -- failsafes -----------------------------------------------------------------------------------
 def test_controller_fault_resets_holds_and_lands(tmp_path: Path) -> None:
     rig = Rig(tmp_path)
@@ -225,6 +241,13 @@ def test_controller_fault_resets_holds_and_lands(tmp_path: Path) -> None:
     assert rig.controller.resets >= 2 and not rig.fake.armed
     c, _ = load_log(rig.log_dir)
     assert (c["phase"] == Phase.HOLD).any() and (c["phase"] == Phase.FAULT_LAND).any()
+    # the retried cycle logs the re-planned reference (hold where the vehicle was), not the
+    # trajectory's it faulted on
+    retried = np.flatnonzero((c["phase"] == Phase.HOLD) & (c["trigger"] == 0))[0]
+    before = np.flatnonzero((c["phase"] == Phase.TRAJECTORY) & (c["trigger"] == 0))[-1]
+    np.testing.assert_array_equal(c["ref_p_enu"][retried], c["p_enu"][retried])
+    assert not np.array_equal(c["ref_p_enu"][retried], c["ref_p_enu"][before])
+    np.testing.assert_array_equal(c["ref_v_enu"][retried], np.zeros(3))
 
 
 def test_persistent_nan_hands_over_to_the_autopilot(tmp_path: Path) -> None:

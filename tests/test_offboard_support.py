@@ -54,6 +54,7 @@ class Knobs:
     refuse_mode: bool = False
     refuse_arm: bool = False
     ignore_commands: bool = False
+    ignore_disarm: bool = False  # no answer to a disarm command, stay armed
     spike_kind: str = ""  # "rate" or "tilt": report a wrong value ...
     spike_until_t: float = -math.inf  # ... until this simulated time
 
@@ -209,6 +210,8 @@ class FakeVehicle(threading.Thread):
         elif m.command == mavlink.MAV_CMD_DO_SET_MODE:
             self._ack(m.command, self._set_mode(int(m.param2), int(m.param3)))
         elif m.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
+            if m.param1 == 0.0 and self.knobs.ignore_disarm:
+                return
             if m.param1 == 1.0 and self.knobs.refuse_arm:
                 self._ack(m.command, mavlink.MAV_RESULT_DENIED)
                 return

@@ -4,6 +4,7 @@ state assembly, setpoint encoding, safety checks, mission schema and plan."""
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +14,8 @@ from mcopter_offboard import frames
 from mcopter_offboard.config import ConfigError
 from mcopter_offboard.config.mission import MissionConfig, load_mission
 from mcopter_offboard.control.interface import Setpoint, VehicleState
+from mcopter_offboard.offboard import errors
+from mcopter_offboard.offboard.ground import GroundSequence
 from mcopter_offboard.offboard.mav import mavlink
 from mcopter_offboard.offboard.outputs import (
     MASK_IGNORE_ATTITUDE,
@@ -24,8 +27,10 @@ from mcopter_offboard.offboard.outputs import (
 from mcopter_offboard.offboard.plan import Phase, Plan
 from mcopter_offboard.offboard.safety import SafetyMonitor, clamp_into_fence, setpoint_is_finite
 from mcopter_offboard.offboard.state import ODOMETRY, PAIR, StateAssembler, tilt_cos, yaw_of
+from mcopter_offboard.offboard.status import FlightStatus
 from mcopter_offboard.offboard.thrust import HoverThrustEstimator, ThrustModel
 from mcopter_offboard.offboard.timesync import Timesync, TimesyncSample
+from mcopter_offboard.offboard.vehicle import PendingCommand, VehicleView
 
 ROOT = Path(__file__).resolve().parents[1]
 MAV = mavlink.MAVLink(None, srcSystem=255, srcComponent=191)
@@ -489,3 +494,57 @@ def test_a_log_that_cannot_be_written_is_reported_not_raised(tmp_path: Path) -> 
     assert len(said) == 1 and said[0].startswith(f"could not write the flight log to {blocker}")
     _save(None, result, FlyOptions(log_dir=tmp_path / "ok", echo=said.append))  # type: ignore[arg-type]
     assert (tmp_path / "ok" / "flight.npz").exists() and len(said) == 1
+
+
+# -- flight status and the ground sequence --------------------------------------------------------
+def test_an_unconfirmed_disarm_is_exit_7_unless_the_result_is_already_worse() -> None:
+    status = FlightStatus()
+    status.not_disarmed()
+    assert (status.exit_code, status.outcome) == (errors.EXIT_NOT_DISARMED, "not_disarmed")
+    assert status.message == "the vehicle did not confirm the disarm"
+    status = FlightStatus(exit_code=errors.EXIT_SIGINT, outcome="interrupted", message="SIGINT")
+    status.not_disarmed()
+    assert (status.exit_code, status.outcome) == (errors.EXIT_SIGINT, "interrupted")
+    assert status.message == "SIGINT; the vehicle did not confirm the disarm"
+
+
+class _GroundExchange:
+    """The part of an Exchange a ground sequence uses; disarm commands are only counted."""
+
+    def __init__(self) -> None:
+        self.view = VehicleView(base_mode=mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+        self.disarms = 0
+
+    def disarm(self, now: float) -> PendingCommand:
+        self.disarms += 1
+        return PendingCommand(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (0.0, 0.0), 0.5, 3)
+
+
+class _IdleStream:
+    def __init__(self) -> None:
+        self.idles = 0
+
+    def idle(self) -> None:
+        self.idles += 1
+
+
+def test_calling_the_flight_off_armed_streams_idle_until_disarmed() -> None:
+    """No blocking wait in the loop: the abort goes through DISARM, its result kept."""
+    status, exchange, stream = FlightStatus(phase=Phase.ARM), _GroundExchange(), _IdleStream()
+    ground = GroundSequence(status, exchange, stream, prestream_s=1.0)
+    ground.abort(errors.EXIT_SETUP, "refused", "vehicle refused to arm")
+    assert status.phase == Phase.DISARM and exchange.disarms == 1
+    ground.disarm_cycle(time.monotonic())
+    assert status.phase == Phase.DISARM and stream.idles == 1
+    exchange.view.base_mode = 0
+    ground.disarm_cycle(time.monotonic())
+    assert status.phase == Phase.DONE
+    assert (status.exit_code, status.outcome, status.message) == (
+        errors.EXIT_SETUP,
+        "refused",
+        "vehicle refused to arm",
+    )
+    disarmed = FlightStatus(phase=Phase.ARM)
+    exchange.view.base_mode = 0
+    GroundSequence(disarmed, exchange, stream, prestream_s=1.0).abort(2, "stale", "stale")
+    assert disarmed.phase == Phase.STOPPED and exchange.disarms == 1

@@ -85,9 +85,10 @@ class ControlStep:
             self.status.set_phase(phase)
         if self.status.phase not in AIRBORNE:
             return None
-        sp = self._run_controller(st, ref, plan)
-        if sp is None:
+        used = self._run_controller(st, ref, plan)
+        if used is None:
             return None
+        sp, ref = used
         thrust, thrust_fault = self.safety.limit_thrust(sp.thrust_n, st.t_s)
         if thrust_fault is not None:
             self.reactions.react(thrust_fault, st, plan)
@@ -98,13 +99,16 @@ class ControlStep:
         self.stream.setpoint(sp, cmd, st.q_enu_flu)
         return Commanded(ref, sp, cmd)
 
-    def _run_controller(self, st: VehicleState, ref: Reference, plan: Plan) -> Setpoint | None:
-        """The law's setpoint; on an exception or NaN: reset, hold/land, and try once more."""
+    def _run_controller(
+        self, st: VehicleState, ref: Reference, plan: Plan
+    ) -> tuple[Setpoint, Reference] | None:
+        """The law's setpoint and the reference it tracked; on an exception or NaN: reset,
+        hold/land (a new reference), and try once more."""
         for attempt in range(2):
             try:
                 sp = self.controller.update(st, ref)
                 if setpoint_is_finite(sp):
-                    return sp
+                    return sp, ref
                 problem = "non-finite setpoint"
             except Exception as exc:  # a controller fault is a safety event, not a crash
                 problem = f"{type(exc).__name__}: {exc}"

@@ -10,6 +10,7 @@ Exit codes of ``mcopter-offboard fly`` (see docs/offboard.md):
 - 5: landing handed to the autopilot (state stale or the fallback failed).
 - 6: the vehicle left the offboard mode or disarmed in flight (pilot, RC, its own
   failsafe): streaming stopped.
+- 7: landed, but the vehicle did not confirm the disarm: check it before approaching.
 - 130 / 143: interrupted by SIGINT / SIGTERM (landed and disarmed after the first signal,
   or streaming stopped at once after the second).
 """
@@ -22,6 +23,7 @@ EXIT_LINK_LOST = 3
 EXIT_FAULT_LANDED = 4
 EXIT_AUTOPILOT_LAND = 5
 EXIT_MODE_CHANGED = 6
+EXIT_NOT_DISARMED = 7
 EXIT_SIGINT = 130
 EXIT_SIGTERM = 143
 

@@ -10,8 +10,6 @@ unacknowledged commands. Times are ``time.monotonic()`` [s].
 
 from __future__ import annotations
 
-import time
-
 from .mav import Link, mavlink
 from .state import StateAssembler, StateSample
 from .timesync import Timesync
@@ -90,10 +88,3 @@ class Exchange:
     def disarm(self, now: float) -> PendingCommand:
         """Send MAV_CMD_COMPONENT_ARM_DISARM(0); its acknowledgement is polled, not awaited."""
         return self.commander.send(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0.0, 0.0, now_mono_s=now)
-
-    def wait_for_disarm(self, timeout_s: float) -> None:
-        """Block (pumping) until the vehicle reports disarmed or ``timeout_s`` passed."""
-        deadline = time.monotonic() + timeout_s
-        while self.view.armed and time.monotonic() < deadline:
-            self.pump(0.02)
-            self.periodic(time.monotonic())

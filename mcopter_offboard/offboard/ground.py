@@ -6,8 +6,9 @@ heading, no thrust) for ``offboard.prestream_s`` of vehicle time, then DO_SET_MO
 the arming ACK ends the sequence (the flight takes off; the next HEARTBEAT must confirm
 mode and arming). Mode and arming advance on fresh state only; state stale for
 ``GROUND_STALE_ABORT_S``, a refusal or a vehicle clock that does not advance calls the
-flight off (disarming if armed). After touchdown: DISARM, resent if refused, until the
-vehicle reports disarmed or ``DISARM_TIMEOUT_S`` passed. Times are ``time.monotonic()``
+flight off (through DISARM if armed). After touchdown: DISARM, resent if refused, idle
+setpoints until the vehicle reports disarmed or ``DISARM_TIMEOUT_S`` passed (then exit 7
+unless the result is already not 0). Times are ``time.monotonic()``
 [s] unless named vehicle time.
 """
 
@@ -70,17 +71,22 @@ class GroundSequence:
         return False
 
     def abort(self, code: int, outcome: str, text: str) -> None:
-        """Call the flight off before take-off: disarm (waiting up to 1 s) if armed, stop."""
-        if self.view.armed:
-            self.exchange.disarm(time.monotonic())
-            self.exchange.wait_for_disarm(1.0)
-        self.status.stop(code, outcome, text)
+        """Call the flight off before take-off with this result: stop, or if armed, disarm
+        first (DISARM: idle setpoints until confirmed, as after touchdown)."""
+        if not self.view.armed:
+            self.status.stop(code, outcome, text)
+            return
+        self.status.set_stop_code(code, outcome, text)
+        self._disarm()
 
     def start_disarm(self) -> None:
         """Touchdown: disarm, streaming idle setpoints until the vehicle confirms it."""
+        self._disarm()
+        self.stream.idle()
+
+    def _disarm(self) -> None:
         self._pending = self.exchange.disarm(time.monotonic())
         self.status.set_phase(Phase.DISARM)
-        self.stream.idle()
 
     def disarm_cycle(self, now: float) -> None:
         """One DISARM cycle: idle setpoint; done once disarmed (or after the time-out)."""
@@ -89,9 +95,7 @@ class GroundSequence:
         if not self.view.armed:
             status.set_phase(Phase.DONE)
         elif now - status.phase_since_mono_s > DISARM_TIMEOUT_S:
-            status.message = (status.message + "; " if status.message else "") + (
-                "the vehicle did not confirm the disarm"
-            )
+            status.not_disarmed()
             status.set_phase(Phase.DONE)
         elif pc is not None and pc.done and pc.status != ACCEPTED:
             self._pending = self.exchange.disarm(now)

@@ -37,6 +37,16 @@ class FlightStatus:
         self.exit_code, self.outcome, self.message = code, outcome, text
         self.set_phase(Phase.STOPPED)
 
+    def note(self, text: str) -> None:
+        """Append ``text`` to the message ("; " between notes)."""
+        self.message = f"{self.message}; {text}" if self.message else text
+
+    def not_disarmed(self) -> None:
+        """The disarm was never confirmed: noted; exit 7 unless the result is already not 0."""
+        self.note("the vehicle did not confirm the disarm")
+        if self.exit_code == errors.EXIT_OK:
+            self.exit_code, self.outcome = errors.EXIT_NOT_DISARMED, "not_disarmed"
+
     def set_stop_code(self, code: int, outcome: str, text: str) -> None:
         """This result, unless an earlier one is worse than a fault landing."""
         if self.exit_code in (errors.EXIT_OK, errors.EXIT_FAULT_LANDED):
