@@ -33,7 +33,9 @@ HOVER_LEARN_HEIGHT_M = 0.15
 
 @dataclass(frozen=True, slots=True)
 class Commanded:
-    """What a control step sent: the reference, the law's setpoint, the thrust [N]."""
+    """What a control step sent: the reference tracked, the law's setpoint, and the thrust
+    [N] sent (after safety clipping and, with ``offboard.hover_correction``, the hover-thrust
+    correction; logged as ``out_thrust_n``)."""
 
     ref: Reference
     sp: Setpoint

@@ -1,8 +1,7 @@
 """What one control cycle adds to the flight log, and the loop's timing statistics.
 
 The columns are documented in :mod:`~mcopter_offboard.offboard.flightlog` (frames ENU /
-FLU, SI units); each function here returns the entries of one group of them, in the order
-the log's columns are created.
+FLU, SI units); each function here returns the entries of one group of them.
 """
 
 from __future__ import annotations
@@ -38,6 +37,7 @@ class Timing:
         self.computes.append(compute_s)
 
     def summary(self) -> dict[str, float]:
+        """The counts, and latency / compute percentiles [ms] (NaN without state cycles)."""
         lat = np.array(self.latencies) * 1e3
         comp = np.array(self.computes) * 1e3
 
@@ -96,6 +96,7 @@ def sent_columns(sent: SentOutput, compute_s: float) -> dict[str, object]:
 
 
 def reference_columns(ref: Reference) -> dict[str, object]:
+    """The reference the law tracked (world ENU [m, m/s, m/s^2, m/s^3], heading [rad])."""
     return {
         "ref_p_enu": ref.p_enu,
         "ref_v_enu": ref.v_enu,
@@ -107,6 +108,7 @@ def reference_columns(ref: Reference) -> dict[str, object]:
 
 
 def setpoint_columns(sp: Setpoint) -> dict[str, object]:
+    """The law's setpoint, before safety clipping (thrust [N], torque FLU [N m], ...)."""
     return {
         "sp_thrust_n": sp.thrust_n,
         "sp_torque_flu_nm": sp.torque_flu_nm,

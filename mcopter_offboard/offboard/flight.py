@@ -10,13 +10,14 @@ clock (the state stamps), so a lockstep simulator flies faster than real time wi
 extra flag; time-outs, ages and the watchdog run on ``time.monotonic()``.
 
 Sequence: HEARTBEAT -> identify PX4 / ArduPilot -> checks (output mode, GUID_OPTIONS,
-already armed) -> thrust model parameter -> SET_MESSAGE_INTERVAL -> first state (all in
-:mod:`.handshake`) -> arming consent -> pre-stream idle setpoints for ``prestream_s`` ->
-DO_SET_MODE (OFFBOARD / GUIDED_NOGPS) -> arm (:mod:`.ground`) -> take-off -> trajectory ->
-land (:mod:`.control_step` on each fresh state) -> disarm (:mod:`.ground`). The safety
-reactions are described in docs/offboard.md and in :mod:`.reactions`. Here: the loop, the
-deadline watchdog, take-off, signals, and each cycle's log row (:mod:`.cyclelog`); the
-messages go through :mod:`.exchange` and the setpoints through :mod:`.setpoints`.
+already armed) -> thrust model parameter -> attitude P gains -> SET_MESSAGE_INTERVAL ->
+first state (all in :mod:`.handshake`) -> arming consent -> pre-stream idle setpoints for
+``prestream_s`` -> DO_SET_MODE (OFFBOARD / GUIDED_NOGPS) -> arm (:mod:`.ground`) ->
+take-off -> trajectory -> land (:mod:`.control_step` on each fresh state) -> disarm
+(:mod:`.ground`). The safety reactions are described in docs/offboard.md and in
+:mod:`.reactions`. Here: the loop, the deadline watchdog, take-off, signals, and each
+cycle's log row (:mod:`.cyclelog`); the messages go through :mod:`.exchange` and the
+setpoints through :mod:`.setpoints`.
 """
 
 from __future__ import annotations
@@ -52,7 +53,6 @@ from .flightlog import FlightRecorder
 from .ground import GROUND, GroundSequence
 from .handshake import Handshake
 from .mav import Link
-from .outputs import Output
 from .plan import AIRBORNE, Phase, Plan
 from .reactions import Reactions
 from .safety import SafetyMonitor
@@ -143,11 +143,11 @@ class Flight:
         self.t_start_mono = time.monotonic()
         self.status = FlightStatus()
         self.plan: Plan | None = None
-        self.output: Output | None = None
         self.thrust_model: ThrustModel | None = None
         self.hover: HoverThrustEstimator | None = None
-        # built by _build_phases when streaming starts
+        #: built by _configure (it needs the output mode and the thrust model)
         self.stream: SetpointStream | None = None
+        # built by _build_phases when streaming starts
         self.ground: GroundSequence | None = None
         self.reactions: Reactions | None = None
         self.control: ControlStep | None = None
@@ -183,9 +183,10 @@ class Flight:
         self.hover = HoverThrustEstimator(
             self.thrust_model, self.vehicle.mass_kg, self.vehicle.gravity_m_s2
         )
-        self.output = hs.make_output(self.thrust_model)
+        output = hs.make_output(self.thrust_model)
         hs.request_telemetry()
         hs.wait_first_state()
+        self.stream = SetpointStream(self.link, output, self.hover, self.t_start_mono)
 
     def _consent(self) -> None:
         if self.options.arm:
@@ -213,9 +214,8 @@ class Flight:
             gc.unfreeze()
 
     def _build_phases(self) -> None:
-        """The setpoint stream and the phase handlers (they need what set-up found)."""
+        """The phase handlers (they need what set-up found)."""
         echo = self.options.echo
-        self.stream = SetpointStream(self.link, self.output, self.hover, self.t_start_mono)
         self.ground = GroundSequence(self.status, self.exchange, self.stream, self.cfg.prestream_s)
         self.reactions = Reactions(
             self.status, self.exchange, self.stream, self.mission, self.controller, echo

@@ -26,7 +26,7 @@ sp_q_enu_flu_d             (n,4)   controller's desired attitude
 sp_w_flu_d                 (n,3)   controller's body-rate feedforward [rad/s]
 sp_rotor_speeds_rad_s      (n,r)   controller's rotor speeds [rad/s]
 sp_saturated               (n,)    1 if the allocation clipped
-out_thrust_n               (n,)    thrust sent after safety clipping [N]
+out_thrust_n               (n,)    thrust sent, safety-clipped and hover-corrected [N]
 out_thrust_norm            (n,)    normalised thrust sent [0, 1] (NaN for rotors output)
 out_q_enu_flu              (n,4)   attitude sent (after tilt clipping)
 out_w_flu                  (n,3)   body rates sent [rad/s]

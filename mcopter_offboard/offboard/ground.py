@@ -127,7 +127,7 @@ class GroundSequence:
         name = self.view.personality.offboard_mode_name
         if pc.status != ACCEPTED:
             self._refused(f"vehicle refused {name}: {pc.describe()}")
-        else:  # the next HEARTBEAT must confirm it (Reactions.watch_link)
+        else:  # the next HEARTBEAT must confirm it (Reactions._watch_vehicle_mode)
             self._start_arming()
 
     def _start_arming(self) -> None:

@@ -3,7 +3,8 @@
 Steps (each wait bounded in time, blocking is fine here): HEARTBEAT of a vehicle (the
 ``target_system`` if given) -> identify PX4 / ArduPilot -> checks (output mode possible,
 not armed, ArduPilot's GUID_OPTIONS thrust bit, SET_ACTUATOR_CONTROL_TARGET support) ->
-thrust model parameter -> SET_MESSAGE_INTERVAL (ODOMETRY, else ATTITUDE_QUATERNION +
+thrust model parameter -> the autopilot's attitude P gains (attitude output with
+``offboard.attitude_lead``) -> SET_MESSAGE_INTERVAL (ODOMETRY, else ATTITUDE_QUATERNION +
 LOCAL_POSITION_NED, at the loop rate; EXTENDED_SYS_STATE at 10 Hz; unused default streams
 off) -> first state sample. A SIGINT / SIGTERM during set-up raises
 :class:`SetupInterrupted`; every expected failure is an :class:`~.errors.OffboardError`.
@@ -78,7 +79,7 @@ class Handshake:
         self.echo = echo
         self.interrupts = interrupts
         #: streams turned off by :meth:`request_telemetry`, given back by :meth:`restore_streams`
-        self.quieted: list[int] = []
+        self._quieted: list[int] = []
 
     # -- the vehicle ----------------------------------------------------------------------------
     def connect(self) -> None:
@@ -247,19 +248,20 @@ class Handshake:
             for msg_id in unused:
                 pc = self._command_blocking(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, -1)
                 if pc.status == ACCEPTED:
-                    self.quieted.append(msg_id)
+                    self._quieted.append(msg_id)
 
     def restore_streams(self) -> None:
         """Give the link its default streams back (best effort, nothing waited for)."""
-        for msg_id in self.quieted:
+        for msg_id in self._quieted:
             msg = self.link.mav.command_long_encode(
                 self.view.system, self.view.component, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,
                 0, msg_id, 0, 0, 0, 0, 0, 0,
             )  # fmt: skip
             self.link.send(msg)
-        self.quieted.clear()
+        self._quieted.clear()
 
     def wait_first_state(self) -> None:
+        """Wait up to ``FIRST_STATE_TIMEOUT_S`` for the first state sample, else LinkError."""
         states = self.exchange.states
         if not self._wait_for(lambda: states.latest is not None, FIRST_STATE_TIMEOUT_S):
             raise LinkError(

@@ -12,7 +12,9 @@ The checks are :mod:`~mcopter_offboard.offboard.safety`'s; the reactions (docs/o
 - the autopilot lands: MAV_CMD_NAV_LAND (PX4) / LAND mode (ArduPilot), streaming stops,
   the disarm is awaited up to ``land.timeout_s``;
 - link silent for ``safety.link_timeout_s`` or closed: stop streaming (exit 3); in
-  flight, the vehicle out of the offboard mode or disarmed: stop streaming (exit 6).
+  flight, the vehicle out of the offboard mode or disarmed: stop streaming (exit 6);
+  no HEARTBEAT within ``NO_HEARTBEAT_AFTER_ARMING_S`` (3 s) after arming: stop streaming
+  (exit 6).
 
 Positions are world ENU [m]; times are ``time.monotonic()`` [s] unless named vehicle time.
 """

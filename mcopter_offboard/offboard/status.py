@@ -1,7 +1,8 @@
 """Where a flight is and how it will end: the phase, the exit code, outcome word and message.
 
 Shared by the loop (:mod:`~mcopter_offboard.offboard.flight`), the ground sequence
-(:mod:`~mcopter_offboard.offboard.ground`) and the safety reactions
+(:mod:`~mcopter_offboard.offboard.ground`), the control step
+(:mod:`~mcopter_offboard.offboard.control_step`) and the safety reactions
 (:mod:`~mcopter_offboard.offboard.reactions`); times are ``time.monotonic()`` [s].
 """
 
@@ -28,6 +29,7 @@ class FlightStatus:
     faults: list[str] = field(default_factory=list)
 
     def set_phase(self, phase: Phase) -> None:
+        """Enter ``phase``; ``phase_since_mono_s`` restarts only if it is a new one."""
         if phase != self.phase:
             self.phase = phase
             self.phase_since_mono_s = time.monotonic()
