@@ -26,6 +26,7 @@ from mcopter_offboard.offboard.outputs import (
 )
 from mcopter_offboard.offboard.plan import Phase, Plan
 from mcopter_offboard.offboard.safety import SafetyMonitor, clamp_into_fence, setpoint_is_finite
+from mcopter_offboard.offboard.setpoints import SetpointStream
 from mcopter_offboard.offboard.state import ODOMETRY, PAIR, StateAssembler, tilt_cos, yaw_of
 from mcopter_offboard.offboard.status import FlightStatus
 from mcopter_offboard.offboard.thrust import HoverThrustEstimator, ThrustModel
@@ -548,3 +549,28 @@ def test_calling_the_flight_off_armed_streams_idle_until_disarmed() -> None:
     exchange.view.base_mode = 0
     GroundSequence(disarmed, exchange, stream, prestream_s=1.0).abort(2, "stale", "stale")
     assert disarmed.phase == Phase.STOPPED and exchange.disarms == 1
+
+
+def test_flight_status_results_and_notes() -> None:
+    status = FlightStatus()
+    status.fault_landed("fault_tilt", "tilt: held, then landed")
+    status.fault_landed("fault_rate", "rate: held, then landed")  # the first fault's result
+    assert (status.exit_code, status.outcome, status.message) == (
+        errors.EXIT_FAULT_LANDED,
+        "fault_tilt",
+        "tilt: held, then landed",
+    )
+    status.handed_to_autopilot("state stayed stale")
+    status.note("the vehicle had not disarmed when we stopped waiting")
+    assert (status.exit_code, status.outcome) == (errors.EXIT_AUTOPILOT_LAND, "autopilot_land")
+    assert status.message == (
+        "state stayed stale: landing handed to the autopilot; "
+        "the vehicle had not disarmed when we stopped waiting"
+    )
+
+
+def test_setpoint_stream_tells_its_output_mode() -> None:
+    model = ThrustModel(100.0, 0.5)
+    hover = HoverThrustEstimator(model, 4.9, 9.81)
+    stream = SetpointStream(None, _encoder("rates"), hover, 0.0)
+    assert (stream.mode, stream.stabilised) == ("rates", True)

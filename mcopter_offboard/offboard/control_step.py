@@ -3,11 +3,11 @@
 Phase and reference from the :class:`~.plan.Plan` at the state's vehicle time -> in a
 landing phase, touchdown detection (below ``land.touchdown_height_m`` above the take-off
 point and slower than ``land.touchdown_speed_m_s`` vertically, or the autopilot's landed
-state, for ``land.touchdown_s``: disarm; none ``land.timeout_s`` into the current landing
-segment: the autopilot lands) -> tilt / rate / geofence check -> the control law (on an
-exception or a non-finite setpoint: reset, hold-then-land and one retry, then the
-autopilot lands) -> thrust [N] clipped by the safety monitor and corrected by the
-hover-thrust estimate -> the setpoint sent.
+state, for ``land.touchdown_s``: reported, the loop disarms; none ``land.timeout_s`` into
+the current landing segment: the autopilot lands) -> tilt / rate / geofence check -> the
+control law (on an exception or a non-finite setpoint: reset, hold-then-land and one
+retry, then the autopilot lands) -> thrust [N] clipped by the safety monitor and corrected
+by the hover-thrust estimate -> the setpoint sent.
 """
 
 from __future__ import annotations
@@ -17,7 +17,6 @@ from dataclasses import dataclass
 
 from ..config.mission import MissionConfig
 from ..control.interface import Controller, Reference, Setpoint, VehicleState
-from .ground import GroundSequence
 from .plan import AIRBORNE, LANDING, Plan
 from .reactions import Reactions
 from .safety import Fault, SafetyMonitor, setpoint_is_finite
@@ -42,6 +41,19 @@ class Commanded:
     thrust_n: float
 
 
+@dataclass(frozen=True, slots=True)
+class StepResult:
+    """What a control step did: what it sent (None: no setpoint of the law), touchdown."""
+
+    sent: Commanded | None = None
+    #: touchdown detected for long enough: the vehicle is to be disarmed
+    touchdown: bool = False
+
+
+NOTHING_SENT = StepResult()
+TOUCHDOWN = StepResult(touchdown=True)
+
+
 class ControlStep:
     """Runs the control law of one flight on each fresh airborne sample."""
 
@@ -55,7 +67,6 @@ class ControlStep:
         hover: HoverThrustEstimator,
         stream: SetpointStream,
         reactions: Reactions,
-        ground: GroundSequence,
         view: VehicleView,
         echo: Callable[[str], None],
     ) -> None:
@@ -66,19 +77,20 @@ class ControlStep:
         self.hover = hover
         self.stream = stream
         self.reactions = reactions
-        self.ground = ground
         self.view = view
         self.echo = echo
         self._last_thrust_n = 0.0
         self._touchdown_since: float | None = None
 
-    def run(self, sample: StateSample, plan: Plan) -> Commanded | None:
-        """One step on ``sample``; what was sent, or None if no setpoint of the law was."""
+    def run(self, sample: StateSample, plan: Plan) -> StepResult:
+        """One step on ``sample``: what was sent, and whether the vehicle touched down."""
         st = sample.state
         phase, ref = plan.reference(st.t_s)
         self.status.set_phase(phase)
-        if self.status.phase in LANDING and self._landing_done(st, plan):
-            return None
+        if self.status.phase in LANDING:
+            ended = self._landing_end(st, plan)
+            if ended is not None:
+                return ended
         fault = self.safety.check_state(st)
         if fault is None:
             self.reactions.within_limits()
@@ -86,10 +98,10 @@ class ControlStep:
             phase, ref = plan.reference(st.t_s)
             self.status.set_phase(phase)
         if self.status.phase not in AIRBORNE:
-            return None
+            return NOTHING_SENT
         used = self._run_controller(st, ref, plan)
         if used is None:
-            return None
+            return NOTHING_SENT
         sp, ref = used
         thrust, thrust_fault = self.safety.limit_thrust(sp.thrust_n, st.t_s)
         if thrust_fault is not None:
@@ -99,7 +111,7 @@ class ControlStep:
         cmd = self.hover.corrected_thrust_n(thrust) if hover_correction else thrust
         self._last_thrust_n = thrust
         self.stream.setpoint(sp, cmd, st.q_enu_flu)
-        return Commanded(ref, sp, cmd)
+        return StepResult(Commanded(ref, sp, cmd))
 
     def _run_controller(
         self, st: VehicleState, ref: Reference, plan: Plan
@@ -129,8 +141,9 @@ class ControlStep:
             st.t_s, float(st.v_enu[2]), self._last_thrust_n, tilt_cos(st.q_enu_flu), airborne
         )
 
-    def _landing_done(self, st: VehicleState, plan: Plan) -> bool:
-        """Touchdown for long enough (disarm) or never detected (the autopilot lands)."""
+    def _landing_end(self, st: VehicleState, plan: Plan) -> StepResult | None:
+        """TOUCHDOWN for long enough, NOTHING_SENT if never detected in time (the autopilot
+        lands), else None (the landing goes on)."""
         land = self.mission.land
         height = st.p_enu[2] - plan.ground_enu[2]
         down = height < land.touchdown_height_m and abs(st.v_enu[2]) < land.touchdown_speed_m_s
@@ -142,8 +155,7 @@ class ControlStep:
         if self._touchdown_since is None or st.t_s - self._touchdown_since < land.touchdown_s:
             if plan.segment_at(st.t_s).t0_s + land.timeout_s < st.t_s:
                 self.reactions.autopilot_land("touchdown not detected in time")
-                return True
-            return False
+                return NOTHING_SENT
+            return None
         self.echo(f"touchdown at height {height:.3f} m: disarming")
-        self.ground.start_disarm()
-        return True
+        return TOUCHDOWN

@@ -50,20 +50,19 @@ from .cyclelog import (
 from .errors import ArmingNotConfirmedError
 from .exchange import Exchange
 from .flightlog import FlightRecorder
-from .ground import GROUND, GroundSequence
+from .ground import GroundSequence
 from .handshake import Handshake
 from .mav import Link
-from .plan import AIRBORNE, Phase, Plan
+from .plan import AIRBORNE, AIRBORNE_NOT_LANDING, GROUND, STREAMING, TERMINAL, Phase, Plan
 from .reactions import Reactions
 from .safety import SafetyMonitor
 from .setpoints import SetpointStream
 from .state import StateAssembler, StateSample, yaw_of
-from .status import TERMINAL, FlightStatus
+from .status import FlightStatus
 from .thrust import HoverThrustEstimator, ThrustModel
 from .timesync import Timesync
 from .vehicle import Commander, VehicleView
 
-STREAMING = GROUND | AIRBORNE | {Phase.DISARM, Phase.BLIND_HOLD}
 INTERRUPT_HOLD_S = 1.0
 
 
@@ -228,7 +227,6 @@ class Flight:
             hover=self.hover,
             stream=self.stream,
             reactions=self.reactions,
-            ground=self.ground,
             view=self.view,
             echo=echo,
         )
@@ -297,7 +295,7 @@ class Flight:
 
     # -- airborne ---------------------------------------------------------------------------
     def _take_off(self, latest: StateSample) -> None:
-        self.reactions.heartbeats_at_arming = self.view.heartbeats
+        self.reactions.armed_at(self.view.heartbeats)
         self.controller.reset()
         self.hover.reset()
         self.safety.reset()
@@ -316,7 +314,10 @@ class Flight:
 
     def _control_step(self, sample: StateSample, row: dict) -> None:
         """The control step on ``sample``; what it sent goes into the log ``row``."""
-        sent = self.control.run(sample, self.plan)
+        result = self.control.run(sample, self.plan)
+        if result.touchdown:
+            self.ground.start_disarm()
+        sent = result.sent
         if sent is None:
             return
         row.update(reference_columns(sent.ref))
@@ -345,7 +346,7 @@ class Flight:
             return
         if status.phase in GROUND:
             self.ground.abort(code, "interrupted", f"{name} before take-off")
-        elif status.phase in (Phase.TAKEOFF, Phase.SETTLE, Phase.TRAJECTORY, Phase.HOLD):
+        elif status.phase in AIRBORNE_NOT_LANDING:
             st = self.states.latest.state
             self.reactions.hold_then_land(self.plan, st, INTERRUPT_HOLD_S, Phase.LAND)
             status.set_stop_code(code, "interrupted", f"{name}: landed and disarmed")

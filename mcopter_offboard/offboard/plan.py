@@ -49,10 +49,22 @@ class Phase(IntEnum):
     STOPPED = 14
 
 
-AIRBORNE = frozenset(
-    {Phase.TAKEOFF, Phase.SETTLE, Phase.TRAJECTORY, Phase.LAND, Phase.HOLD, Phase.FAULT_LAND}
-)
+#: on the ground before take-off
+GROUND = frozenset({Phase.PRESTREAM, Phase.MODE, Phase.ARM})
+#: the mission as planned (a fault here: hold, then land)
+NOMINAL = frozenset({Phase.TAKEOFF, Phase.SETTLE, Phase.TRAJECTORY})
+#: airborne under our control law, not yet landing (an interrupt: hold, then land)
+AIRBORNE_NOT_LANDING = NOMINAL | {Phase.HOLD}
+#: our control law lands
 LANDING = frozenset({Phase.LAND, Phase.FAULT_LAND})
+#: our control law flies the vehicle
+AIRBORNE = AIRBORNE_NOT_LANDING | LANDING
+#: in flight with setpoints of ours (closed loop, or open loop without state)
+IN_FLIGHT = AIRBORNE | {Phase.BLIND_HOLD}
+#: setpoints are streamed every cycle
+STREAMING = GROUND | IN_FLIGHT | {Phase.DISARM}
+#: the loop ends
+TERMINAL = frozenset({Phase.DONE, Phase.STOPPED})
 MIN_SEGMENT_S = 1.0
 
 

@@ -31,11 +31,11 @@ from . import errors
 from .autopilot import ARDUPILOT_LAND, PX4
 from .exchange import Exchange
 from .mav import mavlink
-from .plan import AIRBORNE, LANDING, Phase, Plan
+from .plan import IN_FLIGHT, LANDING, NOMINAL, TERMINAL, Phase, Plan
 from .safety import Fault, clamp_into_fence
 from .setpoints import SetpointStream
 from .state import StateSample
-from .status import TERMINAL, FlightStatus
+from .status import FlightStatus
 
 FENCE_MARGIN_M = 0.2
 LIMIT_GRACE_S = 0.5
@@ -62,11 +62,14 @@ class Reactions:
         self.mission = mission
         self.controller = controller
         self.echo = echo
-        #: HEARTBEATs counted when arming was accepted; the next one must confirm it
-        self.heartbeats_at_arming = 0
+        self._heartbeats_at_arming = 0
         self._limit_since: float | None = None
         self._blind_since_mono: float | None = None
         self._land_deadline_mono = math.inf
+
+    def armed_at(self, heartbeats: int) -> None:
+        """Arming was accepted with ``heartbeats`` HEARTBEATs counted: the next must confirm it."""
+        self._heartbeats_at_arming = heartbeats
 
     # -- faults in flight -------------------------------------------------------------------
     def within_limits(self) -> None:
@@ -76,12 +79,10 @@ class Reactions:
     def react(self, fault: Fault, st: VehicleState, plan: Plan) -> bool:
         """Turn a fault into a hold-then-land; True if the plan changed (re-evaluate)."""
         status = self.status
-        if status.phase in (Phase.TAKEOFF, Phase.SETTLE, Phase.TRAJECTORY):
+        if status.phase in NOMINAL:
             self._note_fault(fault)
             self.hold_then_land(plan, st, self.mission.safety.hold_s, Phase.FAULT_LAND)
-            if status.exit_code == errors.EXIT_OK:
-                status.exit_code, status.outcome = errors.EXIT_FAULT_LANDED, f"fault_{fault.kind}"
-                status.message = f"{fault}: held, then landed"
+            status.fault_landed(f"fault_{fault.kind}", f"{fault}: held, then landed")
             self._limit_since = None
             return True
         if fault.kind == "controller":
@@ -108,9 +109,8 @@ class Reactions:
     def enter_blind_hold(self, now: float, stale: Fault) -> None:
         """State went stale in flight: level hold open loop (or the autopilot lands)."""
         self._note_fault(stale)
-        output = self.stream.output
-        if not output.stabilised:
-            self.autopilot_land(f"{stale} (no open-loop hold with {output.mode} output)")
+        if not self.stream.stabilised:
+            self.autopilot_land(f"{stale} (no open-loop hold with {self.stream.mode} output)")
             return
         self._blind_since_mono = now
         self.status.set_phase(Phase.BLIND_HOLD)
@@ -155,18 +155,16 @@ class Reactions:
                 float(ARDUPILOT_LAND),
                 now_mono_s=now,
             )
-        status = self.status
-        status.exit_code, status.outcome = errors.EXIT_AUTOPILOT_LAND, "autopilot_land"
-        status.message = f"{reason}: landing handed to the autopilot"
+        self.status.handed_to_autopilot(reason)
         self._land_deadline_mono = now + self.mission.land.timeout_s
-        status.set_phase(Phase.AUTOPILOT_LAND)
+        self.status.set_phase(Phase.AUTOPILOT_LAND)
 
     def autopilot_land_cycle(self, now: float) -> None:
         """Wait for the disarm of the autopilot's landing, up to ``land.timeout_s``."""
         if not self.view.armed:
             self.status.set_phase(Phase.DONE)
         elif now > self._land_deadline_mono:
-            self.status.message += "; the vehicle had not disarmed when we stopped waiting"
+            self.status.note("the vehicle had not disarmed when we stopped waiting")
             self.status.set_phase(Phase.DONE)
 
     # -- link and vehicle -------------------------------------------------------------------
@@ -194,9 +192,9 @@ class Reactions:
         Mode switch and arming proceed on their COMMAND_ACK; the first HEARTBEAT after the
         arming ACK must then show the offboard mode and armed, as every later one."""
         status, view = self.status, self.view
-        if status.phase not in AIRBORNE and status.phase != Phase.BLIND_HOLD:
+        if status.phase not in IN_FLIGHT:
             return
-        if view.heartbeats <= self.heartbeats_at_arming:
+        if view.heartbeats <= self._heartbeats_at_arming:
             if time.monotonic() - view.last_heartbeat_mono_s > NO_HEARTBEAT_AFTER_ARMING_S:
                 status.stop(errors.EXIT_MODE_CHANGED, "no_heartbeat", "no HEARTBEAT since arming")
             return

@@ -27,7 +27,7 @@ class SetpointStream:
         self, link: Link, output: Output, hover: HoverThrustEstimator, t_start_mono_s: float
     ) -> None:
         self.link = link
-        self.output = output
+        self._output = output
         self.hover = hover
         self.t_start_mono_s = t_start_mono_s
         #: the heading idle and level-hold setpoints keep (of the latest state) [rad]
@@ -38,18 +38,28 @@ class SetpointStream:
         self.sent_mono_s = -math.inf
         self._last_msg: object | None = None
 
+    @property
+    def mode(self) -> str:
+        """The output mode's name (attitude, rates, thrust_torque, rotors)."""
+        return self._output.mode
+
+    @property
+    def stabilised(self) -> bool:
+        """Whether the autopilot stabilises the attitude (an open-loop level hold is possible)."""
+        return self._output.stabilised
+
     def setpoint(self, sp: Setpoint, thrust_n: float, q_enu_flu: np.ndarray) -> None:
         """The controller's setpoint with the thrust [N] to command."""
-        self._send(*self.output.setpoint(sp, thrust_n, q_enu_flu, self._time_ms()))
+        self._send(*self._output.setpoint(sp, thrust_n, q_enu_flu, self._time_ms()))
 
     def idle(self) -> None:
         """On the ground: level at the last heading, no thrust."""
-        self._send(*self.output.idle(self.yaw_rad, self._time_ms()))
+        self._send(*self._output.idle(self.yaw_rad, self._time_ms()))
 
     def level_hold(self) -> None:
         """Without state: level at the last heading, the estimated hover thrust."""
         hover = self.hover.hover_thrust
-        self._send(*self.output.level_hold(self.yaw_rad, hover, self._time_ms()))
+        self._send(*self._output.level_hold(self.yaw_rad, hover, self._time_ms()))
 
     def resend(self) -> None:
         """The last setpoint again (the deadline watchdog on a late state)."""

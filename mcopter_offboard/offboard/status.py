@@ -14,8 +14,6 @@ from dataclasses import dataclass, field
 from . import errors
 from .plan import Phase
 
-TERMINAL = frozenset({Phase.DONE, Phase.STOPPED})
-
 
 @dataclass
 class FlightStatus:
@@ -42,6 +40,16 @@ class FlightStatus:
     def note(self, text: str) -> None:
         """Append ``text`` to the message ("; " between notes)."""
         self.message = f"{self.message}; {text}" if self.message else text
+
+    def fault_landed(self, outcome: str, text: str) -> None:
+        """A fault ended the mission, we land: exit 4 unless the result is already not 0."""
+        if self.exit_code == errors.EXIT_OK:
+            self.exit_code, self.outcome, self.message = errors.EXIT_FAULT_LANDED, outcome, text
+
+    def handed_to_autopilot(self, reason: str) -> None:
+        """The autopilot lands for ``reason``: exit 5, whatever the result was."""
+        self.exit_code, self.outcome = errors.EXIT_AUTOPILOT_LAND, "autopilot_land"
+        self.message = f"{reason}: landing handed to the autopilot"
 
     def not_disarmed(self) -> None:
         """The disarm was never confirmed: noted; exit 7 unless the result is already not 0."""
