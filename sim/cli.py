@@ -16,6 +16,10 @@ import re
 import signal
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from mcopter_offboard.config import ScenarioConfig, VehicleFile
 
 DEFAULT_CONNECTION = "udpout:127.0.0.1:14540"
 #: Largest --speed: the loop steps as fast as it can when behind, ~20x on one core.
@@ -145,6 +149,41 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _control_rate(
+    args: argparse.Namespace, vehicle_file: VehicleFile, scenario: ScenarioConfig | None
+) -> tuple[float, str | None]:
+    """The lockstep control rate [Hz] (--rate, else the scenario's, else the vehicle
+    file's) and why it, or the scenario's physics rate, is out of range (None: fine)."""
+    from .mavlink.core import CTRL_HZ_RANGE
+
+    rate, source = args.rate, "--rate"
+    if rate is None and scenario is not None:
+        rate, source = scenario.controller_rate_hz, "scenario controller_rate_hz"
+    if rate is None:
+        rate, source = vehicle_file.controller.rate_hz, "vehicle file controller.rate_hz"
+    lo, hi = CTRL_HZ_RANGE
+    if not lo <= rate <= hi:
+        return rate, f"{source} must be within {lo:g}-{hi:g} Hz like SIM_CTRL_HZ (got {rate:g})"
+    lo, hi = PHYSICS_RATE_HZ
+    from_scenario = args.physics_rate is None and scenario is not None
+    physics = scenario.physics_rate_hz if from_scenario else None
+    if physics is not None and not lo <= physics <= hi:
+        return rate, f"scenario physics_rate_hz must be within {lo:g}-{hi:g} Hz (got {physics:g})"
+    return rate, None
+
+
+def _params(items: list[str]) -> dict[str, float] | str:
+    """``--param NAME=VALUE`` items as a dict, or the message for the first bad one."""
+    params: dict[str, float] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            params[name.strip()] = float(value) if sep else float("nan")
+        except ValueError:
+            return f"--param {item!r}: expected NAME=NUMBER"
+    return params
+
+
 def _error(msg: str) -> int:
     print(f"mcopter-sim: error: {msg}", file=sys.stderr)
     return 2
@@ -162,34 +201,14 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         return _error(str(exc))
     from .mavlink import SimServer, VehicleCore
-    from .mavlink.core import CTRL_HZ_RANGE, whole_multiple
+    from .mavlink.core import whole_multiple
 
-    rate, source = args.rate, "--rate"
-    if rate is None and scenario is not None:
-        rate, source = scenario.controller_rate_hz, "scenario controller_rate_hz"
-    if rate is None:
-        rate, source = vehicle_file.controller.rate_hz, "vehicle file controller.rate_hz"
-    lo, hi = CTRL_HZ_RANGE
-    if not lo <= rate <= hi:
-        return _error(f"{source} must be within {lo:g}-{hi:g} Hz like SIM_CTRL_HZ (got {rate:g})")
-    lo, hi = PHYSICS_RATE_HZ
-    if (
-        args.physics_rate is None
-        and scenario is not None
-        and not lo <= scenario.physics_rate_hz <= hi
-    ):
-        return _error(
-            f"scenario physics_rate_hz must be within {lo:g}-{hi:g} Hz (got "
-            f"{scenario.physics_rate_hz:g})"
-        )
-
-    params: dict[str, float] = {}
-    for item in args.param:
-        name, sep, value = item.partition("=")
-        try:
-            params[name.strip()] = float(value) if sep else float("nan")
-        except ValueError:
-            return _error(f"--param {item!r}: expected NAME=NUMBER")
+    rate, bad = _control_rate(args, vehicle_file, scenario)
+    if bad is not None:
+        return _error(bad)
+    params = _params(args.param)
+    if isinstance(params, str):
+        return _error(params)
     try:
         core = VehicleCore(
             vehicle_file.vehicle,
