@@ -2,6 +2,7 @@
 
     .venv/bin/python bench/loop.py [--seconds 60] [--rate 250] [--output attitude]
                                    [--controller NAME] [--repeats 1] [--no-pin] [--no-spin]
+                                   [--rt PRIO]
 
 Starts ``mcopter-sim`` (PX4 personality, real time, no lockstep) as a subprocess sending to
 a free port on 127.0.0.1, and flies with the real offboard process (in this process): take-off
@@ -25,7 +26,9 @@ another (``--no-pin`` turns this off): on a vehicle the autopilot runs on its ow
 controller, not on the companion computer's cores, so sharing a core would measure the
 simulator's load, not the loop. Pinned, the simulator busy-waits its pacing (``--spin``, on
 its own CPU; ``--no-spin`` sleeps in ``select`` instead, whose wake-ups on this VM can come
-several ms late and show up as late or skipped samples).
+several ms late and show up as late or skipped samples). ``--rt PRIO`` runs both
+processes under SCHED_FIFO at that priority (as ``chrt -f PRIO`` would on a companion
+computer; needs the privilege, else the run says so and goes on without).
 
 Targets: latency p99 <= 2 ms, zero missed deadlines.
 """
@@ -82,8 +85,18 @@ def _pin(sim_pid: int) -> bool:
     return True
 
 
+def _realtime(pids: tuple[int, ...], priority: int) -> bool:
+    """SCHED_FIFO at ``priority`` for ``pids`` (0 = this process); False if refused."""
+    try:
+        for pid in pids:
+            os.sched_setscheduler(pid, os.SCHED_FIFO, os.sched_param(priority))
+    except (PermissionError, OSError):
+        return False
+    return True
+
+
 def run_once(
-    seconds: float, rate: float, output: str, controller: str, pin: bool, spin: bool
+    seconds: float, rate: float, output: str, controller: str, pin: bool, spin: bool, rt: int = 0
 ) -> dict:
     vehicle = load_vehicle_file(VEHICLE)
     link = open_link("udpin:127.0.0.1:0", signing_key=None, log_dir=None)
@@ -94,6 +107,9 @@ def run_once(
     ]  # fmt: skip
     sim = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
     pinned = pin and _pin(sim.pid)
+    realtime = rt > 0 and _realtime((sim.pid, 0), rt)
+    if rt > 0 and not realtime:
+        print(f"bench/loop.py: SCHED_FIFO {rt} refused: running without", file=sys.stderr)
     load0 = os.getloadavg()[0]
     cpu0 = resource.getrusage(resource.RUSAGE_SELF)
     try:
@@ -106,6 +122,8 @@ def run_once(
         )
     finally:
         stop_simulator(sim)
+        if realtime:
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
     cpu1 = resource.getrusage(resource.RUSAGE_SELF)
     c = result.columns
     hover = c["phase"] == Phase.TRAJECTORY
@@ -133,6 +151,7 @@ def run_once(
         "load_average": (load0, os.getloadavg()[0]),
         "pinned": pinned,
         "spin": spin,
+        "realtime": realtime,
     }
 
 
@@ -176,17 +195,19 @@ def main() -> int:
     ap.add_argument(
         "--no-spin", dest="spin", action="store_false", help="the simulator sleeps when pinned"
     )
+    ap.add_argument("--rt", type=int, default=0, metavar="PRIO", help="SCHED_FIFO priority (1-99)")
     args = ap.parse_args()
     controller = args.controller or (
         "motor_sta" if "motor_sta" in controller_names() else controller_names()[0]
     )
     spin = args.spin and args.pin and len(CPUS) >= 2
     runs = [
-        run_once(args.seconds, args.rate, args.output, controller, args.pin, spin)
+        run_once(args.seconds, args.rate, args.output, controller, args.pin, spin, args.rt)
         for _ in range(args.repeats)
     ]
     placement = "own CPUs" if all(r["pinned"] for r in runs) else "shared CPUs"
     placement += ", busy-waiting" if all(r["spin"] for r in runs) else ", sleeping"
+    placement += f", SCHED_FIFO {args.rt}" if all(r["realtime"] for r in runs) else ""
     print(
         f"offboard loop: {args.rate:g} Hz, {args.output} output, controller {controller}, "
         f"mcopter-sim real time ({placement}), {args.seconds:g} s hover x {len(runs)}"
