@@ -51,7 +51,7 @@ sys.path.insert(0, str(ROOT))
 from mcopter_offboard.commands.demo import stop_simulator  # noqa: E402
 from mcopter_offboard.config import load_vehicle_file  # noqa: E402
 from mcopter_offboard.config.mission import MissionConfig  # noqa: E402
-from mcopter_offboard.control.registry import controller_names, make_controller  # noqa: E402
+from mcopter_offboard.control.registry import make_controller  # noqa: E402
 from mcopter_offboard.offboard.flight import FlyOptions  # noqa: E402
 from mcopter_offboard.offboard.plan import Phase  # noqa: E402
 from mcopter_offboard.offboard.session import fly_on_link, open_link  # noqa: E402
@@ -189,7 +189,7 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--rate", type=float, default=250.0)
     ap.add_argument("--output", default="attitude")
-    ap.add_argument("--controller", default=None)
+    ap.add_argument("--controller", default="motor_sta")
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--no-pin", dest="pin", action="store_false", help="share the CPUs")
     ap.add_argument(
@@ -197,9 +197,7 @@ def main() -> int:
     )
     ap.add_argument("--rt", type=int, default=0, metavar="PRIO", help="SCHED_FIFO priority (1-99)")
     args = ap.parse_args()
-    controller = args.controller or (
-        "motor_sta" if "motor_sta" in controller_names() else controller_names()[0]
-    )
+    controller = args.controller
     spin = args.spin and args.pin and len(CPUS) >= 2
     runs = [
         run_once(args.seconds, args.rate, args.output, controller, args.pin, spin, args.rt)

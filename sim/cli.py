@@ -194,6 +194,7 @@ def main(argv: list[str] | None = None) -> int:
     if (bad := check_args(args)) is not None:
         return _error(bad)
     from mcopter_offboard.config import ConfigError, load_scenario, load_vehicle_file
+    from mcopter_offboard.config.scenario import whole_multiple
 
     try:
         vehicle_file = load_vehicle_file(Path(args.config))
@@ -201,7 +202,6 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         return _error(str(exc))
     from .mavlink import SimServer, VehicleCore
-    from .mavlink.core import whole_multiple
 
     rate, bad = _control_rate(args, vehicle_file, scenario)
     if bad is not None:

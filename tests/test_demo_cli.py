@@ -21,7 +21,7 @@ EXE = str(Path(sys.executable).with_name("mcopter-offboard"))
 @pytest.mark.parametrize(
     ("args", "reason"),
     [
-        (["--controller", "nope"], "--controller: unknown 'nope' (known: motor_sta"),
+        (["--controller", "nope"], "--controller: unknown controller 'nope' (known: motor_sta"),
         (["--start", "nan"], "argument --start: 'nan' is not a finite time >= 0 s"),
         (["--start", "-5"], "argument --start: '-5' is not a finite time >= 0 s"),
         (["--outputs", "rotor"], "--outputs: unknown ['rotor']"),

@@ -23,7 +23,7 @@ from test_offboard_support import free_udp_port
 from mcopter_offboard.commands import demo
 from mcopter_offboard.config import load_scenario, load_vehicle_file
 from mcopter_offboard.config.mission import MissionConfig, load_mission
-from mcopter_offboard.control.registry import controller_names, make_controller
+from mcopter_offboard.control.registry import make_controller
 from mcopter_offboard.offboard import errors
 from mcopter_offboard.offboard.errors import VehicleRefusedError
 from mcopter_offboard.offboard.flight import FlyOptions
@@ -34,7 +34,7 @@ from mcopter_offboard.offboard.session import fly_on_link, open_link
 ROOT = Path(__file__).resolve().parents[1]
 VEHICLE_PATH = ROOT / "configs/paper_quad.yaml"
 VEHICLE = load_vehicle_file(VEHICLE_PATH)
-CONTROLLER = "motor_sta" if "motor_sta" in controller_names() else "se3"
+CONTROLLER = "motor_sta"
 EXE = str(Path(sys.executable).with_name("mcopter-offboard"))
 
 

@@ -35,6 +35,8 @@ from .fly import OUTPUTS
 if TYPE_CHECKING:
     from tqdm import tqdm
 
+    from ..config.mission import MissionConfig
+
 ROOT = Path(__file__).resolve().parents[2]
 VEHICLE = ROOT / "configs/paper_quad.yaml"
 SCENARIO = ROOT / "configs/scenarios/paper_square.yaml"
@@ -60,7 +62,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--outputs", default="attitude,rotors", help="comma-separated output modes to fly"
     )
-    p.add_argument("--controller", help="control law (default motor_sta)")
+    p.add_argument("--controller", default="motor_sta", help="control law (default motor_sta)")
     p.add_argument("--personality", choices=("px4", "ardupilot"), default="px4")
     p.add_argument(
         "--start", type=_seconds, default=12.0, metavar="S",
@@ -78,7 +80,7 @@ def _seconds(text: str) -> float:
     return value
 
 
-def lockstep_mission(mission: object) -> object:
+def lockstep_mission(mission: MissionConfig) -> MissionConfig:
     """``mission`` with its state-age limit raised to :data:`LOCKSTEP_STATE_AGE_S`."""
     age = max(mission.safety.max_state_age_s, LOCKSTEP_STATE_AGE_S)
     safety = mission.safety.model_copy(update={"max_state_age_s": age})
@@ -88,13 +90,11 @@ def lockstep_mission(mission: object) -> object:
 def run(args: argparse.Namespace) -> int:
     from ..config import ConfigError, load_scenario, load_vehicle_file
     from ..config.mission import load_mission
-    from ..control.registry import controller_names
+    from ..control.registry import unknown_controller
 
-    controller_name = _controller_name(args.controller)
-    if controller_name not in controller_names():
-        known = ", ".join(controller_names())
-        print(f"mcopter-offboard demo: error: --controller: unknown {controller_name!r} "
-              f"(known: {known})", file=sys.stderr)  # fmt: skip
+    controller_name = args.controller
+    if (unknown := unknown_controller(controller_name)) is not None:
+        print(f"mcopter-offboard demo: error: --controller: {unknown}", file=sys.stderr)
         return 2
     outputs = [o.strip() for o in args.outputs.split(",") if o.strip()]
     bad = [o for o in outputs if o not in OUTPUTS]
@@ -122,18 +122,6 @@ def run(args: argparse.Namespace) -> int:
     print(summary_table(rows, controller_name, args.personality))
     print(f"figures, metrics and logs: {root}/<output>/")
     return code
-
-
-def _controller_name(requested: str | None) -> str:
-    from ..control.registry import controller_names
-
-    names = controller_names()
-    if requested:
-        return requested
-    if "motor_sta" in names:
-        return "motor_sta"
-    print(f"mcopter-offboard demo: motor_sta is not registered yet; flying {names[0]}")
-    return names[0]
 
 
 def write_mavlink_scenario(scenario: object, start_s: float, path: Path) -> Path:

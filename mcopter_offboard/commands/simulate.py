@@ -88,15 +88,14 @@ def summary_line(metrics: dict, run: dict) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from ..config import load_scenario, load_vehicle_file
-    from ..control.registry import controller_names, make_controller
+    from ..control.registry import make_controller, unknown_controller
     from ..harness import run_closed_loop
     from ..metrics import compute_metrics
 
     vehicle_file = load_vehicle_file(args.config)
     scenario = load_scenario(args.scenario)
-    if args.controller not in controller_names():
-        known = ", ".join(controller_names())
-        return _error(f"--controller: unknown controller {args.controller!r} (known: {known})")
+    if (unknown := unknown_controller(args.controller)) is not None:
+        return _error(f"--controller: {unknown}")
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         return _error(f"--out: {out} exists and is not a directory")

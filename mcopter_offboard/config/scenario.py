@@ -39,6 +39,12 @@ _ZERO3 = (0.0, 0.0, 0.0)
 TIME_TOLERANCE_S = 1e-9
 
 
+def whole_multiple(physics_hz: float, control_hz: float) -> bool:
+    """Whether one control period is a whole number (>= 1) of physics steps [Hz, Hz]."""
+    ratio = physics_hz / control_hz
+    return abs(ratio - round(ratio)) <= 1e-9 and round(ratio) >= 1
+
+
 class InitialStateConfig(Frozen):
     """Where the flight starts. Airborne starts hover: rotors at the hover speed."""
 
@@ -302,8 +308,7 @@ class ScenarioConfig(Frozen):
 
     @model_validator(mode="after")
     def _consistent(self) -> ScenarioConfig:
-        ratio = self.physics_rate_hz / self.controller_rate_hz
-        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+        if not whole_multiple(self.physics_rate_hz, self.controller_rate_hz):
             raise ValueError(
                 f"physics_rate_hz ({self.physics_rate_hz:g}) must be a whole multiple of "
                 f"controller_rate_hz ({self.controller_rate_hz:g})"

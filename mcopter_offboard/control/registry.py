@@ -85,6 +85,13 @@ def controller_names() -> tuple[str, ...]:
     return tuple(CONTROLLERS)
 
 
+def unknown_controller(name: str) -> str | None:
+    """Why ``name`` is not a controller, listing the known ones (None: it is one)."""
+    if name in CONTROLLERS:
+        return None
+    return f"unknown controller {name!r} (known: {', '.join(CONTROLLERS)})"
+
+
 def make_controller(
     name: str, vehicle_file: VehicleFile, rate_hz: float | None = None
 ) -> Controller:
@@ -92,11 +99,9 @@ def make_controller(
 
     ``rate_hz`` [Hz] replaces the file's ``controller.rate_hz`` (a loop run at another rate,
     ``fly --rate`` or a scenario's ``controller_rate_hz``)."""
-    try:
-        factory = CONTROLLERS[name]
-    except KeyError:
-        known = ", ".join(CONTROLLERS)
-        raise KeyError(f"unknown controller {name!r} (known: {known})") from None
+    if (unknown := unknown_controller(name)) is not None:
+        raise KeyError(unknown)
+    factory = CONTROLLERS[name]
     if rate_hz is not None:
         controller = vehicle_file.controller.model_copy(update={"rate_hz": float(rate_hz)})
         vehicle_file = vehicle_file.model_copy(update={"controller": controller})

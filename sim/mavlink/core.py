@@ -19,6 +19,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from mcopter_offboard.config import ScenarioConfig, VehicleConfig
+from mcopter_offboard.config.scenario import whole_multiple  # lockstep: advance() rounds
 
 from ..autopilot.autopilot import ACCEPTED, FAILED, Autopilot, Estimate
 from ..autopilot.modes import Personality
@@ -39,14 +40,6 @@ SETPOINT_TYPES = (
 )
 #: Limits of SIM_CTRL_HZ, the lockstep control rate [Hz].
 CTRL_HZ_RANGE = (1.0, 5000.0)
-
-
-def whole_multiple(physics_hz: float, control_hz: float) -> bool:
-    """Whether one control period is a whole number (>= 1) of physics steps, as lockstep
-    needs: :meth:`VehicleCore.advance` rounds it to whole steps (the scenario's rule for
-    physics_rate_hz / controller_rate_hz)."""
-    ratio = physics_hz / control_hz
-    return abs(ratio - round(ratio)) <= 1e-9 and round(ratio) >= 1
 
 
 @dataclass
@@ -559,4 +552,4 @@ def _param_name(raw: str | bytes) -> str:
     return str(raw).rstrip("\x00")
 
 
-__all__ = ["CTRL_HZ_RANGE", "ID_OF", "SETPOINT_TYPES", "Counters", "VehicleCore", "whole_multiple"]
+__all__ = ["CTRL_HZ_RANGE", "ID_OF", "SETPOINT_TYPES", "Counters", "VehicleCore"]
