@@ -75,3 +75,12 @@ controller:
     velocity_i: [42.779961, 42.779961, 80.298029]
     attitude_p: [19.988877, 19.988877, 2.446602]
     rate_p: [89.9, 89.9, 10.3]
+
+# Attitude / rates outputs (fly): the law's attitude bandwidth (30 rad/s) exceeds the
+# autopilot's attitude loop (mcopter-sim's PX4 personality: MC_*_P 6.5), so the attitude
+# form leads the autopilot's proportional loop and the rates form closes its own 20 1/s
+# attitude loop; the simulator's thrust is exact, so no hover-thrust correction.
+autopilot:
+  attitude_lead: true
+  attitude_gain: [20.0, 20.0, 3.0]
+  hover_correction: false

@@ -53,6 +53,18 @@ class Metrics:
         return out
 
 
+def json_safe(value: object) -> object:
+    """``value`` with every non-finite float, at any depth of dicts and lists, as None: what
+    ``json.dumps(..., allow_nan=False)`` accepts (a bare NaN is not JSON)."""
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
 def position_error_m(log: FlightLog) -> np.ndarray:
     """|p_true - p_ref| at each controller instant, shape (N,) [m]."""
     return np.linalg.norm(log.true_p_enu - log.ref_p_enu, axis=1)

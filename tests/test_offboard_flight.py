@@ -134,7 +134,7 @@ def test_px4_flight_sequence_and_tracking(tmp_path: Path) -> None:
     assert err.max() < 0.02  # the PD law holds the hover point within 2 cm
     assert c["p_enu"][:, 2].max() == pytest.approx(1.0, abs=0.05)
     hover = MASS_KG * 9.81 / MAX_THRUST_N
-    assert np.median(c["out_thrust_norm"][traj]) == pytest.approx(math.sqrt(hover), abs=0.01)
+    assert np.median(c["out_thrust_norm"][traj]) == pytest.approx(hover, abs=0.01)  # linear
     assert meta["exit_code"] == 0 and meta["state_source"] == "ODOMETRY"
     assert "diag_e_p" in c and c["diag_e_p"].shape[1] == 3
     # lockstep: the vehicle clock ran faster than the wall, without any flag
@@ -332,6 +332,7 @@ def _capture_flight(rig: Rig) -> None:
     [
         ((1, 14), b"", "thrust_torque", "output 'thrust_torque': PX4 1.14 no longer takes"),
         ((1, 13), b"", "thrust_torque", None),
+        ((0, 0), b"", "thrust_torque", "the vehicle reports version 0.0.0"),
         ((1, 13), b"", "rotors", "output 'rotors' exists only on mcopter-sim"),
         ((1, 14), b"mcopter", "rotors", None),
         (None, b"", "thrust_torque", "output 'thrust_torque': the vehicle did not send AUTOPILOT"),

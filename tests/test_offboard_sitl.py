@@ -190,7 +190,8 @@ def test_ardupilot_refused_until_guid_options_bit_3(tmp_path: Path) -> None:
                         options(tmp_path / "ok", output="rates"))  # fmt: skip
     assert (r.exit_code, r.outcome) == (0, "landed"), r.message
     assert r.meta["autopilot"] == "ArduPilot"
-    assert r.meta["thrust_model"]["factor"] == pytest.approx(0.65)  # MOT_THST_EXPO (float32)
+    # linear thrust input: T_max = m g / MOT_THST_HOVER (the simulator's true hover thrust)
+    assert r.meta["thrust_model"]["max_thrust_n"] == pytest.approx(VEHICLE.vehicle.max_thrust_n)
     modes = _tlog(tmp_path / "ok", "HEARTBEAT", lambda m: m.autopilot == 3)
     assert 20 in {m.custom_mode for m in modes}  # GUIDED_NOGPS
     assert not modes[-1].base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED

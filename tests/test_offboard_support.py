@@ -80,7 +80,6 @@ class FakeVehicle(threading.Thread):
         *,
         autopilot: str = "px4",
         params: dict[str, float] | None = None,
-        thrust_factor: float = 1.0,
         dt_s: float = 0.004,
         signing_key: bytes | None = None,
         clock_offset_s: float = 0.0,
@@ -94,8 +93,8 @@ class FakeVehicle(threading.Thread):
         if signing_key is not None:
             self.conn.setup_signing(signing_key, sign_outgoing=True)
         self.px4 = autopilot == "px4"
-        self.f = thrust_factor
-        self.params = {"THR_MDL_FAC": thrust_factor, "MOT_THST_EXPO": thrust_factor}
+        hover = MASS_KG * G / MAX_THRUST_N  # the thrust input is linear in force
+        self.params = {"MPC_THR_HOVER": hover, "MOT_THST_HOVER": hover, "ATC_ANGLE_BOOST": 0.0}
         self.params.update(MC_ROLL_P=6.5, MC_PITCH_P=6.5, MC_YAW_P=2.8)
         self.params.update(ATC_ANG_RLL_P=4.5, ATC_ANG_PIT_P=4.5, ATC_ANG_YAW_P=4.5)
         self.params.update(params or {})
@@ -273,8 +272,8 @@ class FakeVehicle(threading.Thread):
         if self.in_offboard():
             if m.group_mlx == 0:
                 self.u = float(m.controls[3])
-            else:  # rel = mean (w / w_max)^2; invert the f = 1 model
-                self.u = math.sqrt(float(np.mean(np.square(m.controls[:4]))))
+            else:  # rotor speeds: relative thrust = mean (w / w_max)^2
+                self.u = float(np.mean(np.square(m.controls[:4])))
         self._step(self.dt)
 
     # -- physics --------------------------------------------------------------------------------
@@ -288,7 +287,7 @@ class FakeVehicle(threading.Thread):
             thrust_acc = np.zeros(3)
             self.v = np.array([0.0, 0.0, -0.5])
         else:
-            rel = self.f * self.u**2 + (1 - self.f) * self.u if self.armed else 0.0
+            rel = self.u if self.armed else 0.0
             zb = frames.quat_rotate(self.q, [0.0, 0.0, 1.0])
             thrust_acc = MAX_THRUST_N * rel / MASS_KG * zb - np.array([0.0, 0.0, G])
             self.v = self.v + thrust_acc * dt
@@ -389,13 +388,11 @@ class PDDiagnostics:
 
 
 # -- tests of the fake itself ---------------------------------------------------------------------
-def test_fake_hovers_at_the_modelled_hover_thrust() -> None:
-    """The fake's thrust model is the one the offboard process inverts."""
-    fake = FakeVehicle(free_udp_port(), thrust_factor=0.5)
+def test_fake_hovers_at_its_hover_thrust_parameter() -> None:
+    """The fake's thrust input is linear in force, its MPC_THR_HOVER the hover point."""
+    fake = FakeVehicle(free_udp_port())
     fake.armed, fake.custom_mode = True, PX4_OFFBOARD_MODE
-    rel = MASS_KG * G / MAX_THRUST_N
-    f = 0.5
-    fake.u = (-(1 - f) + math.sqrt((1 - f) ** 2 + 4 * f * rel)) / (2 * f)
+    fake.u = fake.params["MPC_THR_HOVER"]
     fake.p = np.array([0.0, 0.0, 1.0])
     for _ in range(250):
         fake._step(0.004)

@@ -54,32 +54,24 @@ def _decode(msg: object) -> object:
 
 
 # -- thrust model ------------------------------------------------------------------------------
-@pytest.mark.parametrize("f", [0.0, 0.3, 0.65, 1.0])
-def test_thrust_model_inverts_exactly(f: float) -> None:
-    model = ThrustModel(100.0, f)
+def test_thrust_model_is_linear_in_force() -> None:
+    """Both autopilots linearise their motors: u = T / T_max, clipped, NaN -> 0."""
+    model = ThrustModel(100.0)
     for u in np.linspace(0.0, 1.0, 41):
         assert model.normalise(model.newtons(u)) == pytest.approx(u, abs=1e-12)
-    assert model.newtons(1.0) == pytest.approx(100.0)
+    assert ThrustModel(80.0).normalise(20.0) == pytest.approx(0.25)
+    # paper quad: hover 48.069 N of 96.552 N max -> u = 0.497856
+    assert ThrustModel(96.552).normalise(4.9 * 9.81) == pytest.approx(0.497856, abs=1e-6)
     assert model.normalise(250.0) == 1.0 and model.normalise(-3.0) == 0.0
     assert model.normalise(float("nan")) == 0.0
-
-
-def test_thrust_model_known_values() -> None:
-    # f = 1: thrust ~ u^2 (F = b w^2 with u = w / w_max): 25 % thrust at half throttle
-    assert ThrustModel(80.0, 1.0).newtons(0.5) == pytest.approx(20.0)
-    assert ThrustModel(80.0, 1.0).normalise(20.0) == pytest.approx(0.5)
-    # f = 0: linear
-    assert ThrustModel(80.0, 0.0).normalise(20.0) == pytest.approx(0.25)
-    # paper quad: hover 48.069 N of 96.552 N max with f = 1 -> u = sqrt(0.497856) = 0.705589
-    assert ThrustModel(96.552, 1.0).normalise(4.9 * 9.81) == pytest.approx(0.705589, abs=1e-6)
     with pytest.raises(ValueError):
-        ThrustModel(10.0, 1.5)
+        ThrustModel(0.0)
 
 
 def test_hover_estimator_learns_a_weak_motor_set() -> None:
     """The vehicle makes only 80 % of the modelled thrust: k -> 0.8 within 2 %, hover thrust
     rises accordingly."""
-    model = ThrustModel(96.552, 1.0)
+    model = ThrustModel(96.552)
     est = HoverThrustEstimator(model, 4.9, 9.81)
     rng = np.random.default_rng(0)
     k_true, m, g, dt = 0.8, 4.9, 9.81, 0.004
@@ -96,7 +88,7 @@ def test_hover_estimator_learns_a_weak_motor_set() -> None:
 
 
 def test_hover_estimator_ignores_the_ground() -> None:
-    est = HoverThrustEstimator(ThrustModel(96.552, 1.0), 4.9, 9.81)
+    est = HoverThrustEstimator(ThrustModel(96.552), 4.9, 9.81)
     for i in range(500):
         est.update(i * 0.004, 0.0, 20.0, 1.0, airborne=False)
     assert est.scale == 1.0 and est.updates == 0
@@ -202,7 +194,7 @@ def test_tilt_and_yaw_of_attitudes() -> None:
 # -- outputs -----------------------------------------------------------------------------------
 def _encoder(mode: str) -> AttitudeOutput:
     return AttitudeOutput(
-        mode, MAV, (1, 1), ThrustModel(96.552, 1.0),
+        mode, MAV, (1, 1), ThrustModel(96.552),
         max_tilt_rad=math.radians(30), max_rate_rad_s=4.0, attitude_gain=(6.5, 6.5, 2.8),
     )  # fmt: skip
 
@@ -218,7 +210,7 @@ def test_attitude_output_message() -> None:
     assert m.type_mask == MASK_IGNORE_RATES == 7 and m.time_boot_ms == 1234
     assert (m.target_system, m.target_component) == (1, 1)
     np.testing.assert_allclose(m.q, frames.q_ned_frd_from_enu_flu(yaw), atol=1e-6)
-    assert m.thrust == pytest.approx(0.705589, abs=1e-6)
+    assert m.thrust == pytest.approx(0.497856, abs=1e-6)
     assert sent.thrust_norm == pytest.approx(m.thrust, abs=1e-7)
 
 
@@ -372,7 +364,7 @@ def test_actuator_messages() -> None:
     from mcopter_offboard.offboard.actuators import ActuatorOutput
 
     v = load_vehicle_file(ROOT / "configs/paper_quad.yaml").vehicle
-    model = ThrustModel(v.max_thrust_n, 1.0)
+    model = ThrustModel(v.max_thrust_n)
     tt = ActuatorOutput("thrust_torque", MAV, (1, 1), v, model)
     sp = Setpoint(
         np.array([600.0, 650.0, 700.0, 650.0]), 48.069, np.array([1.0, -2.0, 0.1]),
@@ -384,7 +376,7 @@ def test_actuator_messages() -> None:
     np.testing.assert_allclose(
         m.controls[:3], [1.0 / per[0], 2.0 / per[1], -0.1 / per[2]], rtol=1e-6
     )
-    assert m.controls[3] == pytest.approx(0.705589, abs=1e-6)
+    assert m.controls[3] == pytest.approx(0.497856, abs=1e-6)
     rot = ActuatorOutput("rotors", MAV, (1, 1), v, model)
     m = _decode(rot.setpoint(sp, 48.069, sp.q_enu_flu_d, 0)[0])
     assert m.group_mlx == 1
@@ -428,7 +420,7 @@ def test_lead_attitude_makes_a_p_loop_command_the_wanted_rates() -> None:
 
 def test_attitude_output_with_lead() -> None:
     enc = AttitudeOutput(
-        "attitude", MAV, (1, 1), ThrustModel(96.552, 1.0), max_tilt_rad=math.radians(45),
+        "attitude", MAV, (1, 1), ThrustModel(96.552), max_tilt_rad=math.radians(45),
         max_rate_rad_s=5.0, attitude_gain=(20.0, 20.0, 3.0), autopilot_p=(6.5, 6.5, 2.8),
     )  # fmt: skip
     q_meas = np.array([1.0, 0.0, 0.0, 0.0])
@@ -570,7 +562,7 @@ def test_flight_status_results_and_notes() -> None:
 
 
 def test_setpoint_stream_tells_its_output_mode() -> None:
-    model = ThrustModel(100.0, 0.5)
+    model = ThrustModel(100.0)
     hover = HoverThrustEstimator(model, 4.9, 9.81)
     stream = SetpointStream(None, _encoder("rates"), hover, 0.0)
     assert (stream.mode, stream.stabilised) == ("rates", True)

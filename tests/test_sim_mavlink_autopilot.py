@@ -26,7 +26,6 @@ from mcopter_sim.autopilot.modes import (
 )
 from mcopter_sim.autopilot.params import ParamStore, ardupilot_specs, px4_specs
 from mcopter_sim.autopilot.position_control import PositionTarget
-from mcopter_sim.autopilot.thrust_model import normalised_thrust, relative_thrust
 from mcopter_sim.mavlink.params_proto import decode_value, encode_value
 from mcopter_sim.plant import Plant
 
@@ -34,15 +33,6 @@ from mcopter_sim.plant import Plant
 @pytest.fixture(scope="module")
 def vehicle() -> VehicleConfig:
     return load_vehicle_file("configs/paper_quad.yaml").vehicle
-
-
-def test_thrust_model_polynomial_and_inverse():
-    assert relative_thrust(0.5, 0.5) == pytest.approx(0.375, abs=1e-15)
-    assert relative_thrust(0.6, 0.0) == pytest.approx(0.6, abs=1e-15)
-    assert relative_thrust(1.7, 0.3) == 1.0 and relative_thrust(-0.2, 0.3) == 0.0
-    for f in (0.0, 0.3, 0.65, 1.0):
-        for u in (0.0, 0.1, 0.497, 0.9, 1.0):
-            assert normalised_thrust(relative_thrust(u, f), f) == pytest.approx(u, abs=1e-12)
 
 
 def test_allocation_normalisation_of_the_paper_quad(vehicle):

@@ -263,13 +263,11 @@ def test_param_list_read_set_px4(vehicle):
     assert by["COM_OBL_RC_ACT"].param_type == M.MAV_PARAM_TYPE_INT32
     rel = vehicle.mass_kg * vehicle.gravity_m_s2 / vehicle.max_thrust_n
     assert by["MPC_THR_HOVER"].param_value == pytest.approx(rel, abs=1e-6)
-    # THR_MDL_FAC = 0.5 moves the hover thrust to the root of 0.5 u^2 + 0.5 u = rel
+    # THR_MDL_FAC describes the motors, which PX4 linearises: the hover thrust stays put
     link.send(link.tx.param_set_encode(1, 1, b"THR_MDL_FAC", 0.5, M.MAV_PARAM_TYPE_REAL32))
     assert of(link.pump(), "PARAM_VALUE")[0].param_value == 0.5
-    hover = link.param("MPC_THR_HOVER")
     link.run(0.002)
-    hover = link.param("MPC_THR_HOVER")[0].param_value
-    assert 0.5 * hover**2 + 0.5 * hover == pytest.approx(rel, abs=1e-6)
+    assert link.param("MPC_THR_HOVER")[0].param_value == pytest.approx(rel, abs=1e-6)
     # INT32 bytewise, out of range refused (value echoed unchanged)
     wire = struct.unpack("<f", struct.pack("<i", 4))[0]
     link.send(link.tx.param_set_encode(1, 1, b"COM_OBL_RC_ACT", wire, M.MAV_PARAM_TYPE_INT32))
@@ -344,7 +342,8 @@ def test_attitude_setpoint_frames_in_flight(vehicle):
 
 
 # -- setpoints, thrust, failsafe ----------------------------------------------------------
-def test_thrust_model_is_the_end_to_end_map(vehicle):
+def test_thrust_input_is_linear_in_force_whatever_thr_mdl_fac(vehicle):
+    """PX4 inverts THR_MDL_FAC on the motors (FunctionMotors::updateValues): u = T / T_max."""
     core = VehicleCore(vehicle, scenario(position_m=[0.0, 0.0, 20.0]))
     link = Link(core)
     link.send(link.tx.param_set_encode(1, 1, b"THR_MDL_FAC", 0.5, M.MAV_PARAM_TYPE_REAL32))
@@ -353,7 +352,7 @@ def test_thrust_model_is_the_end_to_end_map(vehicle):
     link.ack(400, 1)
     link.run(0.5, lambda: link.attitude(thrust=0.6))
     force, _ = core.plant.wrench_flu()
-    assert force[2] == pytest.approx(vehicle.max_thrust_n * (0.5 * 0.36 + 0.5 * 0.6), rel=1e-3)
+    assert force[2] == pytest.approx(vehicle.max_thrust_n * 0.6, rel=1e-3)
 
 
 def test_rotor_speed_message_is_exact(vehicle):
@@ -429,20 +428,21 @@ def test_ardupilot_thrust_is_a_climb_rate_unless_guid_options_bit3(vehicle):
     link = Link(core)
     assert link.ack(176, 1, 20)[0].result == M.MAV_RESULT_ACCEPTED  # GUIDED_NOGPS
     link.ack(400, 1)
-    got = link.run(4.0, lambda: link.attitude(thrust=0.75))
-    # 0.75 -> (0.75 - 0.5) * 2 * WPNAV_SPEED_UP (250 cm/s) = 1.25 m/s up
+    got = link.run(6.0, lambda: link.attitude(thrust=0.75))
+    # 0.75 -> (0.75 - 0.5) * 2 * WPNAV_SPEED_UP (250 cm/s) = 1.25 m/s up (the velocity PI,
+    # exact now that the thrust input is linear, overshoots by 17 % and settles slowly)
     assert of(got, "LOCAL_POSITION_NED")[-1].vz == pytest.approx(-1.25, abs=0.05)
     got = link.run(3.0, lambda: link.attitude(thrust=0.5))
     assert abs(of(got, "LOCAL_POSITION_NED")[-1].vz) < 0.05
     # GUID_TIMEOUT (set to 1 s): no target -> level, climb rate 0
     link.send(link.tx.param_set_encode(1, 1, b"GUID_TIMEOUT", 1.0, M.MAV_PARAM_TYPE_REAL32))
-    got = link.run(2.0, lambda: link.attitude(thrust=0.25))  # descending 0.75 m/s
+    got = link.run(5.0, lambda: link.attitude(thrust=0.25))  # descending 0.75 m/s
     assert of(got, "LOCAL_POSITION_NED")[-1].vz == pytest.approx(0.75, abs=0.05)
     got = link.run(0.9)
     assert of(got, "LOCAL_POSITION_NED")[-1].vz == pytest.approx(0.75, abs=0.05)
     got = link.run(3.1)
     assert abs(of(got, "LOCAL_POSITION_NED")[-1].vz) < 0.05
-    # bit 3: thrust is thrust (MOT_THST_EXPO 0.65 curve): hover thrust holds altitude
+    # bit 3: thrust is thrust (linear in force: ArduPilot linearises MOT_THST_EXPO itself)
     link.send(link.tx.param_set_encode(1, 1, b"GUID_OPTIONS", 8.0, M.MAV_PARAM_TYPE_INT32))
     u = hover_u(core)
     got = link.run(2.0, lambda: link.attitude(thrust=u))

@@ -219,3 +219,15 @@ def test_negative_gain_is_bad_input(tmp_path, capsys):
         "Input should be greater than 0 (got -1)\n"
     )
     assert not out.exists()
+
+
+def test_json_safe_turns_every_non_finite_number_into_null() -> None:
+    """plot's metrics.json held a bare NaN (invalid JSON) from the flight's meta."""
+    import json
+    import math
+
+    from mcopter_offboard.metrics import json_safe
+
+    doc = json_safe({"a": math.nan, "b": [1.0, math.inf, {"c": -math.inf}], "d": "x", "e": 2})
+    assert doc == {"a": None, "b": [1.0, None, {"c": None}], "d": "x", "e": 2}
+    json.dumps(doc, allow_nan=False)  # raises on a NaN left anywhere

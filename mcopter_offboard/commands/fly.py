@@ -41,6 +41,20 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--target-system", type=int, metavar="ID", help="fly only this system id (1 .. 255)"
     )
+    p.add_argument(
+        "--failsafe-land",
+        action="store_true",
+        help="set the autopilot's failsafe that lands if this process dies or stops "
+        "streaming (PX4 COM_OBL_RC_ACT = 4, ArduPilot FS_GCS_ENABLE = 5), given back at the "
+        "end; without it the autopilot's own settings decide (docs/firmware.md)",
+    )
+    p.add_argument(
+        "--px4-events",
+        metavar="JSON",
+        type=Path,
+        help="PX4 event metadata (all_events.json) to tell PX4's EVENT messages, its refusal "
+        "reasons, in words (default: $MCOPTER_PX4_EVENTS; without it: event id and arguments)",
+    )
     key = p.add_mutually_exclusive_group()
     key.add_argument(
         "--signing-key-file", metavar="PATH", help="MAVLink 2 signing key: 64 hex digits, "
@@ -82,6 +96,7 @@ def run(args: argparse.Namespace) -> int:
             raise errors.OffboardError(f"--rate {rate:g}: must be within 1 .. 1000 Hz")
         controller = _controller(args.controller, vehicle_file, rate)
         key = load_signing_key(key_file=args.signing_key_file, key_env=args.signing_key_env)
+        events = _event_catalog(args.px4_events)
         if args.log is not None:
             _make_log_dir(args.log)
         options = FlyOptions(
@@ -91,6 +106,8 @@ def run(args: argparse.Namespace) -> int:
             confirm=_confirm_on_tty if sys.stdin.isatty() else None,
             log_dir=args.log,
             target_system=args.target_system,
+            events=events,
+            failsafe_land=bool(args.failsafe_land),
         )
         result = fly(args.connect, vehicle_file, mission, controller, options, signing_key=key)
     except errors.OffboardError as exc:
@@ -118,6 +135,20 @@ def _make_log_dir(path: Path) -> None:
         raise OffboardError(f"--log {path}: cannot create ({exc.strerror or exc})") from None
     if not os.access(path, os.W_OK | os.X_OK):
         raise OffboardError(f"--log {path}: cannot write into it (permission denied)")
+
+
+def _event_catalog(path: Path | None) -> object:
+    """PX4's event metadata from ``--px4-events`` or $MCOPTER_PX4_EVENTS (empty: neither)."""
+    from ..offboard.errors import OffboardError
+    from ..offboard.events import EventCatalog, default_catalog_path
+
+    path = path or default_catalog_path()
+    if path is None:
+        return EventCatalog.empty()
+    try:
+        return EventCatalog.load(path)
+    except ValueError as exc:
+        raise OffboardError(f"--px4-events: {exc}") from None
 
 
 def _controller(name: str, vehicle_file: object, rate_hz: float) -> object:

@@ -70,14 +70,15 @@ def _line(m: dict) -> str:
 def write_report(log: object, columns: dict[str, np.ndarray], out: Path) -> dict:
     """Figures 3-7 (+ loop timing) and ``metrics.json`` into ``out``; returns the metrics."""
     from ..figures import write_figures
-    from ..metrics import compute_metrics
+    from ..metrics import compute_metrics, json_safe
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     write_figures(log, out)
     timing_figure(columns).savefig(out / TIMING_FIGURE, dpi=110)
     metrics = compute_metrics(log).to_json_dict()
-    (out / "metrics.json").write_text(json.dumps({**metrics, "run": log.meta()}, indent=2) + "\n")
+    doc = json_safe({**metrics, "run": log.meta()})
+    (out / "metrics.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
     return metrics
 
 

@@ -11,6 +11,7 @@ from typing import TypeVar
 import yaml
 from pydantic import BaseModel, Field, ValidationError
 
+from .autopilot import AutopilotInterfaceConfig
 from .errors import ConfigError, from_validation_error
 from .gains import ControllerConfig
 from .scenario import ScenarioConfig
@@ -19,6 +20,7 @@ from .vehicle import GRAVITY_M_S2, RotorConfig, VehicleConfig
 
 __all__ = [
     "GRAVITY_M_S2",
+    "AutopilotInterfaceConfig",
     "ConfigError",
     "ControllerConfig",
     "RotorConfig",
@@ -39,6 +41,10 @@ class VehicleFile(Frozen):
 
     vehicle: VehicleConfig
     controller: ControllerConfig = Field(description="control law settings and gains")
+    autopilot: AutopilotInterfaceConfig = Field(
+        default_factory=AutopilotInterfaceConfig,
+        description="attitude / rates outputs: thrust mapping and the autopilot's attitude loop",
+    )
 
 
 def read_yaml(path: str | Path) -> dict:

@@ -51,6 +51,11 @@ class LandConfig(Frozen):
     timeout_s: Positive = Field(
         default=30.0, description="give up and hand the landing to the autopilot [s]"
     )
+    max_height_error_m: Positive = Field(
+        default=1.0,
+        description="not descending: this far above the descent reference, the landing is "
+        "handed to the autopilot [m]",
+    )
 
 
 class GeofenceConfig(Frozen):
@@ -124,38 +129,10 @@ class OffboardConfig(Frozen):
         strict=True,
         description="no fresh state this many periods after the last cycle: a missed deadline",
     )
-    thrust_model_factor: float | None = Field(
-        default=None,
-        ge=0,
-        le=1,
-        description="f of T/T_max = f u^2 + (1 - f) u; null: read THR_MDL_FAC (PX4) or "
-        "MOT_THST_EXPO (ArduPilot) from the vehicle",
-    )
-    default_thrust_model_factor: float = Field(
-        default=1.0,
-        ge=0,
-        le=1,
-        strict=True,
-        description="f used when the vehicle does not answer the parameter request",
-    )
-    hover_correction: bool = Field(
-        default=False,
-        description="scale commanded thrust by the online hover-thrust estimate",
-    )
     quiet_streams: bool = Field(
         default=True,
         description="stop, on this link, the default telemetry streams the controller does "
         "not use (ATTITUDE, HIGHRES_IMU, GLOBAL_POSITION_INT ...); restored at the end",
-    )
-    attitude_lead: bool = Field(
-        default=True,
-        description="attitude output: shape the attitude setpoint so that the autopilot's "
-        "proportional attitude loop (MC_*_P) commands the rates form's body rates",
-    )
-    attitude_gain: Vec3 = Field(
-        default=(20.0, 20.0, 3.0),
-        description="rates output: body-rate command per attitude error (FLU x, y, z) [1/s]; "
-        "the attitude bandwidth the law expects (PX4's own MC_*_P are 6.5, 6.5, 2.8)",
     )
 
 

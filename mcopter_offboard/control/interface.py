@@ -41,7 +41,10 @@ class Setpoint:
 
     ``rotor_speeds_rad_s`` (n,), ``thrust_n`` collective thrust along body +z [N],
     ``torque_flu_nm`` body torque [N m], ``q_enu_flu_d`` desired attitude (w, x, y, z),
-    ``w_flu_d`` body-rate feedforward [rad/s], ``saturated`` whether allocation clipped.
+    ``w_flu_d`` body-rate feedforward [rad/s], ``saturated`` whether allocation clipped,
+    ``collective_thrust_n`` the law's own collective thrust [N] before allocation (what an
+    autopilot that closes its own attitude loop is sent; ``thrust_n`` is what the rotor
+    allocation, attitude first, leaves of it). None: equal to ``thrust_n``.
     """
 
     rotor_speeds_rad_s: np.ndarray
@@ -50,6 +53,12 @@ class Setpoint:
     q_enu_flu_d: np.ndarray
     w_flu_d: np.ndarray
     saturated: bool = False
+    collective_thrust_n: float | None = None
+
+    @property
+    def demanded_thrust_n(self) -> float:
+        """The law's collective thrust before allocation [N]."""
+        return self.thrust_n if self.collective_thrust_n is None else self.collective_thrust_n
 
 
 class Controller(Protocol):

@@ -290,6 +290,7 @@ class MotorSTAController:
             q_enu_flu_d=np.array(q_d),
             w_flu_d=np.array(w_ff),
             saturated=alloc.saturated,
+            collective_thrust_n=float(thrust),
         )
         nxt = LawState(
             nu_rotation=nu_r,

@@ -171,4 +171,5 @@ class PIDController:
             q_enu_flu_d=q_d,
             w_flu_d=w_sp,
             saturated=alloc.saturated,
+            collective_thrust_n=float(thrust),
         )

@@ -180,6 +180,7 @@ class SE3Controller:
             q_enu_flu_d=quaternion_from_matrix(r_d),
             w_flu_d=w_d,
             saturated=alloc.saturated,
+            collective_thrust_n=float(thrust),
         )
 
     def _rate_feedforward(self, r_d: np.ndarray, force_norm: float, ref: Reference) -> np.ndarray:

@@ -2,7 +2,7 @@
 
 - ``thrust_torque`` (group 0, what PX4 took up to v1.13, and ``mcopter-sim``):
   ``controls[0:3]`` = body torque FRD in PX4's normalised units (-1..1),
-  ``controls[3]`` = normalised collective thrust (0..1, the THR_MDL_FAC model).
+  ``controls[3]`` = normalised collective thrust (0..1, linear in force).
   One unit of normalised torque is ``1 / scale`` N m with PX4's control-allocation
   normalisation of the pseudo-inverse effectiveness matrix (``ControlAllocator``
   ``updateControlAllocationMatrixScale``): roll and pitch share the scale

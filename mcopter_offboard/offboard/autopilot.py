@@ -10,7 +10,9 @@ MAV_AUTOPILOT_ARDUPILOTMEGA (3). Encodings (checked against the autopilots' sour
   v1.13 also SET_ACTUATOR_CONTROL_TARGET. Landing is MAV_CMD_NAV_LAND (AUTO_LAND).
 - ArduPilot Copter: ``custom_mode`` is the mode number: GUIDED_NOGPS = 20, LAND = 9. Takes
   SET_ATTITUDE_TARGET in GUIDED_NOGPS; ``thrust`` is a thrust (not a climb rate) only with
-  bit 3 of GUID_OPTIONS. Thrust model parameter: MOT_THST_EXPO (PX4: THR_MDL_FAC).
+  bit 3 of GUID_OPTIONS. Thrust: linear in force (each autopilot linearises its motors
+  itself), hover thrust MOT_THST_HOVER (PX4: MPC_THR_HOVER); ArduPilot boosts it by
+  1 / cos(tilt) (ATC_ANGLE_BOOST).
 """
 
 from __future__ import annotations
@@ -31,6 +33,8 @@ PX4_MAIN_MODES = {
 }
 PX4_AUTO_SUB_MODES = {2: "TAKEOFF", 3: "LOITER", 4: "MISSION", 5: "RTL", 6: "LAND"}
 PX4_OFFBOARD = 6
+PX4_AUTO_RTL = 5
+PX4_AUTO_LAND = 6
 ARDUPILOT_COPTER_MODES = {
     0: "STABILIZE",
     2: "ALT_HOLD",
@@ -45,6 +49,7 @@ ARDUPILOT_COPTER_MODES = {
 }
 ARDUPILOT_GUIDED_NOGPS = 20
 ARDUPILOT_LAND = 9
+ARDUPILOT_RTL = 6
 #: GUID_OPTIONS bit 3: SET_ATTITUDE_TARGET ``thrust`` is thrust, not a climb rate.
 GUID_OPTIONS_THRUST_BIT = 8
 
@@ -57,7 +62,17 @@ class Personality:
     autopilot_id: int
     offboard_mode_params: tuple[float, float, float]
     outputs: tuple[str, ...]
-    thrust_model_param: str
+    #: the normalised hover thrust parameter (the thrust map's prior)
+    hover_thrust_param: str
+    #: the parameter that boosts thrust with tilt (None: the autopilot sends it as is)
+    angle_boost_param: str | None
+    #: the failsafe that lands when the companion goes silent: (parameter, value, MAVLink
+    #: type); PX4 COM_OBL_RC_ACT 4 = Land after COM_OF_LOSS_T without setpoints
+    #: (commander module.yaml); ArduPilot FS_GCS_ENABLE 5 = Land after FS_GCS_TIMEOUT
+    #: without the HEARTBEAT of its GCS, sysid MAV_GCS_SYSID = 255 = us (Copter events.cpp)
+    land_failsafe: tuple[str, int, int]
+    #: integer parameters travel bytewise in the float (PX4) or C-cast (ArduPilot)
+    params_bytewise: bool
     #: the attitude loop's proportional gains (roll, pitch, yaw) [1/s] and their defaults
     attitude_p_params: tuple[str, str, str]
     attitude_p_defaults: tuple[float, float, float]
@@ -67,6 +82,13 @@ class Personality:
         if self.autopilot_id == mavlink.MAV_AUTOPILOT_PX4:
             return (custom_mode >> 16) & 0xFF == PX4_OFFBOARD
         return custom_mode == ARDUPILOT_GUIDED_NOGPS
+
+    def is_landing(self, custom_mode: int) -> bool:
+        """Whether a HEARTBEAT ``custom_mode`` is the autopilot's own landing (or return)."""
+        if self.autopilot_id == mavlink.MAV_AUTOPILOT_PX4:
+            main, sub = (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
+            return main == 4 and sub in (PX4_AUTO_RTL, PX4_AUTO_LAND)
+        return custom_mode in (ARDUPILOT_LAND, ARDUPILOT_RTL)
 
     def mode_name(self, custom_mode: int) -> str:
         """Readable name of a ``custom_mode`` (for messages and logs)."""
@@ -95,7 +117,10 @@ PX4 = Personality(
         0.0,
     ),
     outputs=("attitude", "rates", "thrust_torque", "rotors"),
-    thrust_model_param="THR_MDL_FAC",
+    hover_thrust_param="MPC_THR_HOVER",
+    angle_boost_param=None,
+    land_failsafe=("COM_OBL_RC_ACT", 4, mavlink.MAV_PARAM_TYPE_INT32),
+    params_bytewise=True,
     attitude_p_params=("MC_ROLL_P", "MC_PITCH_P", "MC_YAW_P"),
     attitude_p_defaults=(6.5, 6.5, 2.8),
 )
@@ -108,7 +133,10 @@ ARDUPILOT = Personality(
         0.0,
     ),
     outputs=("attitude", "rates"),
-    thrust_model_param="MOT_THST_EXPO",
+    hover_thrust_param="MOT_THST_HOVER",
+    angle_boost_param="ATC_ANGLE_BOOST",
+    land_failsafe=("FS_GCS_ENABLE", 5, mavlink.MAV_PARAM_TYPE_INT8),
+    params_bytewise=False,
     attitude_p_params=("ATC_ANG_RLL_P", "ATC_ANG_PIT_P", "ATC_ANG_YAW_P"),
     attitude_p_defaults=(4.5, 4.5, 4.5),
 )

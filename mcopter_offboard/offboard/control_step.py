@@ -1,13 +1,19 @@
 """The control step of an airborne cycle on a fresh state sample (world ENU, body FLU, SI).
 
-Phase and reference from the :class:`~.plan.Plan` at the state's vehicle time -> in a
-landing phase, touchdown detection (below ``land.touchdown_height_m`` above the take-off
-point and slower than ``land.touchdown_speed_m_s`` vertically, or the autopilot's landed
-state, for ``land.touchdown_s``: reported, the loop disarms; none ``land.timeout_s`` into
-the current landing segment: the autopilot lands) -> tilt / rate / geofence check -> the
-control law (on an exception or a non-finite setpoint: reset, hold-then-land and one
-retry, then the autopilot lands) -> thrust [N] clipped by the safety monitor and corrected
-by the hover-thrust estimate -> the setpoint sent.
+Before the plan starts (the autopilot's arming delay and spool-up): idle setpoints. Until
+lift-off (``LIFTOFF_HEIGHT_M`` above the take-off point, or the autopilot's landed state
+IN_AIR) the law is reset every step: nothing winds up on the ground. Then: phase and
+reference from the :class:`~.plan.Plan` at the state's vehicle time -> in a landing phase,
+touchdown detection (below ``land.touchdown_height_m`` above the take-off point and slower
+than ``land.touchdown_speed_m_s`` vertically, or the autopilot's landed state, for
+``land.touchdown_s``: reported, the loop disarms; none ``land.timeout_s`` into the current
+landing segment, or the vehicle ``land.max_height_error_m`` above the descent reference and
+not descending for ``NOT_DESCENDING_GRACE_S``: the autopilot lands) -> tilt / rate /
+geofence check -> the control law (on an exception or a non-finite setpoint: reset,
+hold-then-land and one retry, then the autopilot lands) -> thrust [N] (the law's collective
+thrust for an output the autopilot stabilises, what the rotor allocation leaves for the
+actuator outputs) clipped by the safety monitor and corrected by the hover-thrust estimate
+-> the setpoint sent.
 """
 
 from __future__ import annotations
@@ -28,12 +34,17 @@ from .vehicle import VehicleView
 
 #: height above the take-off point from which the hover-thrust estimator learns [m]
 HOVER_LEARN_HEIGHT_M = 0.15
+#: above the descent reference by ``land.max_height_error_m`` and not descending this
+#: long: the autopilot lands [s]
+NOT_DESCENDING_GRACE_S = 2.0
+#: height above the take-off point that counts as lift-off [m]
+LIFTOFF_HEIGHT_M = 0.05
 
 
 @dataclass(frozen=True, slots=True)
 class Commanded:
     """What a control step sent: the reference tracked, the law's setpoint, and the thrust
-    [N] sent (after safety clipping and, with ``offboard.hover_correction``, the hover-thrust
+    [N] sent (after safety clipping and, with ``autopilot.hover_correction``, the hover-thrust
     correction; logged as ``out_thrust_n``)."""
 
     ref: Reference
@@ -69,7 +80,11 @@ class ControlStep:
         reactions: Reactions,
         view: VehicleView,
         echo: Callable[[str], None],
+        hover_correction: bool,
+        feedforward_lead_s: float = 0.0,
     ) -> None:
+        """``feedforward_lead_s``: the reference's acceleration is taken this far ahead
+        (the autopilot's attitude lag, for the outputs it stabilises) [s]."""
         self.status = status
         self.mission = mission
         self.controller = controller
@@ -79,13 +94,20 @@ class ControlStep:
         self.reactions = reactions
         self.view = view
         self.echo = echo
+        self.hover_correction = hover_correction
+        self.feedforward_lead_s = feedforward_lead_s
         self._last_thrust_n = 0.0
         self._touchdown_since: float | None = None
+        self._lifted_off = False
+        self._high_since: float | None = None
 
     def run(self, sample: StateSample, plan: Plan) -> StepResult:
         """One step on ``sample``: what was sent, and whether the vehicle touched down."""
         st = sample.state
-        phase, ref = plan.reference(st.t_s)
+        if st.t_s < plan.start_s:  # the motors are not producing thrust yet (arming delay)
+            self.stream.idle()
+            return NOTHING_SENT
+        phase, ref = plan.reference(st.t_s, self.feedforward_lead_s)
         self.status.set_phase(phase)
         if self.status.phase in LANDING:
             ended = self._landing_end(st, plan)
@@ -95,20 +117,22 @@ class ControlStep:
         if fault is None:
             self.reactions.within_limits()
         elif self.reactions.react(fault, st, plan):
-            phase, ref = plan.reference(st.t_s)
+            phase, ref = plan.reference(st.t_s, self.feedforward_lead_s)
             self.status.set_phase(phase)
         if self.status.phase not in AIRBORNE:
             return NOTHING_SENT
+        if not self._lifted_off:
+            self._lifted_off = self._lift_off(st, plan)
         used = self._run_controller(st, ref, plan)
         if used is None:
             return NOTHING_SENT
         sp, ref = used
-        thrust, thrust_fault = self.safety.limit_thrust(sp.thrust_n, st.t_s)
+        demand = sp.demanded_thrust_n if self.stream.stabilised else sp.thrust_n
+        thrust, thrust_fault = self.safety.limit_thrust(demand, st.t_s)
         if thrust_fault is not None:
             self.reactions.react(thrust_fault, st, plan)
         self._hover_update(st, plan)
-        hover_correction = self.mission.offboard.hover_correction
-        cmd = self.hover.corrected_thrust_n(thrust) if hover_correction else thrust
+        cmd = self.hover.corrected_thrust_n(thrust) if self.hover_correction else thrust
         self._last_thrust_n = thrust
         self.stream.setpoint(sp, cmd, st.q_enu_flu)
         return StepResult(Commanded(ref, sp, cmd))
@@ -131,9 +155,19 @@ class ControlStep:
                 self.reactions.autopilot_land(f"controller fault after reset: {problem}")
                 return None
             self.controller.reset()
-            phase, ref = plan.reference(st.t_s)
+            phase, ref = plan.reference(st.t_s, self.feedforward_lead_s)
             self.status.set_phase(phase)
         return None
+
+    def _lift_off(self, st: VehicleState, plan: Plan) -> bool:
+        """Whether the vehicle has left the ground; until it has, the law restarts from its
+        initial state every step, so that no integral winds up against the ground."""
+        height = st.p_enu[2] - plan.ground_enu[2]
+        if height > LIFTOFF_HEIGHT_M or self.view.in_air:
+            self.echo(f"lift-off at {st.t_s - plan.start_s:.2f} s after the take-off start")
+            return True
+        self.controller.reset()
+        return False
 
     def _hover_update(self, st: VehicleState, plan: Plan) -> None:
         airborne = st.p_enu[2] - plan.ground_enu[2] > HOVER_LEARN_HEIGHT_M
@@ -146,6 +180,17 @@ class ControlStep:
         lands), else None (the landing goes on)."""
         land = self.mission.land
         height = st.p_enu[2] - plan.ground_enu[2]
+        above = st.p_enu[2] - plan.reference(st.t_s)[1].p_enu[2]
+        if above <= land.max_height_error_m or st.v_enu[2] < 0.0:
+            self._high_since = None
+        elif self._high_since is None:
+            self._high_since = st.t_s
+        elif st.t_s - self._high_since > NOT_DESCENDING_GRACE_S:
+            self.reactions.autopilot_land(
+                f"not descending: {above:.2f} m above the descent reference (limit "
+                f"{land.max_height_error_m:g} m) for {st.t_s - self._high_since:.1f} s"
+            )
+            return NOTHING_SENT
         down = height < land.touchdown_height_m and abs(st.v_enu[2]) < land.touchdown_speed_m_s
         if down or self.view.on_ground:
             if self._touchdown_since is None:

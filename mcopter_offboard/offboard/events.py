@@ -188,6 +188,17 @@ def describe_event_message(msg: object, catalog: EventCatalog, *, details: bool 
     return f"{name}: {catalog.describe(event_id, arguments, details=details)}"
 
 
+def message_source(msg: object) -> tuple[int, int]:
+    """(system, component) of a received message; pymavlink leaves them 0 in the header of
+    an ``UNKNOWN_*`` message, so they are read from its MAVLink 2 frame (bytes 5 and 6)."""
+    system, component = msg.get_srcSystem(), msg.get_srcComponent()
+    if system == 0 and msg.get_type().startswith("UNKNOWN_"):
+        frame = bytes(msg.get_msgbuf())
+        if len(frame) > 6 and frame[0] == 0xFD:
+            return frame[5], frame[6]
+    return system, component
+
+
 def _decode_frame(frame: bytes) -> tuple[int, int, bytes]:
     """(id, log_levels, arguments) of a MAVLink 2 EVENT frame, CRC checked."""
     if len(frame) < _V2_HEADER_LEN + 2:

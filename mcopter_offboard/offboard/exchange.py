@@ -10,6 +10,7 @@ unacknowledged commands. Times are ``time.monotonic()`` [s].
 
 from __future__ import annotations
 
+from .events import message_source
 from .mav import Link, mavlink
 from .state import StateAssembler, StateSample
 from .timesync import Timesync
@@ -51,7 +52,7 @@ class Exchange:
         return samples
 
     def _dispatch(self, msg: object, rx: float) -> StateSample | None:
-        if msg.get_srcSystem() != self.view.system or self.view.system == 0:
+        if message_source(msg)[0] != self.view.system or self.view.system == 0:
             return None
         update_view(self.view, msg, rx)
         kind = msg.get_type()

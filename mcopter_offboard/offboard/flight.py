@@ -48,6 +48,7 @@ from .cyclelog import (
     state_columns,
 )
 from .errors import ArmingNotConfirmedError
+from .events import EventCatalog
 from .exchange import Exchange
 from .flightlog import FlightRecorder
 from .ground import GroundSequence
@@ -86,6 +87,10 @@ class FlyOptions:
     #: vehicle-clock time at which the trajectory starts (the settle hover waits for it);
     #: aligns the flight with a simulator scenario's clock. None: right after take-off.
     trajectory_start_vehicle_s: float | None = None
+    #: set the autopilot's failsafe that lands when we stop streaming (given back at the end)
+    failsafe_land: bool = False
+    #: PX4 event metadata, to tell EVENT messages (refusal reasons) in words
+    events: EventCatalog = field(default_factory=EventCatalog.empty)
     #: extra entries for meta.json (e.g. the simulator scenario a demo ran)
     meta_extra: dict = field(default_factory=dict)
 
@@ -114,12 +119,13 @@ class Flight:
     ) -> None:
         self.link = link
         self.vehicle = vehicle_file.vehicle
+        self.interface = vehicle_file.autopilot
         self.mission = mission
         self.controller = controller
         self.options = options
         self.period_s = 1.0 / options.rate_hz
         self.cfg = mission.offboard
-        self.view = VehicleView()
+        self.view = VehicleView(events=options.events)
         self.states = StateAssembler()
         self.timesync = Timesync()
         self.recorder = FlightRecorder()
@@ -132,6 +138,7 @@ class Flight:
         self.handshake = Handshake(
             self.exchange,
             self.vehicle,
+            vehicle_file.autopilot,
             mission,
             output_mode=options.output,
             rate_hz=options.rate_hz,
@@ -143,6 +150,8 @@ class Flight:
         self.status = FlightStatus()
         self.plan: Plan | None = None
         self.thrust_model: ThrustModel | None = None
+        #: arming accepted -> the motors produce thrust [s] (ArduPilot's arming delay)
+        self.spool_delay_s = 0.0
         self.hover: HoverThrustEstimator | None = None
         #: built by _configure (it needs the output mode and the thrust model)
         self.stream: SetpointStream | None = None
@@ -162,9 +171,12 @@ class Flight:
             self.handshake.connect()
             self._configure()
             self._consent()
+            if self.options.failsafe_land:
+                self.handshake.arm_land_failsafe()
             self._loop()
         finally:
             self.handshake.restore_streams()
+            self.handshake.restore_params()
             restore()
         return self._result()
 
@@ -178,11 +190,12 @@ class Flight:
     def _configure(self) -> None:
         hs = self.handshake
         hs.check_vehicle()
-        self.thrust_model = ThrustModel(self.vehicle.max_thrust_n, hs.thrust_factor())
+        self.thrust_model = hs.thrust_model()
         self.hover = HoverThrustEstimator(
             self.thrust_model, self.vehicle.mass_kg, self.vehicle.gravity_m_s2
         )
         output = hs.make_output(self.thrust_model)
+        self.spool_delay_s = hs.spool_delay_s()
         hs.request_telemetry()
         hs.wait_first_state()
         self.stream = SetpointStream(self.link, output, self.hover, self.t_start_mono)
@@ -228,6 +241,10 @@ class Flight:
             stream=self.stream,
             reactions=self.reactions,
             view=self.view,
+            hover_correction=self.interface.hover_correction,
+            feedforward_lead_s=(
+                self.interface.attitude_time_constant_s if self.stream.stabilised else 0.0
+            ),
             echo=echo,
         )
 
@@ -300,7 +317,8 @@ class Flight:
         self.hover.reset()
         self.safety.reset()
         start = self.options.trajectory_start_vehicle_s
-        self.plan = Plan(self.mission, latest.state.p_enu, latest.stamp_s, start)
+        t0 = latest.stamp_s + self.spool_delay_s
+        self.plan = Plan(self.mission, latest.state.p_enu, t0, start)
         if start is not None and self.plan.trajectory_t0_s > start + 1e-9:
             self.options.echo(
                 f"take-off ends at vehicle time {self.plan.trajectory_t0_s:.2f} s, after the "
@@ -410,7 +428,6 @@ class Flight:
             "faults": status.faults,
             "thrust_model": {
                 "max_thrust_n": self.thrust_model.max_thrust_n if self.thrust_model else None,
-                "factor": self.thrust_model.factor if self.thrust_model else None,
             },
             "hover_thrust_norm": self.hover.hover_thrust if self.hover else None,
             "thrust_scale": self.hover.scale if self.hover else None,

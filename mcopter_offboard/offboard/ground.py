@@ -6,10 +6,15 @@ heading, no thrust) for ``offboard.prestream_s`` of vehicle time, then DO_SET_MO
 the arming ACK ends the sequence (the flight takes off; the next HEARTBEAT must confirm
 mode and arming). Mode and arming advance on fresh state only; state stale for
 ``GROUND_STALE_ABORT_S``, a refusal or a vehicle clock that does not advance calls the
-flight off (through DISARM if armed). After touchdown: DISARM, resent if refused, idle
-setpoints until the vehicle reports disarmed or ``DISARM_TIMEOUT_S`` passed (then exit 7
-unless the result is already not 0). Times are ``time.monotonic()``
-[s] unless named vehicle time.
+flight off (through DISARM if armed). After touchdown: DISARM streams idle setpoints,
+waits for the autopilot's land detector (EXTENDED_SYS_STATE ON_GROUND; a vehicle that
+reports no landed state is asked at once) and sends the disarm at most once per
+``DISARM_RETRY_S``; a disarmed HEARTBEAT ends it, or ``DISARM_CONFIRM_S`` after an
+ACCEPTED COMMAND_ACK without one, and
+``DISARM_TIMEOUT_S`` without either gives exit 7 (unless the result is already not 0).
+PX4 refuses a disarm ("Disarming denied: not landed") until its land detector agrees,
+seconds after touchdown; so does ArduPilot. Times are ``time.monotonic()`` [s] unless
+named vehicle time.
 """
 
 from __future__ import annotations
@@ -27,7 +32,15 @@ from .status import FlightStatus
 from .vehicle import ACCEPTED, PENDING, PendingCommand
 
 GROUND_STALE_ABORT_S = 3.0
-DISARM_TIMEOUT_S = 5.0
+#: a refused mode switch or arm: its reason is awaited this long [s]
+REFUSAL_REASON_WAIT_S = 0.5
+#: touchdown -> disarm confirmed, at most [s] (PX4's land detector needs 2-4 s)
+DISARM_TIMEOUT_S = 10.0
+#: a refused disarm is asked again after this long [s]
+DISARM_RETRY_S = 1.0
+#: an accepted disarm: the HEARTBEAT that shows it is awaited this long, then the ACK is
+#: taken as the vehicle's word [s] (PX4 and ArduPilot send HEARTBEAT at 1 Hz)
+DISARM_CONFIRM_S = 1.5
 
 
 class GroundSequence:
@@ -48,6 +61,9 @@ class GroundSequence:
         self._prestream_t0: float | None = None
         self._stale_since: float | None = None
         self._pending: PendingCommand | None = None
+        #: a refusal waiting for its reason: (text, texts counted at the command, when)
+        self._refusal: tuple[str, int, float] | None = None
+        self._texts_at_command = 0
 
     def step(self, stale: Fault | None, latest: StateSample) -> bool:
         """One ground cycle on the latest state; True once arming is accepted (take off)."""
@@ -60,6 +76,9 @@ class GroundSequence:
                 self.abort(errors.EXIT_SETUP, "stale", f"before take-off: {stale}")
             return False
         self._stale_since = None
+        if self._refusal is not None:
+            self._refusal_step()
+            return False
         phase = self.status.phase
         if phase == Phase.PRESTREAM:
             self._prestream_step(latest.stamp_s)
@@ -84,20 +103,38 @@ class GroundSequence:
         self.stream.idle()
 
     def _disarm(self) -> None:
-        self._pending = self.exchange.disarm(time.monotonic())
+        self._pending = None
         self.status.set_phase(Phase.DISARM)
+        now = time.monotonic()
+        if self._may_ask_disarm(None, now):
+            self._pending = self.exchange.disarm(now)
 
     def disarm_cycle(self, now: float) -> None:
-        """One DISARM cycle: idle setpoint; done once disarmed (or after the time-out)."""
+        """One DISARM cycle: idle setpoint; the disarm asked once the land detector says
+        landed, again at most every ``DISARM_RETRY_S``; done once confirmed (ACK or
+        HEARTBEAT) or after ``DISARM_TIMEOUT_S``."""
         self.stream.idle()
         status, pc = self.status, self._pending
-        if not self.view.armed:
+        accepted = pc is not None and pc.status == ACCEPTED
+        if not self.view.armed or (accepted and now - pc.sent_mono_s > DISARM_CONFIRM_S):
             status.set_phase(Phase.DONE)
+        elif accepted:
+            return
         elif now - status.phase_since_mono_s > DISARM_TIMEOUT_S:
             status.not_disarmed()
             status.set_phase(Phase.DONE)
-        elif pc is not None and pc.done and pc.status != ACCEPTED:
+        elif self._may_ask_disarm(pc, now):
             self._pending = self.exchange.disarm(now)
+
+    def _may_ask_disarm(self, pc: PendingCommand | None, now: float) -> bool:
+        """No disarm in flight, the land detector agrees (or reports nothing), and the
+        last refusal is ``DISARM_RETRY_S`` old."""
+        view = self.view
+        if view.landed_state != mavlink.MAV_LANDED_STATE_UNDEFINED and not view.on_ground:
+            return False
+        if pc is None:
+            return True
+        return pc.done and now - pc.sent_mono_s >= DISARM_RETRY_S
 
     def _prestream_step(self, t_v: float) -> None:
         if self._prestream_t0 is None:
@@ -114,6 +151,7 @@ class GroundSequence:
             self._start_arming()
             return
         params = self.view.personality.offboard_mode_params
+        self._texts_at_command = self.view.text_count
         self._pending = self.exchange.commander.send(
             mavlink.MAV_CMD_DO_SET_MODE, *params, now_mono_s=time.monotonic()
         )
@@ -130,6 +168,7 @@ class GroundSequence:
             self._start_arming()
 
     def _start_arming(self) -> None:
+        self._texts_at_command = self.view.text_count
         self._pending = self.exchange.commander.send(
             mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1.0, 0.0, now_mono_s=time.monotonic()
         )
@@ -145,5 +184,17 @@ class GroundSequence:
         return True
 
     def _refused(self, text: str) -> None:
-        last = self.view.last_text()
-        self.abort(errors.EXIT_SETUP, "refused", text + (f" ({last})" if last else ""))
+        """A refusal: its reason (STATUSTEXT, or PX4's EVENT, which may follow the ACK) is
+        awaited up to ``REFUSAL_REASON_WAIT_S``, then the flight is called off with it."""
+        self._refusal = (text, self._texts_at_command, time.monotonic())
+        self._refusal_step()
+
+    def _refusal_step(self) -> None:
+        text, counted, since = self._refusal
+        new = self.view.text_count - counted
+        if new <= 0 and time.monotonic() - since < REFUSAL_REASON_WAIT_S:
+            return
+        reasons = list(self.view.texts)[-min(new, 3) :] if new > 0 else []
+        self._refusal = None
+        why = f" ({'; '.join(reasons)})" if reasons else ""
+        self.abort(errors.EXIT_SETUP, "refused", text + why)

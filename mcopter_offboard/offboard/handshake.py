@@ -3,8 +3,9 @@
 Steps (each wait bounded in time, blocking is fine here): HEARTBEAT of a vehicle (the
 ``target_system`` if given) -> identify PX4 / ArduPilot -> checks (output mode possible,
 not armed, ArduPilot's GUID_OPTIONS thrust bit, SET_ACTUATOR_CONTROL_TARGET support) ->
-thrust model parameter -> the autopilot's attitude P gains (attitude output with
-``offboard.attitude_lead``) -> SET_MESSAGE_INTERVAL (ODOMETRY, else ATTITUDE_QUATERNION +
+thrust input (the hover thrust parameter, ArduPilot's angle boost) -> the autopilot's
+attitude P gains (rates output, and attitude output with ``autopilot.attitude_lead``) ->
+SET_MESSAGE_INTERVAL (ODOMETRY, else ATTITUDE_QUATERNION +
 LOCAL_POSITION_NED, at the loop rate; EXTENDED_SYS_STATE at 10 Hz; unused default streams
 off) -> first state sample. A SIGINT / SIGTERM during set-up raises
 :class:`SetupInterrupted`; every expected failure is an :class:`~.errors.OffboardError`.
@@ -17,7 +18,7 @@ import signal
 import time
 from collections.abc import Callable
 
-from ..config import VehicleConfig
+from ..config import AutopilotInterfaceConfig, VehicleConfig
 from ..config.mission import MissionConfig
 from . import errors
 from .autopilot import ARDUPILOT, GUID_OPTIONS_THRUST_BIT, identify, is_vehicle_heartbeat
@@ -26,9 +27,11 @@ from .exchange import Exchange
 from .mav import mavlink
 from .outputs import AttitudeOutput, Output
 from .thrust import ThrustModel
-from .vehicle import ACCEPTED, PendingCommand, update_view
+from .vehicle import ACCEPTED, PendingCommand, param_wire, update_view
 
 FIRST_STATE_TIMEOUT_S = 5.0
+#: ArduCopter keeps its motors at minimum this long after arming (ARMING_DELAY_SEC) [s]
+ARDUCOPTER_ARMING_DELAY_S = 2.0
 #: PX4's default onboard-link streams the controller does not read.
 UNUSED_STREAMS = tuple(
     getattr(mavlink, f"MAVLINK_MSG_ID_{name}")
@@ -58,6 +61,7 @@ class Handshake:
         self,
         exchange: Exchange,
         vehicle: VehicleConfig,
+        interface: AutopilotInterfaceConfig,
         mission: MissionConfig,
         *,
         output_mode: str,
@@ -71,6 +75,7 @@ class Handshake:
         self.link = exchange.link
         self.view = exchange.view
         self.vehicle = vehicle
+        self.interface = interface
         self.mission = mission
         self.cfg = mission.offboard
         self.output_mode = output_mode
@@ -80,6 +85,8 @@ class Handshake:
         self.interrupts = interrupts
         #: streams turned off by :meth:`request_telemetry`, given back by :meth:`restore_streams`
         self._quieted: list[int] = []
+        #: parameters changed by :meth:`arm_land_failsafe`: (name, old value, type)
+        self._changed: list[tuple[str, float, int]] = []
 
     # -- the vehicle ----------------------------------------------------------------------------
     def connect(self) -> None:
@@ -173,6 +180,12 @@ class Handshake:
         simulator = custom.rstrip(b"\x00") == SIMULATOR_CUSTOM_VERSION
         if mode == "rotors" and not simulator:
             raise VehicleRefusedError("output 'rotors' exists only on mcopter-sim")
+        if (major, minor) == (0, 0) and not simulator:
+            raise VehicleRefusedError(
+                f"output {mode!r}: the vehicle reports version 0.0.0 (a build without a "
+                "version tag), so whether it still takes SET_ACTUATOR_CONTROL_TARGET (PX4 "
+                "removed it in 1.14) cannot be told; use attitude or rates"
+            )
         if (major, minor) >= (1, 14) and not simulator:
             raise VehicleRefusedError(
                 f"output {mode!r}: PX4 {major}.{minor} no longer takes "
@@ -180,17 +193,48 @@ class Handshake:
             )
 
     # -- thrust model and output ----------------------------------------------------------------
-    def thrust_factor(self) -> float:
-        """The thrust model factor: configured, else the autopilot's parameter, else default."""
-        if self.cfg.thrust_model_factor is not None:
-            return float(self.cfg.thrust_model_factor)
-        name = self.view.personality.thrust_model_param
+    def thrust_model(self) -> ThrustModel:
+        """The map from Newtons to the normalised thrust the autopilot takes.
+
+        Both autopilots take a thrust linear in force and linearise their motors themselves
+        (PX4: THR_MDL_FAC inverted per motor in FunctionMotors::updateValues, mixer_module;
+        ArduPilot: MOT_THST_EXPO inverted in AP_Motors_Thrust_Linearization.cpp), so the
+        map is linear, ``u = T / T_max`` with ``T_max = m g / u_hover``: the hover thrust
+        configured (``autopilot.hover_thrust``), else the autopilot's MPC_THR_HOVER /
+        MOT_THST_HOVER, else the vehicle file's m g / maximum thrust. The online
+        hover-thrust estimate corrects it in flight.
+        """
+        weight_n = self.vehicle.mass_kg * self.vehicle.gravity_m_s2
+        hover = self.interface.hover_thrust
+        if hover is None:
+            name = self.view.personality.hover_thrust_param
+            value = self._read_param(name)
+            if value is not None and 0.0 < value < 1.0:
+                hover = float(value)
+            else:
+                hover = weight_n / self.vehicle.max_thrust_n
+                self.echo(f"{name} not readable: hover thrust {hover:.3f} from the vehicle file")
+        return ThrustModel(weight_n / hover)
+
+    def angle_boost(self) -> bool:
+        """Whether the autopilot boosts the thrust with tilt (ArduPilot ATC_ANGLE_BOOST)."""
+        name = self.view.personality.angle_boost_param
+        if name is None:
+            return False
         value = self._read_param(name)
-        if value is None or not 0.0 <= value <= 1.0:
-            fallback = self.cfg.default_thrust_model_factor
-            self.echo(f"{name} not readable: thrust model factor {fallback:g} assumed")
-            return fallback
-        return float(value)
+        if value is None:
+            self.echo(f"{name} not readable: assuming its default (on)")
+            return True
+        return value != 0.0
+
+    def spool_delay_s(self) -> float:
+        """From the arming ACK to thrust [s]: ArduCopter holds its motors at minimum for
+        ARMING_DELAY_SEC = 2 s (ArduCopter/config.h, motors.cpp), then spools up over
+        MOT_SPOOL_TIME (default 0.5 s); PX4 takes thrust at once."""
+        if self.view.personality is not ARDUPILOT:
+            return 0.0
+        spool = self._read_param("MOT_SPOOL_TIME")
+        return ARDUCOPTER_ARMING_DELAY_S + (spool if spool is not None and spool >= 0 else 0.5)
 
     def make_output(self, thrust_model: ThrustModel) -> Output:
         """The message builder of the output mode, addressed to the adopted vehicle."""
@@ -198,11 +242,10 @@ class Handshake:
         target = (self.view.system, self.view.component)
         s = self.mission.safety
         if mode in ("attitude", "rates"):
-            lead = (
-                self._autopilot_attitude_p()
-                if mode == "attitude" and self.cfg.attitude_lead
-                else None
-            )
+            cfg = self.interface
+            wants_p = mode == "rates" and cfg.attitude_gain is None
+            wants_p = wants_p or (mode == "attitude" and cfg.attitude_lead)
+            autopilot_p = self._autopilot_attitude_p() if wants_p else None
             return AttitudeOutput(
                 mode,
                 self.link.mav,
@@ -210,8 +253,9 @@ class Handshake:
                 thrust_model,
                 max_tilt_rad=s.max_tilt_rad,
                 max_rate_rad_s=s.max_rate_rad_s,
-                attitude_gain=self.cfg.attitude_gain,
-                autopilot_p=lead,
+                attitude_gain=cfg.attitude_gain or autopilot_p,
+                autopilot_p=autopilot_p if mode == "attitude" else None,
+                angle_boost_compensation=self.angle_boost(),
             )
         from .actuators import ActuatorOutput
 
@@ -225,6 +269,45 @@ class Handshake:
             value = self._read_param(name, attempts=2)
             gains.append(value if value is not None and value > 0 else default)
         return tuple(gains)
+
+    # -- failsafe ------------------------------------------------------------------------------
+    def arm_land_failsafe(self) -> None:
+        """Set the autopilot's failsafe that lands if this process dies (``--failsafe-land``):
+        PX4 COM_OBL_RC_ACT = 4, ArduPilot FS_GCS_ENABLE = 5; given back by
+        :meth:`restore_params`. A vehicle that does not confirm it is refused."""
+        name, value, kind = self.view.personality.land_failsafe
+        old = self._read_param(name)
+        if old is None:
+            raise VehicleRefusedError(f"--failsafe-land: the vehicle did not answer {name}")
+        if old != value:
+            if self._set_param(name, value, kind) != value:
+                raise VehicleRefusedError(f"--failsafe-land: the vehicle did not set {name}")
+            self._changed.append((name, old, kind))
+        self.echo(f"failsafe: {name} = {value} (lands if this process stops streaming)")
+
+    def restore_params(self) -> None:
+        """Give back what :meth:`arm_land_failsafe` changed (each confirmed or reported)."""
+        for name, old, kind in self._changed:
+            got = self._set_param(name, old, kind, interruptible=False)
+            if got != old:
+                self.echo(f"could not restore {name} = {old:g}: set it back by hand")
+        self._changed.clear()
+
+    def _set_param(
+        self, name: str, value: float, kind: int, *, interruptible: bool = True
+    ) -> float | None:
+        """PARAM_SET, resent until the vehicle echoes a PARAM_VALUE; the value echoed."""
+        self.view.params.pop(name, None)
+        wire = param_wire(self.view, value, kind)
+        for _ in range(1 + self.cfg.command_retries):
+            msg = self.link.mav.param_set_encode(
+                self.view.system, self.view.component, name.encode("ascii"), wire, kind
+            )
+            self.link.send(msg)
+            timeout = self.cfg.command_timeout_s
+            if self._wait_for(lambda: name in self.view.params, timeout, interruptible):
+                return self.view.params[name]
+        return None
 
     # -- telemetry ------------------------------------------------------------------------------
     def request_telemetry(self) -> None:
@@ -287,7 +370,9 @@ class Handshake:
         self._wait_for(lambda: pc.done, limit)
         return pc
 
-    def _wait_for(self, predicate: Callable[[], bool], timeout_s: float) -> bool:
+    def _wait_for(
+        self, predicate: Callable[[], bool], timeout_s: float, interruptible: bool = True
+    ) -> bool:
         deadline = time.monotonic() + timeout_s
         while True:
             if predicate():
@@ -295,7 +380,8 @@ class Handshake:
             now = time.monotonic()
             if now >= deadline:
                 return False
-            self._check_interrupt()
+            if interruptible:
+                self._check_interrupt()
             self.exchange.pump(min(0.02, deadline - now))
             self.exchange.periodic(time.monotonic())
             if self.link.closed_by_peer:

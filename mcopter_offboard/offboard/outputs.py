@@ -2,16 +2,25 @@
 
 Output modes (``--output``):
 
-- ``attitude``: SET_ATTITUDE_TARGET, type_mask 7 (body rates ignored): desired attitude
-  ``q_ned_frd`` + normalised thrust. PX4 and ArduPilot (GUIDED_NOGPS).
+- ``attitude``: SET_ATTITUDE_TARGET, type_mask 7 (body rates ignored): the law's desired
+  attitude ``q_ned_frd`` + normalised thrust. PX4 and ArduPilot (GUIDED_NOGPS). The
+  autopilot's own attitude loop follows it; with ``offboard.attitude_lead`` the setpoint is
+  shaped so that the autopilot's proportional loop commands the rates form's body rates
+  (:func:`lead_attitude`; off by default: it fights an autopilot whose attitude loop lags).
 - ``rates``: SET_ATTITUDE_TARGET, type_mask 128 (attitude ignored): body rates FRD +
   normalised thrust. The rate command is the law's rate feedforward plus a proportional
   attitude loop, ``w = w_ff + K e`` with ``e`` the rotation vector of ``q^-1 q_d`` (body
-  FLU) and K = ``offboard.attitude_gain`` (PX4's MC_*_P defaults), clipped to the rate limit.
+  FLU) and K the autopilot's own attitude P gains (PX4 MC_*_P, ArduPilot ATC_ANG_*_P, read
+  from the vehicle) unless ``offboard.attitude_gain`` sets them: the same attitude response
+  as the attitude form, so one outer-loop design serves both. Clipped to the rate limit.
 - ``thrust_torque`` and ``rotors``: see :mod:`~mcopter_offboard.offboard.actuators`.
 
-The commanded tilt is clipped to ``safety.max_tilt_deg`` keeping the heading; the thrust
-arrives already clipped (safety monitor) and is normalised by the thrust model.
+The thrust sent by ``attitude`` and ``rates`` is the law's own collective thrust (not what
+the rotor allocation leaves of it), normalised by the thrust model; with
+``angle_boost_compensation`` (ArduPilot's ATC_ANGLE_BOOST, which divides the thrust by the
+cosine of the measured tilt, AC_AttitudeControl_Multi::get_throttle_boosted) it is
+multiplied by that cosine first, so the vehicle produces the law's thrust along body z.
+The commanded tilt is clipped to ``safety.max_tilt_deg`` keeping the heading.
 """
 
 from __future__ import annotations
@@ -24,7 +33,7 @@ import numpy as np
 
 from .. import frames
 from ..control.interface import Setpoint
-from .state import level_attitude
+from .state import level_attitude, tilt_cos
 from .thrust import ThrustModel
 
 #: SET_ATTITUDE_TARGET type_mask bits.
@@ -99,6 +108,8 @@ def attitude_error_flu(q_enu_flu: np.ndarray, q_enu_flu_d: np.ndarray) -> np.nda
     return np.array([k * x, k * y, k * z])
 
 
+#: ArduPilot's angle boost is limited to 1 / 0.1 (get_throttle_boosted)
+MIN_BOOST_COS = 0.1
 #: largest attitude step a lead setpoint asks for: sin(half angle) (60 deg)
 MAX_LEAD_SIN_HALF = 0.5
 
@@ -136,9 +147,12 @@ class AttitudeOutput:
         max_rate_rad_s: float,
         attitude_gain: tuple[float, float, float],
         autopilot_p: tuple[float, float, float] | None = None,
+        angle_boost_compensation: bool = False,
     ) -> None:
-        """``autopilot_p``: the autopilot's attitude P gains; given, the attitude form leads
-        (see :func:`lead_attitude`)."""
+        """``attitude_gain``: the rates form's attitude gains (FLU x, y, z) [1/s];
+        ``autopilot_p``: the autopilot's attitude P gains, given: the attitude form leads
+        (see :func:`lead_attitude`); ``angle_boost_compensation``: undo the autopilot's
+        tilt boost of the thrust."""
         if mode not in ("attitude", "rates"):
             raise ValueError(f"AttitudeOutput does not encode {mode!r}")
         self.mode = mode
@@ -149,11 +163,14 @@ class AttitudeOutput:
         self._max_rate = max_rate_rad_s
         self._k_att = np.asarray(attitude_gain, dtype=float)
         self._p_autopilot = None if autopilot_p is None else np.asarray(autopilot_p, dtype=float)
+        self._boost = angle_boost_compensation
 
     def setpoint(
         self, sp: Setpoint, thrust_n: float, q_enu_flu: np.ndarray, time_ms: int
     ) -> tuple[object, SentOutput]:
         u = self.thrust_model.normalise(thrust_n)
+        if self._boost:
+            u *= max(tilt_cos(q_enu_flu), MIN_BOOST_COS)
         return self.attitude_target(time_ms, sp.q_enu_flu_d, sp.w_flu_d, u, q_enu_flu)
 
     def idle(self, yaw_enu_rad: float, time_ms: int) -> tuple[object, SentOutput]:

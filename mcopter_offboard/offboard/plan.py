@@ -17,6 +17,7 @@ a landing from it (:meth:`Plan.hold_then_land`).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from enum import IntEnum
@@ -153,14 +154,29 @@ class Plan:
                 return seg
         return self.segments[-1]
 
-    def reference(self, t_s: float) -> tuple[Phase, Reference]:
-        """Phase and reference at vehicle time ``t_s``; the last segment holds forever."""
+    def reference(self, t_s: float, lead_s: float = 0.0) -> tuple[Phase, Reference]:
+        """Phase and reference at vehicle time ``t_s``; the last segment holds forever.
+
+        ``lead_s`` > 0: the acceleration and jerk are those of ``t_s + lead_s`` (the
+        feed-forward of an outer loop whose tilt follows with that lag arrives on time);
+        position, velocity and heading stay those of ``t_s``.
+        """
         seg = self.segment_at(t_s)
-        return seg.phase, seg.trajectory.reference(t_s - seg.t0_s)
+        ref = seg.trajectory.reference(t_s - seg.t0_s)
+        if lead_s > 0.0:
+            ahead = self.segment_at(t_s + lead_s)
+            ff = ahead.trajectory.reference(t_s + lead_s - ahead.t0_s)
+            ref = dataclasses.replace(ref, a_enu=ff.a_enu, j_enu=ff.j_enu)
+        return seg.phase, ref
 
     def trajectory_time(self, t_s: float) -> float:
         """Time since the mission trajectory started [s] (negative before)."""
         return t_s - self.trajectory_t0_s
+
+    @property
+    def start_s(self) -> float:
+        """When the take-off climb starts [s]."""
+        return self.segments[0].t0_s
 
     @property
     def nominal_end_s(self) -> float:

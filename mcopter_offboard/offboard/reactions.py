@@ -5,12 +5,14 @@ The checks are :mod:`~mcopter_offboard.offboard.safety`'s; the reactions (docs/o
 
 - a fault during take-off, settle or trajectory: hold ``safety.hold_s`` where the vehicle
   is (inside the geofence by ``FENCE_MARGIN_M``), then land -> exit 4; tilt or rate beyond
-  the limits for ``LIMIT_GRACE_S`` while already holding or landing: the autopilot lands;
+  the limits for ``LIMIT_GRACE_S`` while already holding or landing, or the vehicle outside
+  the geofence for ``GEOFENCE_GRACE_S`` while holding or landing: the autopilot lands;
 - state stale in flight: BLIND_HOLD, open loop level at the last heading with the hover
   thrust estimate for ``BLIND_HOLD_S``; fresh again: hold, then land (exit 4); still
   stale, or an output the autopilot does not stabilise: the autopilot lands (exit 5);
 - the autopilot lands: MAV_CMD_NAV_LAND (PX4) / LAND mode (ArduPilot), streaming stops,
-  the disarm is awaited up to ``land.timeout_s``;
+  the command is repeated every ``LAND_RETRY_S`` until acknowledged and a HEARTBEAT shows
+  the landing mode, the disarm is awaited up to ``land.timeout_s``;
 - link silent for ``safety.link_timeout_s`` or closed: stop streaming (exit 3); in
   flight, the vehicle out of the offboard mode or disarmed: stop streaming (exit 6);
   no HEARTBEAT within ``NO_HEARTBEAT_AFTER_ARMING_S`` (3 s) after arming: stop streaming
@@ -36,11 +38,15 @@ from .safety import Fault, clamp_into_fence
 from .setpoints import SetpointStream
 from .state import StateSample
 from .status import FlightStatus
+from .vehicle import PendingCommand
 
 FENCE_MARGIN_M = 0.2
 LIMIT_GRACE_S = 0.5
 BLIND_HOLD_S = 0.5
 NO_HEARTBEAT_AFTER_ARMING_S = 3.0
+LAND_RETRY_S = 1.0
+#: outside the geofence this long while holding or landing: the autopilot lands [s]
+GEOFENCE_GRACE_S = 2.0
 
 
 class Reactions:
@@ -64,8 +70,11 @@ class Reactions:
         self.echo = echo
         self._heartbeats_at_arming = 0
         self._limit_since: float | None = None
+        self._fence_since: float | None = None
         self._blind_since_mono: float | None = None
         self._land_deadline_mono = math.inf
+        self._land_command: PendingCommand | None = None
+        self._land_confirmed = False
 
     def armed_at(self, heartbeats: int) -> None:
         """Arming was accepted with ``heartbeats`` HEARTBEATs counted: the next must confirm it."""
@@ -73,8 +82,9 @@ class Reactions:
 
     # -- faults in flight -------------------------------------------------------------------
     def within_limits(self) -> None:
-        """The state check found nothing: a tilt / rate grace period ends."""
+        """The state check found nothing: a tilt / rate / geofence grace period ends."""
         self._limit_since = None
+        self._fence_since = None
 
     def react(self, fault: Fault, st: VehicleState, plan: Plan) -> bool:
         """Turn a fault into a hold-then-land; True if the plan changed (re-evaluate)."""
@@ -88,6 +98,15 @@ class Reactions:
         if fault.kind == "controller":
             self._note_fault(fault)
             return True  # caller resets and retries once, then hands over
+        if fault.kind == "geofence":
+            if self._fence_since is None:
+                self._fence_since = st.t_s
+            if st.t_s - self._fence_since > GEOFENCE_GRACE_S:
+                self._note_fault(fault)
+                self.autopilot_land(
+                    f"{fault} for {st.t_s - self._fence_since:.1f} s while {status.phase.name}"
+                )
+            return False
         if fault.kind in ("tilt", "rate"):
             if self._limit_since is None:
                 self._limit_since = st.t_s
@@ -142,30 +161,44 @@ class Reactions:
         """Stop streaming and ask the autopilot to land with its own estimator."""
         self.echo(f"safety: {reason}: handing the landing to the autopilot")
         now = time.monotonic()
+        self._send_land(now)
+        self.status.handed_to_autopilot(reason)
+        self._land_deadline_mono = now + self.mission.land.timeout_s
+        self.status.set_phase(Phase.AUTOPILOT_LAND)
+
+    def _send_land(self, now: float) -> None:
         commander = self.exchange.commander
         if self.view.personality is PX4:
             nan = float("nan")
-            commander.send(
+            self._land_command = commander.send(
                 mavlink.MAV_CMD_NAV_LAND, 0.0, 0.0, 0.0, nan, nan, nan, nan, now_mono_s=now
             )
         else:
-            commander.send(
+            self._land_command = commander.send(
                 mavlink.MAV_CMD_DO_SET_MODE,
                 float(mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED),
                 float(ARDUPILOT_LAND),
                 now_mono_s=now,
             )
-        self.status.handed_to_autopilot(reason)
-        self._land_deadline_mono = now + self.mission.land.timeout_s
-        self.status.set_phase(Phase.AUTOPILOT_LAND)
 
     def autopilot_land_cycle(self, now: float) -> None:
-        """Wait for the disarm of the autopilot's landing, up to ``land.timeout_s``."""
-        if not self.view.armed:
+        """Confirm the autopilot's landing (ACK and a HEARTBEAT in its landing mode; else
+        ask again every ``LAND_RETRY_S``), then wait for its disarm up to ``land.timeout_s``."""
+        view = self.view
+        if not view.armed:
             self.status.set_phase(Phase.DONE)
-        elif now > self._land_deadline_mono:
+            return
+        if now > self._land_deadline_mono:
             self.status.note("the vehicle had not disarmed when we stopped waiting")
             self.status.set_phase(Phase.DONE)
+            return
+        landing = view.personality.is_landing(view.custom_mode)
+        if landing and not self._land_confirmed:
+            self._land_confirmed = True
+            self.echo(f"the autopilot confirms {view.mode_name}")
+        pc = self._land_command
+        if not landing and pc is not None and pc.done and now - pc.sent_mono_s >= LAND_RETRY_S:
+            self._send_land(now)
 
     # -- link and vehicle -------------------------------------------------------------------
     def watch_link(self, now: float) -> None:

@@ -1,17 +1,15 @@
 """Collective thrust in Newtons <-> the normalised thrust of SET_ATTITUDE_TARGET.
 
 The controller commands thrust in Newtons; PX4 and ArduPilot take a normalised thrust
-``u`` in [0, 1]. Both autopilots map it to rotor thrust with the same quadratic model:
-
-    T / T_max = f u^2 + (1 - f) u
-
-with ``f`` = PX4's ``THR_MDL_FAC`` (ArduPilot: ``MOT_THST_EXPO``) and ``T_max`` the
-collective thrust at full throttle. For rotors with ``F = b w^2`` driven by ESCs linear in
-speed, f = 1 and u = w / w_max. :class:`ThrustModel` holds the map and its inverse;
+``u`` in [0, 1] that is linear in force: each linearises its own motors (PX4 inverts
+THR_MDL_FAC per motor, FunctionMotors::updateValues in src/lib/mixer_module; ArduPilot
+inverts MOT_THST_EXPO in AP_Motors_Thrust_Linearization.cpp), so a companion must not
+invert that curve again. :class:`ThrustModel` is ``u = T / T_max``, with ``T_max`` taken
+as ``m g / u_hover`` from the autopilot's hover thrust parameter;
 :class:`HoverThrustEstimator` learns, in flight, the ratio ``k`` of the thrust the vehicle
-really produces to the thrust the model predicts (battery sag, wrong ``T_max``), and from
-it the normalised hover thrust, as PX4's ``mc_hover_thrust_estimator`` does. See
-docs/offboard.md for how to choose ``f`` and ``T_max``.
+really produces to the thrust the model predicts (battery sag, a wrong hover parameter),
+and from it the normalised hover thrust, as PX4's ``mc_hover_thrust_estimator`` does.
+See docs/firmware.md.
 """
 
 from __future__ import annotations
@@ -22,37 +20,23 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True, slots=True)
 class ThrustModel:
-    """``T / T_max = f u^2 + (1 - f) u``; ``max_thrust_n`` = T_max [N], ``factor`` = f."""
+    """``T = T_max u``; ``max_thrust_n`` = T_max [N] (the thrust at u = 1)."""
 
     max_thrust_n: float
-    factor: float
 
     def __post_init__(self) -> None:
         if not self.max_thrust_n > 0:
             raise ValueError(f"max thrust must be > 0 N (got {self.max_thrust_n})")
-        if not 0.0 <= self.factor <= 1.0:
-            raise ValueError(f"thrust model factor must be in [0, 1] (got {self.factor})")
-
-    def relative(self, u: float) -> float:
-        """Relative thrust T / T_max for normalised thrust ``u`` (clipped to [0, 1])."""
-        u = min(max(u, 0.0), 1.0)
-        return self.factor * u * u + (1.0 - self.factor) * u
 
     def newtons(self, u: float) -> float:
-        """Thrust [N] the model predicts for normalised thrust ``u``."""
-        return self.max_thrust_n * self.relative(u)
+        """Thrust [N] the model predicts for normalised thrust ``u`` (clipped to [0, 1])."""
+        return self.max_thrust_n * min(max(u, 0.0), 1.0)
 
     def normalise(self, thrust_n: float) -> float:
         """Normalised thrust ``u`` in [0, 1] for ``thrust_n`` [N] (clipped; NaN -> 0)."""
         if not math.isfinite(thrust_n) or thrust_n <= 0.0:
             return 0.0
-        rel = min(thrust_n / self.max_thrust_n, 1.0)
-        f = self.factor
-        if f < 1.0e-9:
-            return rel
-        # positive root of f u^2 + (1 - f) u - rel = 0, in the cancellation-free form
-        b = 1.0 - f
-        return 2.0 * rel / (b + math.sqrt(b * b + 4.0 * f * rel))
+        return min(thrust_n / self.max_thrust_n, 1.0)
 
 
 class HoverThrustEstimator:

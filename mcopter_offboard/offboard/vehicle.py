@@ -7,11 +7,14 @@ the setpoint stream never pauses while the vehicle answers.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import struct
 from collections import deque
 from dataclasses import dataclass, field
 
 from .autopilot import Personality, is_vehicle_heartbeat
+from .events import EVENT_MESSAGE_TYPES, EventCatalog, describe_event_message, message_source
 from .mav import mavlink
 
 PENDING, ACCEPTED, REJECTED, TIMED_OUT = "pending", "accepted", "rejected", "timed out"
@@ -56,7 +59,11 @@ class PendingCommand:
 
 @dataclass
 class VehicleView:
-    """The vehicle as seen from its messages; times are companion monotonic [s]."""
+    """The vehicle as seen from its messages; times are companion monotonic [s].
+
+    ``texts`` holds the vehicle's last STATUSTEXTs and PX4 EVENTs (decoded with
+    ``events``, PX4's event metadata; without it, id and arguments), oldest first.
+    """
 
     system: int = 0
     component: int = 0
@@ -70,6 +77,9 @@ class VehicleView:
     params: dict[str, float] = field(default_factory=dict)
     texts: deque = field(default_factory=lambda: deque(maxlen=20))
     version: object | None = None
+    events: EventCatalog = field(default_factory=EventCatalog.empty)
+    #: texts received so far (``texts`` keeps the last 20)
+    text_count: int = 0
 
     @property
     def armed(self) -> bool:
@@ -88,6 +98,10 @@ class VehicleView:
     @property
     def on_ground(self) -> bool:
         return self.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND
+
+    @property
+    def in_air(self) -> bool:
+        return self.landed_state == mavlink.MAV_LANDED_STATE_IN_AIR
 
     def last_text(self) -> str:
         return self.texts[-1] if self.texts else ""
@@ -144,7 +158,7 @@ class Commander:
 
 def update_view(view: VehicleView, msg: object, rx_mono_s: float) -> None:
     """Fold one received message of the target vehicle into the view."""
-    if msg.get_srcSystem() != view.system:
+    if message_source(msg)[0] != view.system:
         return
     view.last_message_mono_s = rx_mono_s
     kind = msg.get_type()
@@ -158,11 +172,39 @@ def update_view(view: VehicleView, msg: object, rx_mono_s: float) -> None:
     elif kind == "EXTENDED_SYS_STATE":
         view.landed_state = msg.landed_state
     elif kind == "PARAM_VALUE":
-        view.params[_param_id(msg.param_id)] = float(msg.param_value)
+        view.params[_param_id(msg.param_id)] = param_value(view, msg.param_value, msg.param_type)
     elif kind == "STATUSTEXT":
         view.texts.append(str(msg.text).rstrip("\x00"))
+        view.text_count += 1
+    elif kind in EVENT_MESSAGE_TYPES:
+        with contextlib.suppress(ValueError):  # a damaged frame: nothing to tell
+            view.texts.append(describe_event_message(msg, view.events))
+            view.text_count += 1
     elif kind == "AUTOPILOT_VERSION":
         view.version = msg
+
+
+#: MAVLink integer parameter types
+INT_PARAM_TYPES = frozenset(
+    getattr(mavlink, f"MAV_PARAM_TYPE_{t}")
+    for t in ("UINT8", "INT8", "UINT16", "INT16", "UINT32", "INT32")
+)
+
+
+def param_value(view: VehicleView, wire: float, param_type: int) -> float:
+    """A PARAM_VALUE's number: PX4 sends integers bytewise in the float field
+    (MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE), ArduPilot C-casts them."""
+    personality = view.personality
+    if param_type in INT_PARAM_TYPES and personality is not None and personality.params_bytewise:
+        return float(struct.unpack("<i", struct.pack("<f", wire))[0])
+    return float(wire)
+
+
+def param_wire(view: VehicleView, value: float, param_type: int) -> float:
+    """The float field of a PARAM_SET carrying ``value`` (inverse of :func:`param_value`)."""
+    if param_type in INT_PARAM_TYPES and view.personality.params_bytewise:
+        return struct.unpack("<f", struct.pack("<i", int(value)))[0]
+    return float(value)
 
 
 def _param_id(raw: object) -> str:

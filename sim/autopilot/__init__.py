@@ -3,7 +3,6 @@
 Modules, from the rotors up (all in world ENU / body FLU, SI units; MAVLink frames are
 converted at the endpoint with :mod:`mcopter_offboard.frames`):
 
-- :mod:`.thrust_model`: THR_MDL_FAC map from normalised thrust to force.
 - :mod:`.allocation`: PX4's control allocation (pseudo-inverse, normalisation,
   sequential desaturation) for the rotor layout of the config.
 - :mod:`.rate_control`, :mod:`.attitude_control`, :mod:`.position_control`: PX4's

@@ -14,15 +14,18 @@ Pipeline, by what is being followed:
 - thrust + torque (SET_ACTUATOR_CONTROL_TARGET group 0): allocation;
 - rotor speeds (SET_ACTUATOR_CONTROL_TARGET group 1): straight to the rotors.
 
-Collective thrust ``u`` always becomes force through THR_MDL_FAC (ArduPilot: MOT_THST_EXPO),
-see :mod:`.thrust_model`. Commander rules (PX4 personality): OFFBOARD needs > 2 Hz of
-setpoints (the newest younger than 0.5 s and than COM_OF_LOSS_T); in OFFBOARD a
-setpoint gap of COM_OF_LOSS_T triggers the failsafe: Hold for COM_FAIL_ACT_T,
-then COM_OBL_RC_ACT (0, 1, 2, 4: Land; 3: Return; 5: Hold; 6: motors off; 7: disarm; with
-no RC in the simulator the RC fallbacks 0-2 land). Auto-disarm COM_DISARM_LAND after
-landing, COM_DISARM_PRFLT without take-off. ArduPilot personality: setpoints only in
-GUIDED / GUIDED_NOGPS; GUID_TIMEOUT without an attitude (or velocity) target levels the
-vehicle and holds the altitude; LAND disarms 1 s after touch-down, DISARM_DELAY otherwise.
+Collective thrust ``u`` is linear in force, ``T = u T_max`` (T_max every rotor at
+``omega_max``): both autopilots invert their thrust curve parameter on the motors (PX4
+THR_MDL_FAC in FunctionMotors::updateValues, ArduPilot MOT_THST_EXPO in
+AP_Motors_Thrust_Linearization.cpp), which, set right, makes the input linear. Commander
+rules (PX4 personality): OFFBOARD needs > 2 Hz of setpoints (the newest younger than 0.5 s
+and than COM_OF_LOSS_T); in OFFBOARD a setpoint gap of COM_OF_LOSS_T triggers the failsafe:
+Hold for COM_FAIL_ACT_T, then COM_OBL_RC_ACT (0, 1, 2, 4: Land; 3: Return; 5: Hold; 6:
+motors off; 7: disarm; with no RC in the simulator the RC fallbacks 0-2 land). Auto-disarm
+COM_DISARM_LAND after landing, COM_DISARM_PRFLT without take-off. ArduPilot personality:
+setpoints only in GUIDED / GUIDED_NOGPS; GUID_TIMEOUT without an attitude (or velocity)
+target levels the vehicle and holds the altitude; LAND disarms 1 s after touch-down,
+DISARM_DELAY otherwise.
 """
 
 from __future__ import annotations
@@ -54,7 +57,6 @@ from .position_control import NAN, NAN3, PositionController, PositionGains, Posi
 from .quat import Quat, Vec
 from .rate_control import RateController, RateGains
 from .setpoints import ActuatorSetpoint, AttitudeSetpoint, RotorSetpoint, Setpoint
-from .thrust_model import normalised_thrust, relative_thrust
 
 # MAV_RESULT values (kept here so the autopilot does not depend on the MAVLink layer)
 ACCEPTED, TEMPORARILY_REJECTED, DENIED, UNSUPPORTED, FAILED = 0, 1, 2, 3, 4
@@ -212,21 +214,13 @@ class Autopilot:
             )
 
     @property
-    def thrust_factor(self) -> float:
-        """f of the thrust model: THR_MDL_FAC (PX4) or MOT_THST_EXPO (ArduPilot)."""
-        name = "THR_MDL_FAC" if self.personality is Personality.PX4 else "MOT_THST_EXPO"
-        return self._p(name, 0.0)
-
-    @property
     def hover_thrust(self) -> float:
         name = "MPC_THR_HOVER" if self.personality is Personality.PX4 else "MOT_THST_HOVER"
         return self._p(name, 0.5)
 
-    def true_hover_thrust(self, factor: float | None = None) -> float:
-        """Normalised thrust that holds the nominal weight for thrust model ``factor``."""
-        f = self.thrust_factor if factor is None else factor
-        rel = self.vehicle.mass_kg * self.g / self.vehicle.max_thrust_n
-        return normalised_thrust(rel, f)
+    def true_hover_thrust(self) -> float:
+        """Normalised thrust that holds the nominal weight (the input is linear in force)."""
+        return self.vehicle.mass_kg * self.g / self.vehicle.max_thrust_n
 
     # -- state queries ---------------------------------------------------------------
     @property
@@ -644,8 +638,7 @@ class Autopilot:
     def _allocate(self, torque: Vec, thrust: float) -> None:
         u = min(max(thrust, 0.0), 1.0)
         self.thrust_sp = u
-        rel = relative_thrust(u, self.thrust_factor)
-        t_rotor, saturated = self.alloc.allocate(torque, rel)
+        t_rotor, saturated = self.alloc.allocate(torque, u)
         self.saturated = saturated
         self.omega = self.alloc.rotor_speeds(t_rotor).tolist()
 

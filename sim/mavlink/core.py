@@ -112,13 +112,10 @@ class VehicleCore:
             position_loop_hz=position_loop_hz,
         )
         hover = "MPC_THR_HOVER" if self.personality is Personality.PX4 else "MOT_THST_HOVER"
-        self._hover_param = hover
-        self._thrust_factor_seen = self.autopilot.thrust_factor
         self.params.force(hover, self.autopilot.true_hover_thrust())
         for name, value in (params or {}).items():
             if not self.params.set(name, value):
                 raise ValueError(f"parameter {name} = {value!r}: unknown, read-only or invalid")
-        self._watch_thrust_model()
         self.streams = StreamScheduler(self.plant.dt_s)
         self.mav, self._sink = encoder()
         self.rx = decoder()
@@ -262,7 +259,6 @@ class VehicleCore:
     def step(self) -> None:
         """One physics step (see the module docstring for the order)."""
         ap, plant = self.autopilot, self.plant
-        self._watch_thrust_model()
         omega = ap.step(plant.t_s, self._estimate(), plant.landed, plant.crashed)
         plant.step(omega)
         if self._eager:
@@ -281,13 +277,6 @@ class VehicleCore:
         """Whole physics steps covering ``duration_s`` (rounded to the step)."""
         for _ in range(round(duration_s / self.plant.dt_s)):
             self.step()
-
-    def _watch_thrust_model(self) -> None:
-        """A new thrust model factor moves the hover thrust parameter with it."""
-        f = self.autopilot.thrust_factor
-        if f != self._thrust_factor_seen:
-            self._thrust_factor_seen = f
-            self.params.force(self._hover_param, self.autopilot.true_hover_thrust(f))
 
     # -- output ----------------------------------------------------------------------
     def send(self, msg: mavlink.MAVLink_message) -> None:
