@@ -43,6 +43,7 @@ controller:
     alpha_translation: [0.9, 0.9, 1.8]
     boundary_layer_translation: [0.1, 0.1, 0.2]
     position_filter_rad_s: 0.0
+    max_tilt_deg: 30.0              # R_d's tilt bound, inside the mission's 45 deg limit
     twisting: super
     linear:
       k_rotation: [63.2, 63.2, 9.49]

@@ -25,9 +25,11 @@ from __future__ import annotations
 import dataclasses
 import gc
 import signal
+import statistics
 import sys
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -65,6 +67,10 @@ from .timesync import Timesync
 from .vehicle import Commander, VehicleView
 
 INTERRUPT_HOLD_S = 1.0
+#: state sample intervals whose median sets the watchdog's period
+STATE_RATE_WINDOW = 32
+#: the longest period adopted from the delivered state rate (20 Hz) [s]
+MAX_ADOPTED_PERIOD_S = 0.05
 
 
 def _log(text: str) -> None:
@@ -123,7 +129,10 @@ class Flight:
         self.mission = mission
         self.controller = controller
         self.options = options
-        self.period_s = 1.0 / options.rate_hz
+        self.nominal_period_s = 1.0 / options.rate_hz
+        #: the watchdog's period: the nominal one, or the delivered state's if longer [s]
+        self.period_s = self.nominal_period_s
+        self._intervals: deque[float] = deque(maxlen=STATE_RATE_WINDOW)
         self.cfg = mission.offboard
         self.view = VehicleView(events=options.events)
         self.states = StateAssembler()
@@ -278,10 +287,22 @@ class Flight:
         self.timing.superseded += len(samples) - 1
         sample = samples[-1]
         last = self._last_used_stamp
-        if last is not None and sample.stamp_s - last < 0.5 * self.period_s:
+        if last is not None and sample.stamp_s - last < 0.5 * self.nominal_period_s:
             return None
+        if last is not None:
+            self._adopt_state_rate(sample.stamp_s - last)
         self._last_used_stamp = sample.stamp_s
         return sample
+
+    def _adopt_state_rate(self, interval_s: float) -> None:
+        """The loop runs at the state rate the vehicle delivers: the watchdog's period is the
+        median of the last ``STATE_RATE_WINDOW`` sample intervals (vehicle clock), never
+        shorter than ``1 / --rate`` (PX4 sends ODOMETRY at its estimator's 125 Hz whatever
+        interval is asked)."""
+        self._intervals.append(interval_s)
+        if len(self._intervals) == self._intervals.maxlen:
+            median = statistics.median(self._intervals)
+            self.period_s = min(max(self.nominal_period_s, median), MAX_ADOPTED_PERIOD_S)
 
     def _cycle(self, now: float, sample: StateSample | None) -> None:
         """One control cycle on a fresh sample (or, with None, on the watchdog)."""
@@ -419,6 +440,7 @@ class Flight:
             "controller": getattr(self.controller, "name", type(self.controller).__name__),
             "output": self.options.output,
             "rate_hz": self.options.rate_hz,
+            "loop_rate_hz": 1.0 / self.period_s,
             "connect": self.link.spec.url,
             "autopilot": self.view.personality.name if self.view.personality else None,
             "signed": self.link.signed,

@@ -32,6 +32,8 @@ from .status import FlightStatus
 from .vehicle import ACCEPTED, PENDING, PendingCommand
 
 GROUND_STALE_ABORT_S = 3.0
+#: the level prefixes of decoded PX4 EVENTs that name a failing check
+SEVERE_EVENT_LEVELS = ("emergency:", "alert:", "critical:", "error:")
 #: a refused mode switch or arm: its reason is awaited this long [s]
 REFUSAL_REASON_WAIT_S = 0.5
 #: touchdown -> disarm confirmed, at most [s] (PX4's land detector needs 2-4 s)
@@ -194,7 +196,11 @@ class GroundSequence:
         new = self.view.text_count - counted
         if new <= 0 and time.monotonic() - since < REFUSAL_REASON_WAIT_S:
             return
-        reasons = list(self.view.texts)[-min(new, 3) :] if new > 0 else []
+        texts = list(self.view.texts)
+        fresh = texts[-min(new, len(texts)) :] if new > 0 else []
+        # PX4 reports the failing checks before the denial itself (error level and worse)
+        checks = [t for t in texts[-12:] if t.startswith(SEVERE_EVENT_LEVELS) and t not in fresh]
+        reasons = checks[-3:] + fresh[-3:]
         self._refusal = None
         why = f" ({'; '.join(reasons)})" if reasons else ""
         self.abort(errors.EXIT_SETUP, "refused", text + why)
