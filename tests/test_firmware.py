@@ -138,22 +138,6 @@ def test_px4_refused_arm_says_why(tmp_path: Path) -> None:
     assert "No connection to the ground control station" in r["fly_stderr"]
 
 
-@px4
-def test_px4_sigint_mid_flight_lands_and_disarms(tmp_path: Path) -> None:
-    r = _fly(tmp_path, "px4", signal="SIGINT")
-    assert r["signalled"] and r["fly_exit"] == 130, r["fly_stderr"][-2000:]
-    assert "landed and disarmed" in r["fly_stderr"] and r["armed_at_end"] is False
-
-
-@px4
-def test_px4_sigkill_mid_flight_the_failsafe_lands(tmp_path: Path) -> None:
-    """fly --failsafe-land killed: PX4's offboard loss (COM_OBL_RC_ACT = 4) lands it."""
-    r = _fly(tmp_path, "px4", signal="SIGKILL", extra=("--failsafe-land",))
-    assert r["signalled"]
-    assert r["disarmed_after_signal_s"] is not None, "still armed 60 s after the kill"
-    assert r["disarmed_after_signal_s"] <= 60.0 and r["armed_at_end"] is False
-
-
 @ardupilot
 @pytest.mark.parametrize("output", ["attitude", "rates"])
 def test_arducopter_flies_the_paper_square(tmp_path: Path, output: str) -> None:
@@ -162,17 +146,21 @@ def test_arducopter_flies_the_paper_square(tmp_path: Path, output: str) -> None:
     _assert_square_flown(r, AP_ANCHOR_RMSE_M, 1.0)
 
 
-@ardupilot
-def test_arducopter_sigkill_mid_flight_the_failsafe_lands(tmp_path: Path) -> None:
-    """fly --failsafe-land killed: the GCS failsafe (FS_GCS_ENABLE = 5) lands it."""
-    r = _fly(tmp_path, "ardupilot", signal="SIGKILL", extra=("--failsafe-land",))
+BOTH = [pytest.param("px4", marks=px4), pytest.param("ardupilot", marks=ardupilot)]
+
+
+@pytest.mark.parametrize("autopilot", BOTH)
+def test_sigint_mid_flight_lands_and_disarms(tmp_path: Path, autopilot: str) -> None:
+    r = _fly(tmp_path, autopilot, signal="SIGINT")
+    assert r["signalled"] and r["fly_exit"] == 130, r["fly_stderr"][-2000:]
+    assert "landed and disarmed" in r["fly_stderr"] and r["armed_at_end"] is False
+
+
+@pytest.mark.parametrize("autopilot", BOTH)
+def test_sigkill_mid_flight_the_failsafe_lands(tmp_path: Path, autopilot: str) -> None:
+    """fly --failsafe-land killed: PX4's offboard loss (COM_OBL_RC_ACT = 4) or ArduPilot's
+    GCS failsafe (FS_GCS_ENABLE = 5) lands it."""
+    r = _fly(tmp_path, autopilot, signal="SIGKILL", extra=("--failsafe-land",))
     assert r["signalled"]
     assert r["disarmed_after_signal_s"] is not None, "still armed 60 s after the kill"
     assert r["disarmed_after_signal_s"] <= 60.0 and r["armed_at_end"] is False
-
-
-@ardupilot
-def test_arducopter_sigint_mid_flight_lands_and_disarms(tmp_path: Path) -> None:
-    r = _fly(tmp_path, "ardupilot", signal="SIGINT")
-    assert r["signalled"] and r["fly_exit"] == 130, r["fly_stderr"][-2000:]
-    assert "landed and disarmed" in r["fly_stderr"] and r["armed_at_end"] is False
