@@ -12,7 +12,7 @@ import importlib
 import sys
 
 #: Sub-command modules, in the order ``--help`` lists them.
-COMMANDS = ("selfcheck", "demo", "simulate", "fly", "plot")
+COMMANDS = ("selfcheck", "demo", "simulate", "fly", "plot", "identify")
 
 
 def build_parser() -> argparse.ArgumentParser:
