@@ -314,6 +314,7 @@ def _capture_flight(rig: Rig) -> None:
             flights[0].request_interrupt(signum)
 
     session.Flight = Recording
+    rig.flights = flights
     rig.flight_interrupt = interrupt
     rig._restore = lambda: setattr(session, "Flight", original)
     rig_fly = rig.fly
