@@ -14,8 +14,8 @@ largest error over trajectory time [2 s, end] against the autopilot's estimate a
 the simulator's truth (PX4 ULog ground truth, ArduPilot SIM/SIM2 of the BIN log, read by
 bench/anchor.py's readers); the largest tilt while airborne; arming -> airborne (0.1 m);
 touchdown -> disarm (fly); the state rate fly's loop ran at. ``--write`` replaces the
-``## Fleet`` section of the markdown file with the table (median and worst of each cell)
-and the command.
+``--heading`` section (default ``## Fleet``) of the markdown file with the table (median
+and worst of each cell) and the command.
 """
 
 from __future__ import annotations
@@ -166,14 +166,14 @@ def _cell(values: list, scale: float = 1.0, fmt: str = "{:.0f}") -> str:
     return f"{fmt.format(statistics.median(v))} / {fmt.format(max(v))}"
 
 
-def table(rows: dict[tuple[str, str], list[dict]], command: str) -> str:
+def table(rows: dict[tuple[str, str], list[dict]], command: str, heading: str) -> str:
     """The markdown section: one line per (autopilot, kind), median / worst of the runs."""
     head = (
         "| autopilot | flown by | landed | RMSE est. [mm] | max est. [mm] | RMSE truth [mm] "
         "| max truth [mm] | max tilt [deg] | arm -> airborne [s] | touchdown -> disarm [s] "
         "| state rate [Hz] |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
     )
-    lines = ["## Fleet", "", f"Median / worst of each cell. Command: `{command}`", "", head]
+    lines = [heading, "", f"Median / worst of each cell. Command: `{command}`", "", head]
     for (autopilot, kind), runs in rows.items():
         who = "own position controller (anchor)" if kind == "anchor" else f"fly --output {kind}"
         landed = sum(1 for r in runs if r.get("outcome") == "landed")
@@ -198,7 +198,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--kinds", default="attitude,rates,anchor")
     ap.add_argument("--mission", type=Path, default=ROOT / "configs/missions/paper_square.yaml")
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "firmware")
-    ap.add_argument("--write", type=Path, help="markdown file whose '## Fleet' is replaced")
+    ap.add_argument("--write", type=Path, help="markdown file whose HEADING section is replaced")
+    ap.add_argument("--heading", default="## Fleet", help="the section's heading line")
     ap.add_argument(
         "--vehicle", action="append", default=[], metavar="AUTOPILOT=YAML",
         help="fly this vehicle file on that autopilot (default: configs/<its quad>.yaml)",
@@ -219,10 +220,11 @@ def main(argv: list[str] | None = None) -> int:
         json.dumps({f"{a}/{k}": v for (a, k), v in rows.items()}, indent=2) + "\n"
     )
     argv_text = " ".join(argv if argv is not None else sys.argv[1:])
-    text = table(rows, f".venv/bin/python bench/firmware_fleet.py {argv_text}".strip())
+    command = f".venv/bin/python bench/firmware_fleet.py {argv_text}".strip()
+    text = table(rows, command, args.heading)
     print(text)
     if args.write:
-        write_section(args.write, "## Fleet", text)
+        write_section(args.write, args.heading, text)
     return 0
 
 

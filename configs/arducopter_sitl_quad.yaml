@@ -5,9 +5,10 @@
 # motor 1 right CCW, 2 left CCW, 3 front CW, 4 back CW (spin +1 = CCW seen from above).
 #
 # Gains: ArduCopter's attitude loop follows SET_ATTITUDE_TARGET through its input shaping
-# (ATC_INPUT_TC 0.15 s) with about 0.3 s of lag (measured, docs/firmware.md), so the
-# horizontal poles are at -1.5 rad/s (k1 = 1.5, k2 / sqrt(phi) = 3, alpha / phi = 2.25) and
-# the acceleration feed-forward is taken 0.3 s ahead; vertical poles -3 rad/s.
+# (ATC_INPUT_TC 0.15 s) with a 0.112 s dead time and a 0.21 s lag (`mcopter-offboard
+# identify`, docs/firmware.md), so the horizontal poles are at -1.5 rad/s (k1 = 1.5,
+# k2 / sqrt(phi) = 3, alpha / phi = 2.25) and the acceleration feed-forward is taken the
+# identified 0.322 s ahead; vertical poles -3 rad/s.
 vehicle:
   name: arducopter_sitl_quad
   mass_kg: 3.0
@@ -56,4 +57,4 @@ controller:
       alpha2: 0.001
 # The autopilot closes its own attitude loop (attitude / rates outputs of fly).
 autopilot:
-  attitude_time_constant_s: 0.3
+  attitude_time_constant_s: 0.322

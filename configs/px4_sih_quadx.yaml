@@ -6,10 +6,11 @@
 # 2 front left CW, 3 back right CW (spin +1 = CCW seen from above).
 #
 # Gains: the law's translational block designed for PX4's attitude loop, which follows an
-# attitude setpoint with about 0.1 s of lag on SIH (docs/firmware.md): poles -3 rad/s per
-# axis (k1 = 3, and k2 / sqrt(phi) = 6, alpha / phi = 9 inside the boundary layer), i.e.
-# well below the attitude loop's bandwidth; the acceleration feed-forward is taken 0.1 s
-# ahead. The position filter is off: EKF2 publishes a filtered position at 125 Hz. The
+# attitude setpoint with a 0.112 s dead time and a 0.14 s lag on SIH (`mcopter-offboard
+# identify` on a flight of configs/missions/identify.yaml, docs/firmware.md): poles -3 rad/s
+# per axis (k1 = 3, and k2 / sqrt(phi) = 6, alpha / phi = 9 inside the boundary layer),
+# below the attitude loop's bandwidth; the acceleration feed-forward is taken the identified
+# 0.252 s ahead (0.1 s: one run of three with a 44 deg tilt and one tracking fault). The position filter is off: EKF2 publishes a filtered position at 125 Hz. The
 # rotational gains only matter for the actuator outputs, which PX4 >= 1.14 does not take.
 vehicle:
   name: px4_sih_quadx
@@ -59,4 +60,4 @@ controller:
       alpha2: 0.001
 # The autopilot closes its own attitude loop (attitude / rates outputs of fly).
 autopilot:
-  attitude_time_constant_s: 0.1
+  attitude_time_constant_s: 0.252
