@@ -26,6 +26,8 @@ os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil
 
 LIFTOFF_TEXT = "lift-off at"
+#: after fly ends, the monitor waits this long for a HEARTBEAT that shows the end state [s]
+CONFIRM_S = 5.0
 
 
 def main() -> int:
@@ -84,6 +86,9 @@ def main() -> int:
         deadline = signalled_mono + args.watch
         while time.monotonic() < deadline and seen["disarmed_mono"] is None:
             time.sleep(0.1)
+    deadline = time.monotonic() + CONFIRM_S  # the monitor's own HEARTBEAT (1 Hz) of the end
+    while time.monotonic() < deadline and seen["armed"] is not False:
+        time.sleep(0.1)
     stop.set()
     watcher.join(timeout=2)
     reader.join(timeout=2)

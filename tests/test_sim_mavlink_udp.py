@@ -23,6 +23,7 @@ from mcopter_offboard.config import load_vehicle_file
 from mcopter_sim.mavlink import VehicleCore
 from mcopter_sim.mavlink.dialect import mavlink as M
 from mcopter_sim.mavlink.harness import Q_EAST, LockstepPilot, MavClient, free_udp_port, serve
+from mcopter_sim.mavlink.server import CHUNK_S
 
 
 @pytest.fixture(scope="module")
@@ -156,12 +157,16 @@ def test_real_time_pacing_beyond_the_cpu_still_advances(vehicle, speed):
     core = VehicleCore(vehicle)
     with serve(core, speed=speed) as (server, _client):
         t0, wall0 = core.t_s, time.monotonic()
-        time.sleep(1.0)
+        deadline = wall0 + 30.0  # a loaded machine gives the server fewer turns: wait for them
+        while server.overruns <= 10 and time.monotonic() < deadline:
+            time.sleep(0.05)
         sim, wall = core.t_s - t0, time.monotonic() - wall0
         overruns = server.overruns
     print(f"speed {speed:g}: {sim:.2f} simulated s in {wall:.2f} wall s, {overruns} overruns")
-    assert 5.0 < sim <= speed * wall + 0.25
     assert overruns > 10
+    # every overrun turn still stepped a CHUNK_S (the frozen vehicle stepped none), however
+    # few turns the machine's load left the server; and never faster than the wall allows
+    assert (overruns - 1) * CHUNK_S <= sim <= speed * wall + 0.25
 
 
 def test_sim_ctrl_hz_param_set_must_divide_the_physics_rate(vehicle):
