@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shutil
 import statistics
 import subprocess
 import sys
@@ -211,6 +212,8 @@ def main(argv: list[str] | None = None) -> int:
         for kind in args.kinds.split(","):
             for n in range(args.runs):
                 workdir = args.out / autopilot / kind / str(n)
+                for stale in (workdir, workdir.with_name(f"{n}_log")):
+                    shutil.rmtree(stale, ignore_errors=True)  # the launchers want a new dir
                 workdir.parent.mkdir(parents=True, exist_ok=True)
                 config = configs.get(autopilot)
                 row = run_flight(autopilot, kind, workdir, args.mission.resolve(), config)
