@@ -13,6 +13,11 @@ run on fresh state), so Figs. 3-7 and ``metrics.json`` mean the same as in-proce
   ``--scenario`` gives it; zero otherwise.
 
 Also ``fig8_loop_timing.png``: state-received -> setpoint-sent latency and state age.
+
+A log whose flight did not finish writing ``flight.npz`` (killed, disk full) is read from
+its ``flight.chunks`` up to the last complete chunk: the figures of what is there, and a
+line saying so. An empty, truncated or corrupt log, or an ``--out`` that is not a
+directory: one line, exit 2.
 """
 
 from __future__ import annotations
@@ -36,19 +41,77 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
+#: what the figures read from a flight log
+REQUIRED = (
+    "t_mono_s", "t_vehicle_s", "t_traj_s", "trigger", "state_age_s", "p_enu", "v_enu",
+    "q_enu_flu", "w_flu",
+)  # fmt: skip
+
+
+def _error(where: object, text: object) -> int:
+    print(f"mcopter-offboard plot: error: {where}: {text}", file=sys.stderr)
+    return 2
+
+
 def run(args: argparse.Namespace) -> int:
     from ..offboard.flightlog import load_log
 
+    out = args.out or args.log_dir
+    if args.out is not None and args.out.exists() and not args.out.is_dir():
+        return _error(f"--out {args.out}", "exists and is not a directory")
     try:
         columns, meta = load_log(args.log_dir)
+        check_columns(columns)
         log = harness_log(columns, meta, _scenario(args.scenario or meta.get("scenario_file")))
     except (OSError, ValueError) as exc:  # ConfigError is a ValueError: it names its file
-        print(f"mcopter-offboard plot: error: {args.log_dir}: {exc}", file=sys.stderr)
-        return 2
-    out = args.out or args.log_dir
-    metrics = write_report(log, columns, out)
+        return _error(args.log_dir, _one_line(exc))
+    partial = meta.get("log_partial")
+    if partial:
+        print(f"mcopter-offboard plot: {args.log_dir}: {_partial_line(partial, columns)}")
+    try:
+        metrics = write_report(log, columns, out)
+    except OSError as exc:
+        return _error(out, f"cannot write the figures ({exc.strerror or exc})")
     print(f"{_line(metrics)} -> {out}")
     return 0
+
+
+def _one_line(exc: BaseException) -> str:
+    text = getattr(exc, "strerror", None) if isinstance(exc, OSError) else None
+    text = text or str(exc) or type(exc).__name__
+    return " ".join(text.split())
+
+
+def _partial_line(partial: dict, columns: dict[str, np.ndarray]) -> str:
+    """What a log read from its chunks holds, in words."""
+    t = columns["t_mono_s"]
+    span = float(t[-1] - t[0]) if t.size else 0.0
+    tail = partial.get("dropped_bytes", 0)
+    return (
+        f"partial log: the flight did not finish writing flight.npz; figures of the "
+        f"{partial.get('rows', 0)} cycles ({span:.1f} s) in {partial.get('chunks', 0)} complete "
+        f"chunks of {partial.get('source', 'flight.chunks')}"
+        + (f" ({tail} bytes of an incomplete chunk after them dropped)" if tail else "")
+    )
+
+
+def check_columns(columns: dict[str, np.ndarray]) -> None:
+    """A flight log's columns: the ones the figures need, all of one length (ValueError)."""
+    if not columns:
+        raise ValueError("the log holds no cycle (the flight ended during set-up)")
+    missing = [name for name in REQUIRED if name not in columns]
+    if missing:
+        raise ValueError(f"not a flight log of fly (no column {', '.join(missing)})")
+    lengths = {name: np.shape(col)[0] if np.ndim(col) else -1 for name, col in columns.items()}
+    if len(set(lengths.values())) != 1:
+        odd = min(lengths, key=lambda k: lengths[k])
+        raise ValueError(
+            f"corrupt flight log: column {odd} has {lengths[odd]} rows, "
+            f"t_mono_s {lengths['t_mono_s']}"
+        )
+    for name, col in columns.items():
+        if not np.issubdtype(np.asarray(col).dtype, np.number):
+            raise ValueError(f"corrupt flight log: column {name} is not numeric")
 
 
 def _scenario(path: object) -> object | None:

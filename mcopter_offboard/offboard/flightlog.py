@@ -41,16 +41,57 @@ diag_<field>               (n,..)  the controller's ``diagnostics()`` fields, if
 =========================  ======  ========================================================
 
 ``meta.json`` next to it holds the run's description (vehicle, mission, controller, output,
-rate, autopilot, outcome, exit code, timing summary, link counters).
+rate, autopilot, outcome, exit code, timing summary, link counters, log write failures).
+
+Crash-safe form: while the flight runs, :class:`ChunkSpool` appends the new rows every
+``CHUNK_INTERVAL_S`` to ``flight.chunks`` and ``meta.json`` is rewritten (atomically) at the
+start (``"outcome": "in_flight"``) and at each phase change. After a SIGKILL or a full disk
+:func:`load_log` reads the rows up to the last complete chunk. At a normal end
+``flight.npz`` and the final ``meta.json`` are written (each to a temporary file renamed
+into place) and ``flight.chunks`` is removed.
+
+``flight.chunks``: the 8 bytes ``MCFCHK1\n``, then chunks of ``<4sIQI`` (``b"CHNK"``,
+header length, payload length, CRC-32 of header + payload), a JSON header
+``{"row0": first row, "rows": n, "encoding": "zlib", "columns": [[name, [shape...]], ...]}``
+and the payload: each column's n rows as C-ordered float64, in the header's order,
+zlib-compressed. A column new in a chunk
+is NaN in the rows before it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
+import os
+import struct
+import time
+import zipfile
+import zlib
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+
+from . import tlog
+from .tlog import LogHealth
+
+NPZ_NAME = "flight.npz"
+META_NAME = "meta.json"
+CHUNKS_NAME = "flight.chunks"
+#: new rows reach flight.chunks at least this often [s] ...
+CHUNK_INTERVAL_S = 0.5
+#: ... or when this many are waiting
+CHUNK_MAX_ROWS = 4096
+_CHUNKS_MAGIC = b"MCFCHK1\n"
+_CHUNK_HEAD = struct.Struct("<4sIQI")
+_CHUNK_TAG = b"CHNK"
+#: a chunk header or payload beyond this is corruption, not data [bytes]
+_CHUNK_LIMIT = 1 << 31
+
+
+class LogReadError(ValueError):
+    """A log directory that cannot be read: the message is one line naming why."""
 
 
 class FlightRecorder:
@@ -65,6 +106,33 @@ class FlightRecorder:
         self._columns: dict[str, np.ndarray] = {}
         self._rows = 0
         self._capacity = capacity
+        self._spool: ChunkSpool | None = None
+        self._on_chunk: Callable[[], None] | None = None
+
+    def spool_to(self, spool: ChunkSpool, on_chunk: Callable[[], None] | None = None) -> None:
+        """Append the rows to ``spool`` as they come (every chunk interval); ``on_chunk``
+        runs after each chunk (periodic log upkeep: tlog flush, meta.json)."""
+        self._spool = spool
+        self._on_chunk = on_chunk
+
+    def flush_spool(self) -> None:
+        """Write the rows not yet spooled now (never raises: failures go to its health)."""
+        spool = self._spool
+        if spool is None:
+            return
+        spool.write(self._columns, self._rows)
+        if self._on_chunk is not None:
+            try:
+                self._on_chunk()
+            except Exception as exc:  # log upkeep must never take the flight down
+                spool.health.failed("log upkeep", exc)
+
+    def close_spool(self) -> None:
+        """The last rows to the spool, then close it."""
+        if self._spool is not None:
+            self.flush_spool()
+            self._spool.close()
+            self._spool = None
 
     def __len__(self) -> int:
         return self._rows
@@ -85,6 +153,8 @@ class FlightRecorder:
             except (ValueError, TypeError):
                 continue  # a value of another shape than the column's: left NaN
         self._rows = i + 1
+        if self._spool is not None and self._spool.due(self._rows):
+            self.flush_spool()
 
     def _new_column(self, key: str, value: object) -> np.ndarray | None:
         try:
@@ -120,24 +190,286 @@ class FlightRecorder:
         return {key: col[: self._rows].copy() for key, col in self._columns.items()}
 
 
+class ChunkSpool:
+    """Appends the recorder's new rows to ``flight.chunks`` (format in the module text).
+
+    Opening, writing and closing never raise: the first failure is reported through
+    ``health`` and stops the spool (the rows stay in memory for ``flight.npz``); each chunk
+    after it is counted as lost.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        health: LogHealth,
+        *,
+        interval_s: float = CHUNK_INTERVAL_S,
+        max_rows: int = CHUNK_MAX_ROWS,
+    ) -> None:
+        self.path = Path(path)
+        self.health = health
+        self.interval_s = interval_s
+        self.max_rows = max_rows
+        self.chunks = 0
+        self._row0 = 0
+        self._next_mono_s = time.monotonic() + interval_s
+        self._failed = False
+        self._file = None
+        try:
+            self._file = tlog.open_log_file(self.path, "wb")
+            self._file.write(_CHUNKS_MAGIC)
+            self._file.flush()
+        except OSError as exc:
+            self._fail(exc)
+
+    @property
+    def rows(self) -> int:
+        """Rows handed to the file so far."""
+        return self._row0
+
+    def due(self, rows: int) -> bool:
+        """True when the rows up to ``rows`` should go out now."""
+        return rows - self._row0 >= self.max_rows or time.monotonic() >= self._next_mono_s
+
+    def write(self, columns: dict[str, np.ndarray], rows: int) -> None:
+        """Append rows ``self.rows .. rows`` of ``columns`` as one chunk and flush it."""
+        self._next_mono_s = time.monotonic() + self.interval_s
+        row0 = self._row0
+        if rows <= row0:
+            return
+        self._row0 = rows
+        if self._file is None:
+            if self._failed:
+                self.health.dropped(self.path.name)
+            return
+        try:
+            self._file.write(encode_chunk(columns, row0, rows))
+            self._file.flush()
+            self.chunks += 1
+        except (OSError, ValueError) as exc:
+            self._fail(exc)
+
+    def close(self) -> None:
+        file, self._file = self._file, None
+        if file is not None:
+            try:
+                file.close()
+            except (OSError, ValueError) as exc:
+                self._file = file
+                self._fail(exc)
+
+    def discard(self) -> None:
+        """Remove the file (``flight.npz`` holds it all now)."""
+        self.close()
+        with contextlib.suppress(OSError):
+            self.path.unlink()
+
+    def _fail(self, exc: BaseException) -> None:
+        self.health.failed(self.path.name, exc)
+        self._failed = True
+        file, self._file = self._file, None
+        if file is not None:
+            with contextlib.suppress(Exception):
+                file.close()
+
+
+def encode_chunk(columns: dict[str, np.ndarray], row0: int, rows: int) -> bytes:
+    """One ``flight.chunks`` chunk: rows ``row0 .. rows`` of every column."""
+    names = []
+    parts = []
+    for name, col in columns.items():
+        part = np.ascontiguousarray(col[row0:rows], dtype=np.float64)
+        names.append([name, list(part.shape[1:])])
+        parts.append(part.tobytes())
+    head = {"row0": row0, "rows": rows - row0, "encoding": "zlib", "columns": names}
+    header = json.dumps(head).encode()
+    payload = zlib.compress(b"".join(parts), 1)  # about 8x smaller, 0.4 ms per 0.5 s
+    crc = zlib.crc32(payload, zlib.crc32(header))
+    return _CHUNK_HEAD.pack(_CHUNK_TAG, len(header), len(payload), crc) + header + payload
+
+
+def read_chunks(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, object]]:
+    """The rows of a ``flight.chunks`` file up to its last complete, intact chunk.
+
+    Returns the columns and what was read: ``chunks``, ``rows``, ``dropped_bytes`` (an
+    incomplete or corrupt tail) and ``stopped`` (why reading stopped before the end, or "").
+    Raises :class:`LogReadError` if the file is not a chunk file.
+    """
+    path = Path(path)
+    data = path.read_bytes()
+    if not data.startswith(_CHUNKS_MAGIC):
+        what = "empty (0 bytes)" if not data else "not a flight.chunks file"
+        raise LogReadError(f"{path.name} is {what}")
+    pos = len(_CHUNKS_MAGIC)
+    chunks: list[tuple[dict, bytes]] = []
+    rows = 0
+    stopped = ""
+    while pos < len(data):
+        stopped = _chunk_problem(data, pos, rows)
+        if stopped:
+            break
+        _tag, hlen, plen, _crc = _CHUNK_HEAD.unpack_from(data, pos)
+        start = pos + _CHUNK_HEAD.size
+        header = json.loads(data[start : start + hlen])
+        chunks.append((header, zlib.decompress(data[start + hlen : start + hlen + plen])))
+        rows += header["rows"]
+        pos = start + hlen + plen
+    info = {"chunks": len(chunks), "rows": rows, "dropped_bytes": len(data) - pos}
+    info["stopped"] = stopped
+    return _assemble(chunks, rows), info
+
+
+def _chunk_problem(data: bytes, pos: int, rows: int) -> str:
+    """Why the chunk at ``pos`` cannot be read ("" if it can)."""
+    if len(data) - pos < _CHUNK_HEAD.size:
+        return "incomplete chunk"
+    tag, hlen, plen, crc = _CHUNK_HEAD.unpack_from(data, pos)
+    if tag != _CHUNK_TAG or hlen > _CHUNK_LIMIT or plen > _CHUNK_LIMIT:
+        return "corrupt chunk"
+    start = pos + _CHUNK_HEAD.size
+    if len(data) - start < hlen + plen:
+        return "incomplete chunk"
+    header, payload = data[start : start + hlen], data[start + hlen : start + hlen + plen]
+    if zlib.crc32(payload, zlib.crc32(header)) != crc:
+        return "corrupt chunk (CRC)"
+    try:
+        head = json.loads(header)
+        n = int(head["rows"])
+        ok = head["row0"] == rows and n > 0 and head["encoding"] == "zlib"
+        size = sum(n * 8 * int(np.prod(shape, dtype=np.int64)) for _, shape in head["columns"])
+        ok = ok and len(zlib.decompress(payload)) == size
+    except (ValueError, KeyError, TypeError, zlib.error):
+        return "corrupt chunk (header)"
+    return "" if ok else "corrupt chunk (header)"
+
+
+def _assemble(chunks: list[tuple[dict, bytes]], rows: int) -> dict[str, np.ndarray]:
+    columns: dict[str, np.ndarray] = {}
+    for header, payload in chunks:
+        r0, n = header["row0"], header["rows"]
+        offset = 0
+        for name, shape in header["columns"]:
+            count = n * int(np.prod(shape, dtype=np.int64))
+            block = np.frombuffer(payload, np.float64, count, offset).reshape(n, *shape)
+            offset += count * 8
+            col = columns.get(name)
+            if col is None or col.shape[1:] != block.shape[1:]:
+                if col is not None:
+                    continue  # a column cannot change shape: keep the first
+                col = columns[name] = np.full((rows, *shape), np.nan)
+            col[r0 : r0 + n] = block
+    return columns
+
+
+def _write_atomic(path: Path, write: Callable[[object], None]) -> None:
+    """Write ``path`` through a temporary file renamed into place: never half a file."""
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        with tlog.open_log_file(tmp, "wb") as f:
+            write(f)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
+
+
+def write_meta(directory: str | Path, meta: dict) -> None:
+    """Write ``meta.json`` atomically (raises OSError)."""
+    text = json.dumps(meta, indent=2, default=_json_default).encode()
+    _write_atomic(Path(directory) / META_NAME, lambda f: f.write(text))
+
+
 def save_log(directory: str | Path, columns: dict[str, np.ndarray], meta: dict) -> Path:
-    """Write ``flight.npz`` and ``meta.json`` into ``directory``; returns the npz path."""
+    """Write ``flight.npz`` and ``meta.json`` into ``directory`` (each to a temporary file
+    renamed into place); returns the npz path. Raises the first OSError, after trying both
+    (a meta.json that fits on a full disk still says how the flight ended)."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    path = directory / "flight.npz"
-    np.savez_compressed(path, **columns)
-    (directory / "meta.json").write_text(json.dumps(meta, indent=2, default=_json_default))
+    path = directory / NPZ_NAME
+    first: OSError | None = None
+    try:
+        _write_atomic(path, lambda f: np.savez_compressed(f, **columns))
+    except OSError as exc:
+        first = exc
+    try:
+        write_meta(directory, meta)
+    except OSError as exc:
+        first = first or exc
+    if first is not None:
+        raise first
     return path
 
 
 def load_log(directory: str | Path) -> tuple[dict[str, np.ndarray], dict]:
-    """Read back ``flight.npz`` and ``meta.json`` from a log directory."""
+    """Read back a log directory: ``flight.npz`` (or, when the flight did not finish
+    writing it, the rows of ``flight.chunks``) and ``meta.json``.
+
+    A log read from ``flight.chunks`` has ``meta["log_partial"]`` (chunks, rows, bytes of
+    an incomplete tail dropped). Raises :class:`LogReadError` (a ValueError, one line) for
+    a directory without a readable log, an empty, truncated or corrupt file.
+    """
     directory = Path(directory)
-    with np.load(directory / "flight.npz") as data:
-        columns = {k: data[k] for k in data.files}
-    meta_path = directory / "meta.json"
-    meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
+    if not directory.is_dir():
+        what = "no such directory" if not directory.exists() else "not a directory"
+        raise LogReadError(what)
+    meta = _load_meta(directory / META_NAME)
+    npz, chunks = directory / NPZ_NAME, directory / CHUNKS_NAME
+    problem = ""
+    if npz.exists():
+        try:
+            return _load_npz(npz), meta
+        except LogReadError as exc:
+            problem = str(exc)
+            if not chunks.exists():
+                raise
+    if not chunks.exists():
+        raise LogReadError(f"no {NPZ_NAME} (nor {CHUNKS_NAME}) in it")
+    try:
+        columns, info = read_chunks(chunks)
+    except OSError as exc:
+        raise LogReadError(f"{CHUNKS_NAME}: {tlog.describe_error(exc)}") from None
+    if not info["rows"]:
+        raise LogReadError(f"{CHUNKS_NAME} holds no complete chunk of rows{_also(problem)}")
+    meta["log_partial"] = {"source": CHUNKS_NAME, **info, "npz_problem": problem}
     return columns, meta
+
+
+def _also(problem: str) -> str:
+    return f" (and {problem})" if problem else ""
+
+
+def _load_npz(path: Path) -> dict[str, np.ndarray]:
+    size = path.stat().st_size
+    if size == 0:
+        raise LogReadError(f"{path.name} is empty (0 bytes)")
+    try:
+        data = np.load(path, allow_pickle=False)
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            raise LogReadError(f"{path.name} is not an npz archive")
+        with data:
+            columns = {k: np.asarray(data[k]) for k in data.files}
+    except LogReadError:
+        raise
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
+        raise LogReadError(
+            f"{path.name} ({size} bytes) is truncated or corrupt: {tlog.describe_error(exc)}"
+        ) from None
+    return columns
+
+
+def _load_meta(path: Path) -> dict:
+    if not path.exists():
+        return {}
+    try:
+        meta = json.loads(path.read_bytes())
+    except OSError as exc:
+        raise LogReadError(f"{path.name}: {tlog.describe_error(exc)}") from None
+    except ValueError as exc:  # JSONDecodeError, UnicodeDecodeError
+        raise LogReadError(f"{path.name} is not valid JSON ({exc})") from None
+    if not isinstance(meta, dict):
+        raise LogReadError(f"{path.name} is not a JSON object")
+    return meta
 
 
 def _json_default(value: object) -> object:
