@@ -10,13 +10,47 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from pathlib import Path
+from typing import NoReturn
+
+#: Exit code of a bad command line, as of any other bad input.
+EXIT_USAGE = 2
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line, ``mcopter-offboard: error: ...``, and
+    exit 2 (argparse prints its usage block first). ``add_subparsers`` makes every
+    sub-command's parser of this class too."""
+
+    def error(self, message: str) -> NoReturn:
+        text = " ".join(message.split())
+        self.exit(EXIT_USAGE, f"mcopter-offboard: error: {text} (see {self.prog} --help)\n")
+
+
+def nonempty_path(text: str) -> Path:
+    """argparse type: a path, refused when empty (``Path('')`` is the current directory)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty path (give a file or directory name)")
+    return Path(text)
+
+
+def seed(text: str) -> int:
+    """argparse type: a random seed, an integer 0 .. 2^64 - 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if not 0 <= value < 2**64:
+        raise argparse.ArgumentTypeError(f"{text!r}: a seed is 0 .. 2^64 - 1")
+    return value
+
 
 #: Sub-command modules, in the order ``--help`` lists them.
 COMMANDS = ("selfcheck", "demo", "simulate", "fly", "plot", "identify")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="mcopter-offboard",
         description="Motor-algebra offboard controller for PX4 / ArduPilot multicopters.",
     )

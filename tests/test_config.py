@@ -225,3 +225,272 @@ def test_every_public_parameter_is_documented() -> None:
                 if field_name != "kind" and not field.description:
                     undocumented.append(f"{model.__name__}.{field_name}")
     assert undocumented == []
+
+
+# --- input gaps (issue 10, item 9): size, duplicate keys, 1e300, bounds ---------------------
+
+CONFIGS = sorted([*ROOT.glob("configs/*.yaml"), *ROOT.glob("configs/*/*.yaml")])
+
+
+def _loader_for(path: Path) -> object:
+    from mcopter_offboard.config.mission import load_mission
+
+    if path.parent.name == "scenarios":
+        return cfg.load_scenario
+    if path.parent.name == "missions":
+        return load_mission
+    return load_vehicle_file
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_shipped_config_loads(path: Path) -> None:
+    assert _loader_for(path)(path) is not None
+
+
+def test_shipped_configs_are_found() -> None:
+    names = {str(p.relative_to(ROOT)) for p in CONFIGS}
+    assert {"configs/paper_quad.yaml", "configs/missions/paper_square.yaml"} <= names
+    assert len([n for n in names if n.startswith("configs/scenarios/")]) >= 4
+
+
+def test_huge_yaml_is_refused_before_parsing(tmp_path: Path) -> None:
+    """A 100 MB file (sparse: no disk used) fails at once, naming the file and the limit."""
+    import time
+
+    big = tmp_path / "big.yaml"
+    with big.open("wb") as f:
+        f.truncate(100 * 1024 * 1024)
+    t0 = time.monotonic()
+    with pytest.raises(ConfigError) as info:
+        load_vehicle_file(big)
+    assert time.monotonic() - t0 < 0.5
+    assert str(info.value) == (
+        f"{big}: 104857600 bytes: too large for a configuration file (the limit is "
+        f"{cfg.MAX_YAML_BYTES} bytes = 1 MiB)"
+    )
+
+
+def test_yaml_just_over_the_limit_and_a_device_without_size(tmp_path: Path) -> None:
+    over = tmp_path / "over.yaml"
+    over.write_bytes(b"#" * (cfg.MAX_YAML_BYTES + 1))
+    with pytest.raises(ConfigError, match=r"over\.yaml: 1048577 bytes: too large .*1 MiB"):
+        cfg.load_scenario(over)
+    if Path("/dev/zero").exists():  # st_size 0: the bounded read catches it
+        with pytest.raises(ConfigError, match=r"^/dev/zero: more than 1048576 bytes: too large"):
+            cfg.load_scenario("/dev/zero")
+
+
+def test_huge_yaml_is_one_line_exit_2_on_the_command_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    from mcopter_offboard.cli import main
+
+    big = tmp_path / "big.yaml"
+    with big.open("wb") as f:
+        f.truncate(100 * 1024 * 1024)
+    hover = str(ROOT / "configs/scenarios/hover.yaml")
+    argv = ["simulate", "--config", str(big), "--scenario", hover, "--out", str(tmp_path / "o")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"mcopter-offboard: error: {big}: ")
+    assert "1 MiB" in err and not (tmp_path / "o").exists()
+
+
+def test_alias_bomb_is_refused(tmp_path: Path) -> None:
+    """Anchors referenced ten times per level: 10^9 nodes from a few hundred bytes."""
+    lines = ["a0: &a0 [x, x, x, x, x, x, x, x, x, x]"]
+    for i in range(1, 9):
+        lines.append(f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 10)}]")
+    bomb = tmp_path / "bomb.yaml"
+    bomb.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ConfigError, match=r"bomb\.yaml: invalid YAML: \d+ nodes once its aliases"):
+        load_vehicle_file(bomb)
+
+
+def test_duplicate_key_is_refused_naming_key_and_line(tmp_path: Path) -> None:
+    text = PAPER_QUAD.read_text(encoding="utf-8")
+    dup = tmp_path / "dup.yaml"
+    dup.write_text(text.replace("  mass_kg: 4.9\n", "  mass_kg: 4.9\n  mass_kg: 9.8\n", 1))
+    line = text.splitlines().index("  mass_kg: 4.9") + 1
+    with pytest.raises(ConfigError) as info:
+        load_vehicle_file(dup)
+    assert str(info.value) == (
+        f"{dup}: invalid YAML at line {line + 1}, column 3: duplicate key 'mass_kg' "
+        f"(first given at line {line})"
+    )
+    top = tmp_path / "top.yaml"
+    top.write_text(text + "\ncontroller:\n  rate_hz: 100\n")
+    with pytest.raises(ConfigError, match=r"duplicate key 'controller' \(first given at line"):
+        load_vehicle_file(top)
+    # YAML 1.1 reads on / yes both as True: the same key twice
+    with pytest.raises(ConfigError, match=r"duplicate key True"):
+        cfg.read_yaml(_raw(tmp_path, "on: 1\nyes: 2\n"))
+
+
+def _raw(tmp_path: Path, text: str, name: str = "raw.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_merge_key_override_is_not_a_duplicate(tmp_path: Path) -> None:
+    data = cfg.read_yaml(_raw(tmp_path, "base: &b {x: 1, y: 2}\nother:\n  <<: *b\n  x: 3\n"))
+    assert data == {"base": {"x": 1, "y": 2}, "other": {"x": 3, "y": 2}}
+
+
+def test_exponent_without_a_dot_is_a_number(tmp_path: Path) -> None:
+    text = "a: 1e3\nb: -2E-5\nc: 1.5e3\nd: +4e+2\ne: 1_000e-3\nf: .5e1\ng: 12\nh: 1e\ni: e5\n"
+    data = cfg.read_yaml(_raw(tmp_path, text))
+    assert data == {"a": 1000.0, "b": -2e-5, "c": 1500.0, "d": 400.0, "e": 1.0, "f": 5.0,
+                    "g": 12, "h": "1e", "i": "e5"}  # fmt: skip
+    assert all(isinstance(data[k], float) for k in "abcdef")
+    # so 1e300 reaches the bounds (not 'a valid number'), and 1e400 (inf) the finiteness check
+    text = PAPER_QUAD.read_text(encoding="utf-8")
+    for value, pattern in (("1e300", r"less than or equal to 1000 \(got 1e\+300\)"),
+                           ("1e400", r"finite number"), ("49e-1", None)):  # fmt: skip
+        path = _raw(tmp_path, text.replace("mass_kg: 4.9", f"mass_kg: {value}"), "m.yaml")
+        if pattern is None:
+            assert load_vehicle_file(path).vehicle.mass_kg == 4.9
+            continue
+        with pytest.raises(ConfigError, match=r"vehicle\.mass_kg: .*" + pattern):
+            load_vehicle_file(path)
+
+
+ABSURD_VEHICLE = [
+    ("vehicle.mass_kg", 1e-300, r"vehicle\.mass_kg: must be >= 0\.001: lighter than 1 g"),
+    ("vehicle.mass_kg", 1e300, r"vehicle\.mass_kg: .*less than or equal to 1000"),
+    ("vehicle.mass_kg", 1001, r"vehicle\.mass_kg: .*less than or equal to 1000"),
+    ("vehicle.arm_length_m", 1e-9, r"arm_length_m: must be >= 0\.001"),
+    ("vehicle.arm_length_m", 100.0, r"arm_length_m: .*less than or equal to 10"),
+    ("vehicle.inertia_kg_m2", [[1e300, 0, 0], [0, 1, 0], [0, 0, 1]],
+     r"inertia_kg_m2\[0\]\[0\]: .*less than or equal to 100000"),
+    ("vehicle.inertia_kg_m2", [[1e-300, 0, 0], [0, 1e-300, 0], [0, 0, 1e-300]],
+     r"smallest eigenvalue 1e-300 below 1e-09 kg m\^2"),
+    ("vehicle.thrust_coefficient", 1e300, r"thrust_coefficient: .*less than or equal to 10"),
+    ("vehicle.thrust_coefficient", 1e-300, r"thrust_coefficient: must be >= 1e-12"),
+    ("vehicle.rotor_inertia_kg_m2", 1e300, r"rotor_inertia_kg_m2: .*less than or equal to 10"),
+    ("vehicle.drag_coefficient", 5.0, r"drag_coefficient: .*less than or equal to 1"),
+    ("vehicle.omega_max_rad_s", 1e300, r"omega_max_rad_s: .*less than or equal to 10000"),
+    ("vehicle.motor_time_constant_s", 1e300, r"motor_time_constant_s: .*less than or equal to 2"),
+    ("vehicle.gravity_m_s2", 1e-300, r"gravity_m_s2: must be >= 0\.1"),
+    ("vehicle.gravity_m_s2", 1000.0, r"gravity_m_s2: .*less than or equal to 30"),
+    ("vehicle.rotors.0.position_m", [1e300, 0, 0], r"rotors\[0\]\.position_m\[0\]: .*10"),
+    ("controller.rate_hz", 1e300, r"controller\.rate_hz: .*less than or equal to 10000"),
+    ("controller.rate_hz", 1e-300, r"controller\.rate_hz: must be >= 1"),
+    ("controller.motor_sta.k1_rotation", [1e300, 30, 4],
+     r"k1_rotation\[0\]: .*less than or equal to 100000"),
+    ("controller.motor_sta.alpha_translation", [2, 2, 1e300],
+     r"alpha_translation\[2\]: .*less than or equal to 10000000000 "),
+    ("controller.motor_sta.integral_limit_translation", 1e300,
+     r"integral_limit_translation: .*less than or equal to 100"),
+    ("controller.motor_sta.estimator.gamma1", 1e300, r"estimator\.gamma1: .*less than"),
+    ("controller.se3.ki", [1e300, 0, 0], r"se3\.ki\[0\]: .*or equal to 1000000000000000 "),
+    ("controller.pid.rate_d", [1e300, 0, 0], r"pid\.rate_d\[0\]: .*less than or equal to 100"),
+    ("autopilot.attitude_time_constant_s", 1e300,
+     r"autopilot\.attitude_time_constant_s: .*less than or equal to 2"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("path", "value", "pattern"), ABSURD_VEHICLE)
+def test_absurd_vehicle_values_are_refused(
+    tmp_path: Path, path: str, value: object, pattern: str
+) -> None:
+    data = _paper()
+    data.setdefault("autopilot", {})
+    bad = _write(tmp_path, _mutate(data, path, value))
+    with pytest.raises(ConfigError) as info:
+        load_vehicle_file(bad)
+    assert "\n" not in str(info.value)
+    assert re.search(pattern, str(info.value)), str(info.value)
+
+
+ABSURD_SCENARIO = [
+    ("duration_s", 1e300, r"duration_s: .*less than or equal to 86400"),
+    ("duration_s", 1e-300, r"duration_s: must be >= 0\.001"),
+    ("physics_rate_hz", 1e300, r"physics_rate_hz: .*less than or equal to 100000"),
+    ("trajectory.segment_time_s", 1e300, r"segment_time_s: .*less than or equal to 86400"),
+    ("trajectory.segment_time_s", 1e-300, r"segment_time_s: must be >= 0\.001"),
+    ("trajectory.points_m.1", [1e308, 0, 1], r"points_m\[1\]\[0\]: .*less than or equal to 10000"),
+    ("trajectory.yaw_rad", 90.0, r"trajectory\..*yaw_rad: .*less than or equal to 6\.28"),
+    ("initial.velocity_m_s", [0, 1e300, 0], r"velocity_m_s\[1\]: .*less than or equal to 100"),
+    ("disturbances.acceleration_enu.steps.0.t_s", 1e300, r"steps\[0\]\.t_s: .*86400"),
+    ("disturbances.acceleration_enu.sinusoids.0.frequency_hz", 1e300, r"frequency_hz: .*1000"),
+    ("events.0.mass_scale", 1e-300, r"events\[0\]\.mass_scale: must be >= 0\.01"),
+    ("events.0.mass_scale", 1e300, r"events\[0\]\.mass_scale: .*less than or equal to 100"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("path", "value", "pattern"), ABSURD_SCENARIO)
+def test_absurd_scenario_values_are_refused(
+    tmp_path: Path, path: str, value: object, pattern: str
+) -> None:
+    data = yaml.safe_load((ROOT / "configs/scenarios/paper_square.yaml").read_text("utf-8"))
+    bad = _write(tmp_path, _mutate(data, path, value))
+    with pytest.raises(ConfigError) as info:
+        cfg.load_scenario(bad)
+    assert "\n" not in str(info.value)
+    assert re.search(pattern, str(info.value)), str(info.value)
+
+
+ABSURD_MISSION = [
+    ("safety.geofence.min_m", [-1e308, -2, -1], r"geofence\.min_m\[0\]: .*-10000"),
+    ("safety.geofence.max_m", [3, 3, 1e308], r"geofence\.max_m\[2\]: .*or equal to 10000"),
+    ("trajectory.segment_time_s", 1e300, r"segment_time_s: .*86400"),
+    ("trajectory_duration_s", 1e300, r"trajectory_duration_s: .*86400"),
+    ("takeoff.climb_speed_m_s", 1e300, r"climb_speed_m_s: .*less than or equal to 100"),
+    ("land.timeout_s", 1e300, r"land\.timeout_s: .*86400"),
+    ("safety.link_timeout_s", 1e300, r"link_timeout_s: .*less than or equal to 60"),
+    ("safety.max_rate_rad_s", 1e300, r"max_rate_rad_s: .*less than or equal to 100"),
+    ("safety.hold_s", 1e300, r"hold_s: .*less than or equal to 3600"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("path", "value", "pattern"), ABSURD_MISSION)
+def test_absurd_mission_values_are_refused(
+    tmp_path: Path, path: str, value: object, pattern: str
+) -> None:
+    from mcopter_offboard.config.mission import load_mission
+
+    data = yaml.safe_load((ROOT / "configs/missions/paper_square.yaml").read_text("utf-8"))
+    bad = _write(tmp_path, _mutate(data, path, value))
+    with pytest.raises(ConfigError) as info:
+        load_mission(bad)
+    assert "\n" not in str(info.value)
+    assert re.search(pattern, str(info.value)), str(info.value)
+
+
+def _unbounded_numbers(node: object, where: str, defs: dict, seen: set) -> list[str]:
+    """Key paths of the numbers in a JSON schema without a maximum."""
+    if not isinstance(node, dict):
+        return []
+    if "$ref" in node:
+        name = node["$ref"].rsplit("/", 1)[-1]
+        if (name, where) in seen:
+            return []
+        seen.add((name, where))
+        return _unbounded_numbers(defs[name], where, defs, seen)
+    found = []
+    number = node.get("type") in ("number", "integer") and not {"enum", "const"} & set(node)
+    if number and not {"maximum", "exclusiveMaximum"} & set(node):
+        found.append(where)
+    for key, value in node.get("properties", {}).items():
+        found += _unbounded_numbers(value, f"{where}.{key}", defs, seen)
+    for i, value in enumerate(node.get("prefixItems", [])):
+        found += _unbounded_numbers(value, f"{where}[{i}]", defs, seen)
+    if isinstance(node.get("items"), dict):
+        found += _unbounded_numbers(node["items"], f"{where}[]", defs, seen)
+    for key in ("anyOf", "oneOf", "allOf"):
+        for value in node.get(key, []):
+            found += _unbounded_numbers(value, where, defs, seen)
+    return found
+
+
+def test_every_number_in_the_config_schemas_has_an_upper_bound() -> None:
+    from mcopter_offboard.config.mission import MissionConfig
+
+    unbounded = []
+    for model in (cfg.VehicleFile, cfg.ScenarioConfig, MissionConfig):
+        schema = model.model_json_schema()
+        unbounded += _unbounded_numbers(schema, model.__name__, schema.get("$defs", {}), set())
+    # the rotor axis is bounded by its unit norm (checked by RotorConfig)
+    assert [u for u in unbounded if ".rotors[].axis[" not in u] == []

@@ -53,3 +53,35 @@ def test_lockstep_mission_raises_only_the_state_age() -> None:
     same = relaxed.model_dump()
     same["safety"]["max_state_age_s"] = mission.safety.max_state_age_s
     assert same == mission.model_dump()
+
+
+@pytest.mark.parametrize(
+    ("args", "reason"),
+    [
+        (["--start", "1e300"], "argument --start: '1e300': at most 3600 s"),
+        (["--start", "soon"], "argument --start: 'soon' is not a time in seconds"),
+        (["--out", ""], "argument --out: an empty path"),
+    ],
+)
+def test_bad_arguments_are_one_line(tmp_path: Path, args: list[str], reason: str) -> None:
+    p = subprocess.run([EXE, "demo", *args], capture_output=True, text=True, timeout=60,
+                       cwd=tmp_path)  # fmt: skip
+    assert p.returncode == 2 and reason in p.stderr, p.stderr
+    assert p.stderr.count("\n") == 1 and p.stderr.startswith("mcopter-offboard: error: ")
+    assert "usage:" not in p.stderr and not any(tmp_path.iterdir())
+
+
+def test_mavlink_scenario_keeps_phases_within_a_turn(tmp_path: Path) -> None:
+    """The --start shift of the sinusoids is wrapped (the schema bounds a phase at 2 pi)
+    and leaves a(t + start) of the shifted scenario equal to a(t) of the original."""
+    from mcopter_offboard.config import load_scenario
+
+    original = load_scenario(demo.SCENARIO)
+    path = demo.write_mavlink_scenario(original, demo.MAX_START_S, tmp_path / "s.yaml")
+    shifted = load_scenario(path)
+    for term in shifted.disturbances.acceleration_enu.sinusoids:
+        assert abs(term.phase_rad) <= np.pi + 1e-12
+    for t in (0.0, 3.3, 7.0, 12.5):
+        a0 = original.disturbances.acceleration_enu.at(t)
+        a1 = shifted.disturbances.acceleration_enu.at(t + demo.MAX_START_S)
+        assert np.allclose(a0, a1, atol=1e-9)

@@ -197,3 +197,48 @@ def test_target_system_out_of_range(tmp_path: Path, sysid: str) -> None:
         p, 2, f"mcopter-offboard: error: --target-system {sysid}: must be a MAVLink system id, "
         "1 .. 255\n",
     )  # fmt: skip
+
+
+@pytest.mark.parametrize("option", ["--log", "--config", "--mission", "--px4-events"])
+def test_empty_path_is_refused_in_one_line(tmp_path: Path, option: str) -> None:
+    """``--log ''`` wrote into the current directory; an empty path is now a usage error."""
+    args = {"--connect": "udpin:127.0.0.1:0", "--config": VEHICLE,
+            "--mission": _mission(tmp_path), option: ""}  # fmt: skip
+    p = _fly(*[x for kv in args.items() for x in kv])
+    _assert_clean_error(
+        p, 2, f"mcopter-offboard: error: argument {option}: an empty path (give a file or "
+        "directory name) (see mcopter-offboard fly --help)\n",
+    )  # fmt: skip
+    assert p.stderr.count("\n") == 1 and p.stdout == ""
+
+
+@pytest.mark.parametrize(
+    ("args", "reason"),
+    [
+        ([], "the following arguments are required: --connect, --config, --mission"),
+        (["--connect", "udpin:127.0.0.1:0", "--config", VEHICLE, "--mission", "m.yaml",
+          "--output", "nope"], "argument --output: invalid choice: 'nope'"),
+        (["--connect", "udpin:127.0.0.1:0", "--config", VEHICLE, "--mission", "m.yaml",
+          "--rate", "fast"], "argument --rate: invalid float value: 'fast'"),
+        (["--connect", "udpin:127.0.0.1:0", "--config", VEHICLE, "--mission", "m.yaml",
+          "--bogus"], "unrecognized arguments: --bogus"),
+    ],
+)  # fmt: skip
+def test_argparse_errors_are_one_line(args: list[str], reason: str) -> None:
+    p = _fly(*args)
+    assert p.returncode == 2 and p.stdout == ""
+    assert p.stderr.count("\n") == 1 and "usage:" not in p.stderr, p.stderr
+    assert p.stderr.startswith("mcopter-offboard: error: ") and reason in p.stderr, p.stderr
+    assert p.stderr.endswith("--help)\n")
+
+
+def test_argparse_errors_are_one_line_for_every_sub_command(capsys: pytest.CaptureFixture) -> None:
+    from mcopter_offboard.cli import COMMANDS, main
+
+    for argv in (["nope"], *([name, "--no-such-option"] for name in COMMANDS)):
+        with pytest.raises(SystemExit) as info:
+            main(argv)
+        assert info.value.code == 2, argv
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and err.startswith("mcopter-offboard: error: "), (argv, err)
+        assert "usage:" not in err

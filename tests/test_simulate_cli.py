@@ -231,3 +231,42 @@ def test_json_safe_turns_every_non_finite_number_into_null() -> None:
     doc = json_safe({"a": math.nan, "b": [1.0, math.inf, {"c": -math.inf}], "d": "x", "e": 2})
     assert doc == {"a": None, "b": [1.0, None, {"c": None}], "d": "x", "e": 2}
     json.dumps(doc, allow_nan=False)  # raises on a NaN left anywhere
+
+
+@pytest.mark.parametrize(
+    ("extra", "reason"),
+    [
+        (["--seed", "-1"], "argument --seed: '-1': a seed is 0 .. 2^64 - 1"),
+        (["--seed", str(2**64)], "a seed is 0 .. 2^64 - 1"),
+        (["--seed", "x"], "argument --seed: 'x' is not an integer"),
+        (["--out", ""], "argument --out: an empty path"),
+        (["--config", ""], "argument --config: an empty path"),
+        (["--scenario", " "], "argument --scenario: an empty path"),
+    ],
+)
+def test_bad_arguments_are_one_line_exit_2(tmp_path, capsys, extra, reason) -> None:
+    """--seed -1 was a 'controller fault' (exit 1) from numpy; --out '' wrote into '.'."""
+    argv = ["simulate", "--config", VEHICLE, "--scenario", "configs/scenarios/hover.yaml",
+            "--out", str(tmp_path / "o"), *extra]  # fmt: skip
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("mcopter-offboard: error: ") and reason in err, err
+    assert err.count("\n") == 1 and err.endswith("(see mcopter-offboard simulate --help)\n")
+    assert not (tmp_path / "o").exists()
+
+
+def test_absurd_scenario_value_is_bad_input(tmp_path, capsys) -> None:
+    data = yaml.safe_load(Path("configs/scenarios/hover.yaml").read_text(encoding="utf-8"))
+    data["duration_s"] = 1e300
+    bad = tmp_path / "long.yaml"
+    bad.write_text(yaml.safe_dump(data))
+    out = tmp_path / "o"
+    argv = ["simulate", "--config", VEHICLE, "--scenario", str(bad), "--out", str(out)]
+    assert main(argv) == 2
+    assert capsys.readouterr().err == (
+        f"mcopter-offboard: error: {bad}: duration_s: Input should be less than or equal to "
+        "86400 (got 1e+300)\n"
+    )
+    assert not out.exists()

@@ -30,6 +30,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from ..cli import nonempty_path
 from .fly import OUTPUTS
 
 if TYPE_CHECKING:
@@ -52,13 +53,17 @@ TARGETS = {
 #: controller, so a desktop that deschedules it for 0.1-0.3 s is not a stale vehicle
 #: (mcopter-sim's lockstep timeout, 0.5 s, is longer still).
 LOCKSTEP_STATE_AGE_S = 0.3
+#: Latest --start [s]: an hour of hovering is about a multicopter's endurance.
+MAX_START_S = 3600.0
 #: A trajectory start later than requested by more than this shifts the disturbances [s].
 LATE_START_TOLERANCE_S = 0.05
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="the main job: fly the paper scenario over loopback MAVLink")
-    p.add_argument("--out", type=Path, default=Path("out"), help="output root (default out)")
+    p.add_argument(
+        "--out", type=nonempty_path, default=Path("out"), help="output root (default out)"
+    )
     p.add_argument(
         "--outputs", default="attitude,rotors", help="comma-separated output modes to fly"
     )
@@ -67,16 +72,24 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--start", type=_seconds, default=12.0, metavar="S",
         help="vehicle time at which the trajectory starts (default 12 s; set-up and "
-        "take-off need about 6 s)",
+        f"take-off need about 6 s; at most {MAX_START_S:g} s)",
     )  # fmt: skip
     p.set_defaults(run=run)
 
 
 def _seconds(text: str) -> float:
-    """argparse type: a finite, non-negative time [s]."""
-    value = float(text)
+    """argparse type: a finite time 0 .. :data:`MAX_START_S` [s]."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a time in seconds") from None
     if not (math.isfinite(value) and value >= 0.0):
         raise argparse.ArgumentTypeError(f"{text!r} is not a finite time >= 0 s")
+    if value > MAX_START_S:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: at most {MAX_START_S:g} s (an hour of hovering before the trajectory "
+            "is about a multicopter's endurance)"
+        )
     return value
 
 
@@ -128,15 +141,18 @@ def write_mavlink_scenario(scenario: object, start_s: float, path: Path) -> Path
     """``scenario`` started from rest on the ground with every timed term shifted by
     ``start_s`` [s]; written as YAML to ``path`` (validated by the scenario schema)."""
     import yaml
+    from pydantic import ValidationError
 
     from ..config import ScenarioConfig
+    from ..config.errors import from_validation_error
 
     d = scenario.model_dump(mode="json")
     x, y, _ = d["initial"]["position_m"]
     d["initial"].update(position_m=[x, y, 0.0], velocity_m_s=[0.0, 0.0, 0.0], on_ground=True)
     accel = d["disturbances"]["acceleration_enu"]
-    for term in accel["sinusoids"]:
-        term["phase_rad"] -= 2.0 * math.pi * term["frequency_hz"] * start_s
+    for term in accel["sinusoids"]:  # the same sinusoid, its phase kept within one turn
+        shifted = term["phase_rad"] - 2.0 * math.pi * term["frequency_hz"] * start_s
+        term["phase_rad"] = math.remainder(shifted, 2.0 * math.pi)
     for step in accel["steps"]:
         step["t_s"] += start_s
     for event in d["events"]:
@@ -147,7 +163,10 @@ def write_mavlink_scenario(scenario: object, start_s: float, path: Path) -> Path
         f"{scenario.name} from the ground, every timed term shifted by {start_s:g} s "
         "(written by mcopter-offboard demo)"
     )
-    ScenarioConfig.model_validate(d)
+    try:
+        ScenarioConfig.model_validate(d)
+    except ValidationError as exc:  # e.g. a shift past the scenario's bounds
+        raise from_validation_error(f"{path} (shifted by --start {start_s:g} s)", exc) from None
     path.write_text(yaml.safe_dump(d, sort_keys=False))
     return path
 

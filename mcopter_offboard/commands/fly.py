@@ -10,6 +10,8 @@ import os
 import sys
 from pathlib import Path
 
+from ..cli import nonempty_path
+
 #: the setpoint forms (mcopter_offboard.offboard.outputs); kept here so that building the
 #: parser imports nothing heavy
 OUTPUTS = ("attitude", "rates", "thrust_torque", "rotors")
@@ -31,12 +33,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="pymavlink connection string: udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, "
         "/dev/ttyUSB0,921600 (PX4 SITL's offboard port: udpin:127.0.0.1:14540)",
     )
-    p.add_argument("--config", required=True, metavar="VEHICLE.yaml", help="vehicle YAML")
-    p.add_argument("--mission", required=True, metavar="MISSION.yaml", help="mission YAML")
+    p.add_argument(
+        "--config", required=True, metavar="VEHICLE.yaml", type=nonempty_path, help="vehicle YAML"
+    )
+    p.add_argument(
+        "--mission", required=True, metavar="MISSION.yaml", type=nonempty_path, help="mission YAML"
+    )
     p.add_argument("--output", choices=OUTPUTS, default="attitude", help="setpoint form")
     p.add_argument("--rate", type=float, metavar="HZ", help="control rate (default: config)")
     p.add_argument("--arm", action="store_true", help="allow arming without asking")
-    p.add_argument("--log", metavar="DIR", type=Path, help="write mavlink.tlog + flight.npz")
+    p.add_argument(
+        "--log", metavar="DIR", type=nonempty_path, help="write mavlink.tlog + flight.npz"
+    )
     p.add_argument("--controller", default="motor_sta", metavar="NAME", help="control law")
     p.add_argument(
         "--target-system", type=int, metavar="ID", help="fly only this system id (1 .. 255)"
@@ -51,7 +59,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--px4-events",
         metavar="JSON",
-        type=Path,
+        type=nonempty_path,
         help="PX4 event metadata (all_events.json) to tell PX4's EVENT messages, its refusal "
         "reasons, in words (default: $MCOPTER_PX4_EVENTS; without it: event id and arguments)",
     )

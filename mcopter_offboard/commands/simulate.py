@@ -20,6 +20,8 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from ..cli import nonempty_path, seed
+
 if TYPE_CHECKING:
     from ..harness import FlightLog
 
@@ -44,11 +46,20 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--config", required=True, help="vehicle YAML, e.g. configs/paper_quad.yaml")
-    p.add_argument("--scenario", required=True, help="scenario YAML (configs/scenarios/)")
+    p.add_argument(
+        "--config",
+        required=True,
+        type=nonempty_path,
+        help="vehicle YAML, e.g. configs/paper_quad.yaml",
+    )
+    p.add_argument(
+        "--scenario", required=True, type=nonempty_path, help="scenario YAML (configs/scenarios/)"
+    )
     p.add_argument("--controller", default="motor_sta", help="controller name (default motor_sta)")
-    p.add_argument("--out", required=True, help="output directory (created)")
-    p.add_argument("--seed", type=int, default=0, help="seed of turbulence and sensor noise")
+    p.add_argument("--out", required=True, type=nonempty_path, help="output directory (created)")
+    p.add_argument(
+        "--seed", type=seed, default=0, help="seed of turbulence and sensor noise (0 .. 2^64 - 1)"
+    )
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.set_defaults(run=run)
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pydantic import Field
 
-from .types import Frozen, NonNegative, PositiveVec3
+from .types import Frozen, Gain1Vec3, NonNegative
 
 
 class AutopilotInterfaceConfig(Frozen):
@@ -34,14 +34,17 @@ class AutopilotInterfaceConfig(Frozen):
         "proportional attitude loop commands the rates form's body rates (for a law whose "
         "attitude bandwidth exceeds the autopilot's, e.g. against mcopter-sim)",
     )
-    attitude_gain: PositiveVec3 | None = Field(
+    attitude_gain: Gain1Vec3 | None = Field(
         default=None,
         description="rates output: body-rate command per attitude error (FLU x, y, z) "
-        "[1/s]; null: the autopilot's own attitude P gains read from the vehicle",
+        "[1/s]; null: the autopilot's own attitude P gains read from the vehicle; each <= "
+        "1e5 (a pole beyond 1e5 rad/s has no discrete-time realisation)",
     )
     attitude_time_constant_s: NonNegative = Field(
         default=0.0,
-        description="the autopilot's attitude response as a first-order lag [s] "
+        le=2.0,
+        description="the autopilot's attitude response as a first-order lag [s], <= 2 (an "
+        "attitude loop slower than 2 s cannot hold a multicopter) "
         "(measured by `mcopter-offboard identify`); the law's acceleration feed-forward is "
         "taken this far ahead on the reference so that the tilt arrives on time",
     )

@@ -13,11 +13,33 @@ linearised closed-loop poles of the paper's law (:data:`LAW_POLES`).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Annotated
 
 import numpy as np
 from pydantic import Field
 
-from .types import Frozen, NonNegative, NonNegativeVec3, Positive, PositiveVec3, Vec3
+from .types import (
+    MAX_ACCELERATION_M_S2,
+    DerivativeGainVec3,
+    Frozen,
+    Gain1Vec3,
+    Gain2Vec3,
+    NonNegative,
+    NonNegativeGain2Vec3,
+    NonNegativeGain3Vec3,
+    Positive,
+    Vec3,
+    at_least,
+)
+
+#: Why a gain is bounded (see :mod:`.types`): 1/s^n gains <= (1e5)^n.
+_POLE = "a pole beyond 1e5 rad/s has no discrete-time realisation"
+#: A low-pass cutoff [Hz]: 0.01 Hz (a 16 s time constant) .. 10 kHz (the fastest control rate).
+_CUTOFF = Annotated[
+    Positive,
+    Field(le=10_000.0),
+    at_least(0.01, "a filter slower than 16 s removes the whole signal"),
+]
 
 
 def _vec(x: float) -> Vec3:
@@ -39,18 +61,26 @@ class SE3Gains(Frozen):
     term of the geometric PID of Goodarzi, Lee and Lee (2013).
     """
 
-    kx: PositiveVec3 = Field(description="position gain k_x / m, per ENU axis [1/s^2] (> 0)")
-    kv: PositiveVec3 = Field(description="velocity gain k_v / m, per ENU axis [1/s] (> 0)")
-    ki: NonNegativeVec3 = Field(
+    kx: Gain2Vec3 = Field(
+        description=f"position gain k_x / m, per ENU axis [1/s^2] (> 0, <= 1e10: {_POLE})"
+    )
+    kv: Gain1Vec3 = Field(
+        description=f"velocity gain k_v / m, per ENU axis [1/s] (> 0, <= 1e5: {_POLE})"
+    )
+    ki: NonNegativeGain3Vec3 = Field(
         default=(0.0, 0.0, 0.0),
-        description="position integral gain / m [1/s^3]; 0 = no integral term",
+        description=f"position integral gain / m [1/s^3]; 0 = no integral term; <= 1e15 ({_POLE})",
     )
     integral_limit_m_s2: NonNegative = Field(
-        default=5.0, description="bound on |ki * integral| per axis (anti-windup) [m/s^2]"
+        default=5.0,
+        le=MAX_ACCELERATION_M_S2,
+        description="bound on |ki * integral| per axis (anti-windup) [m/s^2], <= 100 (10 g)",
     )
-    kr: PositiveVec3 = Field(description="attitude gain J^-1 k_R, per body FLU axis [1/s^2] (> 0)")
-    kw: PositiveVec3 = Field(
-        description="body-rate gain J^-1 k_Omega, per body FLU axis [1/s] (> 0)"
+    kr: Gain2Vec3 = Field(
+        description=f"attitude gain J^-1 k_R, per body FLU axis [1/s^2] (> 0, <= 1e10: {_POLE})"
+    )
+    kw: Gain1Vec3 = Field(
+        description=f"body-rate gain J^-1 k_Omega, per body FLU axis [1/s] (> 0, <= 1e5: {_POLE})"
     )
     rate_feedforward: bool = Field(
         default=True,
@@ -78,41 +108,57 @@ class PIDGains(Frozen):
     (1 + vd) s^3 + vp s^2 + (vp pp + vi) s + vi pp = 0 (pp = ``position_p`` ...).
     """
 
-    position_p: PositiveVec3 = Field(description="MPC_XY_P / MPC_Z_P, per ENU axis [1/s] (> 0)")
-    velocity_p: PositiveVec3 = Field(description="MPC_*_VEL_P_ACC, per ENU axis [1/s] (> 0)")
-    velocity_i: NonNegativeVec3 = Field(
-        description="MPC_*_VEL_I_ACC, per ENU axis [1/s^2]; 0 = no integral term"
+    position_p: Gain1Vec3 = Field(
+        description=f"MPC_XY_P / MPC_Z_P, per ENU axis [1/s] (> 0, <= 1e5: {_POLE})"
     )
-    velocity_d: NonNegativeVec3 = Field(
+    velocity_p: Gain1Vec3 = Field(
+        description=f"MPC_*_VEL_P_ACC, per ENU axis [1/s] (> 0, <= 1e5: {_POLE})"
+    )
+    velocity_i: NonNegativeGain2Vec3 = Field(
+        description=f"MPC_*_VEL_I_ACC, per ENU axis [1/s^2]; 0 = no integral term; <= 1e10 "
+        f"({_POLE})"
+    )
+    velocity_d: DerivativeGainVec3 = Field(
         default=(0.0, 0.0, 0.0),
-        description="MPC_*_VEL_D_ACC, on the measured velocity [-]; 0 = no derivative term",
+        description="MPC_*_VEL_D_ACC, on the measured velocity [-]; 0 = no derivative term; "
+        "<= 100 (the loop's inertia 1 + d a hundredfold: the response is frozen)",
     )
     velocity_i_limit_m_s2: NonNegative = Field(
-        default=5.0, description="bound on the velocity integral's acceleration [m/s^2]"
+        default=5.0,
+        le=MAX_ACCELERATION_M_S2,
+        description="bound on the velocity integral's acceleration [m/s^2], <= 100 (10 g)",
     )
-    velocity_d_cutoff_hz: Positive = Field(
-        default=5.0, description="MPC_VELD_LP, low-pass on the velocity derivative [Hz]"
+    velocity_d_cutoff_hz: _CUTOFF = Field(
+        default=5.0,
+        description="MPC_VELD_LP, low-pass on the velocity derivative [Hz], 0.01 .. 10 000 "
+        "(a 16 s filter .. the fastest control rate)",
     )
     tilt_max_rad: Positive = Field(
         default=0.785, le=1.5, description="MPC_TILTMAX_AIR, largest commanded tilt [rad]"
     )
-    attitude_p: PositiveVec3 = Field(
-        description="MC_ROLL_P, MC_PITCH_P, MC_YAW_P, body FLU [1/s] (> 0)"
+    attitude_p: Gain1Vec3 = Field(
+        description=f"MC_ROLL_P, MC_PITCH_P, MC_YAW_P, body FLU [1/s] (> 0, <= 1e5: {_POLE})"
     )
-    rate_p: PositiveVec3 = Field(description="MC_*RATE_P, body FLU [1/s] (> 0)")
-    rate_i: NonNegativeVec3 = Field(
+    rate_p: Gain1Vec3 = Field(description=f"MC_*RATE_P, body FLU [1/s] (> 0, <= 1e5: {_POLE})")
+    rate_i: NonNegativeGain2Vec3 = Field(
         default=(0.0, 0.0, 0.0),
-        description="MC_*RATE_I, body FLU [1/s^2]; 0 = no integral term",
+        description=f"MC_*RATE_I, body FLU [1/s^2]; 0 = no integral term; <= 1e10 ({_POLE})",
     )
-    rate_d: NonNegativeVec3 = Field(
+    rate_d: DerivativeGainVec3 = Field(
         default=(0.0, 0.0, 0.0),
-        description="MC_*RATE_D, on the measured rate, body FLU [-]; 0 = no derivative term",
+        description="MC_*RATE_D, on the measured rate, body FLU [-]; 0 = no derivative term; "
+        "<= 100 (the loop's inertia 1 + d a hundredfold: the response is frozen)",
     )
     rate_i_limit_rad_s2: NonNegative = Field(
-        default=20.0, description="bound on the rate integral's angular acceleration [rad/s^2]"
+        default=20.0,
+        le=1e5,
+        description="bound on the rate integral's angular acceleration [rad/s^2], <= 1e5 "
+        "(1000 x what the paper's rotors produce)",
     )
-    rate_d_cutoff_hz: Positive = Field(
-        default=30.0, description="IMU_DGYRO_CUTOFF, low-pass on the rate derivative [Hz]"
+    rate_d_cutoff_hz: _CUTOFF = Field(
+        default=30.0,
+        description="IMU_DGYRO_CUTOFF, low-pass on the rate derivative [Hz], 0.01 .. 10 000 "
+        "(a 16 s filter .. the fastest control rate)",
     )
 
     def position_poles(self, axis: int = 0) -> np.ndarray:

@@ -6,6 +6,9 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
+#: A bad value is quoted in the error up to this many characters (a pasted blob is not).
+MAX_INPUT_CHARS = 80
+
 
 class ConfigError(ValueError):
     """A configuration file is unreadable or invalid.
@@ -34,7 +37,10 @@ def _reason(err: dict) -> str:
     msg = str(err["msg"])
     msg = msg.removeprefix("Value error, ")
     if "input" in err and kind not in ("missing",) and not isinstance(err["input"], dict):
-        msg += f" (got {err['input']!r})"
+        got = repr(err["input"])
+        if len(got) > MAX_INPUT_CHARS:
+            got = got[: MAX_INPUT_CHARS - 3] + "..."
+        msg += f" (got {got})"
     return msg
 
 

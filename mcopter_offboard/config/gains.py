@@ -2,12 +2,32 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
 from .baseline_gains import PIDGains, SE3Gains, default_pid_gains, default_se3_gains
-from .types import Frozen, NonNegative, NonNegativeVec3, Positive, PositiveVec3
+from .types import (
+    MAX_ACCELERATION_M_S2,
+    MAX_CONTROL_RATE_HZ,
+    MAX_POLE_RAD_S,
+    ControlRate,
+    Frozen,
+    Gain1Vec3,
+    NonNegative,
+    NonNegativeGain1,
+    NonNegativeGain2Vec3,
+    Positive,
+)
+
+#: Why a gain is bounded (see :mod:`.types`).
+_POLE = "a pole beyond 1e5 rad/s has no discrete-time realisation"
+#: Bound on a super-twisting sqrt gain (k2 ~ 2 sqrt(alpha), alpha ~ pole^2: k2 ~ pole).
+_K2 = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=MAX_POLE_RAD_S)]
+#: Bound on a super-twisting integral gain (alpha ~ pole^2).
+_ALPHA = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0, le=MAX_POLE_RAD_S**2)]
+#: Bound on a boundary layer: a body-rate error of 100 rad/s or speed error of 100 m/s.
+_PHI = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0, le=100.0)]
 
 
 class EstimatorGains(Frozen):
@@ -15,10 +35,23 @@ class EstimatorGains(Frozen):
 
     enabled: bool = Field(default=True, description="False: the no-estimator ablation")
     order: int = Field(default=1, ge=0, le=3, description="N, truncation of the Kronecker series")
-    gamma1: NonNegative = Field(description="adaptation gain of D_l, eq. (52) [1/s^2]")
-    gamma2: NonNegative = Field(description="adaptation gain of C_l, eq. (52) [1/rad^2]")
-    alpha1: NonNegative = Field(description="linear robust term of eq. (50) [1/s]")
-    alpha2: NonNegative = Field(description="sign robust term of eq. (50) [rad/s]")
+    gamma1: NonNegative = Field(
+        le=MAX_POLE_RAD_S**2,
+        description=f"adaptation gain of D_l, eq. (52) [1/s^2], <= 1e10 ({_POLE})",
+    )
+    gamma2: NonNegative = Field(
+        le=1e6,
+        description="adaptation gain of C_l, eq. (52) [1/rad^2], <= 1e6 (10^8 times the "
+        "paper's 0.02 ... its bounded |B2_hat| saturates at once beyond)",
+    )
+    alpha1: NonNegativeGain1 = Field(
+        description=f"linear robust term of eq. (50) [1/s], <= 1e5 ({_POLE})"
+    )
+    alpha2: NonNegative = Field(
+        le=100.0,
+        description="sign robust term of eq. (50) [rad/s], <= 100 (above any multicopter's "
+        "body rate)",
+    )
     b2_bound: NonNegative = Field(
         default=0.25,
         lt=0.5,
@@ -30,15 +63,19 @@ class EstimatorGains(Frozen):
 class LinearGains(Frozen):
     """The ablation where the super-twisting term of eq. (56) is a linear PI term."""
 
-    k_rotation: PositiveVec3 = Field(description="proportional gain on z_2, rotation [1/s] (> 0)")
-    k_translation: PositiveVec3 = Field(
-        description="proportional gain on z_2', translation [1/s] (> 0)"
+    k_rotation: Gain1Vec3 = Field(
+        description=f"proportional gain on z_2, rotation [1/s] (> 0, <= 1e5: {_POLE})"
     )
-    ki_rotation: NonNegativeVec3 = Field(
-        description="integral gain on z_2, rotation [1/s^2]; 0 = no integral term"
+    k_translation: Gain1Vec3 = Field(
+        description=f"proportional gain on z_2', translation [1/s] (> 0, <= 1e5: {_POLE})"
     )
-    ki_translation: NonNegativeVec3 = Field(
-        description="integral gain on z_2', translation [1/s^2]; 0 = no integral term"
+    ki_rotation: NonNegativeGain2Vec3 = Field(
+        description="integral gain on z_2, rotation [1/s^2]; 0 = no integral term; <= 1e10 "
+        f"({_POLE})"
+    )
+    ki_translation: NonNegativeGain2Vec3 = Field(
+        description="integral gain on z_2', translation [1/s^2]; 0 = no integral term; "
+        f"<= 1e10 ({_POLE})"
     )
 
 
@@ -50,42 +87,56 @@ class MotorSTAGains(Frozen):
     ``k2 |z|^(1/2) sign(z) + nu``, ``nu' = alpha sign(z)``.
     """
 
-    k1_rotation: PositiveVec3 = Field(description="k_1R, attitude error gain [1/s] (> 0)")
-    k1_translation: PositiveVec3 = Field(description="k_1T, position error gain [1/s] (> 0)")
-    k2_rotation: PositiveVec3 = Field(
-        description="k_2R, super-twisting sqrt term [rad^1/2 s^-3/2] (> 0)"
+    k1_rotation: Gain1Vec3 = Field(
+        description=f"k_1R, attitude error gain [1/s] (> 0, <= 1e5: {_POLE})"
     )
-    k2_translation: PositiveVec3 = Field(
-        description="k_2T, super-twisting sqrt term [m^1/2 s^-3/2] (> 0)"
+    k1_translation: Gain1Vec3 = Field(
+        description=f"k_1T, position error gain [1/s] (> 0, <= 1e5: {_POLE})"
     )
-    alpha_rotation: NonNegativeVec3 = Field(
-        description="alpha_R, super-twisting integral [rad/s^3]; 0 = no integral term"
+    k2_rotation: tuple[_K2, _K2, _K2] = Field(
+        description="k_2R, super-twisting sqrt term [rad^1/2 s^-3/2] (> 0, <= 1e5: k_2 ~ "
+        f"2 sqrt(alpha) ~ a pole; {_POLE})"
     )
-    alpha_translation: NonNegativeVec3 = Field(
-        description="alpha_T, super-twisting integral [m/s^3]; 0 = no integral term"
+    k2_translation: tuple[_K2, _K2, _K2] = Field(
+        description="k_2T, super-twisting sqrt term [m^1/2 s^-3/2] (> 0, <= 1e5: as k_2R)"
     )
-    boundary_layer_rotation: NonNegativeVec3 = Field(
+    alpha_rotation: tuple[_ALPHA, _ALPHA, _ALPHA] = Field(
+        description="alpha_R, super-twisting integral [rad/s^3]; 0 = no integral term; "
+        f"<= 1e10 (alpha ~ a pole squared; {_POLE})"
+    )
+    alpha_translation: tuple[_ALPHA, _ALPHA, _ALPHA] = Field(
+        description="alpha_T, super-twisting integral [m/s^3]; 0 = no integral term; "
+        "<= 1e10 (as alpha_R)"
+    )
+    boundary_layer_rotation: tuple[_PHI, _PHI, _PHI] = Field(
         default=(0.0, 0.0, 0.0),
         description="phi_R: below |z_2| < phi the super-twisting is its secant (linear) "
-        "[rad/s]; 0 = the exact algorithm",
+        "[rad/s]; 0 = the exact algorithm; <= 100 (above any multicopter's body rate)",
     )
-    boundary_layer_translation: NonNegativeVec3 = Field(
+    boundary_layer_translation: tuple[_PHI, _PHI, _PHI] = Field(
         default=(0.0, 0.0, 0.0),
-        description="phi_T: the same for z_2' [m/s]; 0 = the exact algorithm",
+        description="phi_T: the same for z_2' [m/s]; 0 = the exact algorithm; <= 100 (above "
+        "any multicopter's speed)",
     )
     integral_limit_rotation: Positive = Field(
-        default=100.0, description="bound on each super-twisting integral, rotation [rad/s^2]"
+        default=100.0,
+        le=1e5,
+        description="bound on each super-twisting integral, rotation [rad/s^2], <= 1e5 "
+        "(1000 x what the paper's rotors produce)",
     )
     integral_limit_translation: Positive = Field(
-        default=6.0, description="bound on each super-twisting integral, translation [m/s^2]"
+        default=6.0,
+        le=MAX_ACCELERATION_M_S2,
+        description="bound on each super-twisting integral, translation [m/s^2], <= 100 "
+        "(10 g: no airframe survives more)",
     )
     max_tilt_deg: Positive = Field(
         default=45.0, lt=90.0, description="bound on the tilt of the desired attitude R_d [deg]"
     )
-    position_filter_rad_s: NonNegative = Field(
+    position_filter_rad_s: NonNegativeGain1 = Field(
         default=0.0,
         description="L of the velocity-aided position filter p_hat' = v + L (p - p_hat) "
-        "[rad/s]; 0 = use the measured position as it is",
+        f"[rad/s]; 0 = use the measured position as it is; <= 1e5 ({_POLE})",
     )
     twisting: Literal["super", "linear"] = Field(
         default="super", description="linear: the ablation with a linear PI term in eq. (56)"
@@ -116,7 +167,11 @@ class MotorSTAGains(Frozen):
 class ControllerConfig(Frozen):
     """Which law runs, at what rate, with which gains."""
 
-    rate_hz: Positive = Field(default=250.0, description="control loop rate [Hz]")
+    rate_hz: ControlRate = Field(
+        default=250.0,
+        description=f"control loop rate [Hz], 1 .. {MAX_CONTROL_RATE_HZ:g} (slower cannot hold "
+        "a multicopter; no autopilot link or loop runs faster)",
+    )
     motor_sta: MotorSTAGains = Field(description="gains of the paper's law")
     se3: SE3Gains = Field(default_factory=default_se3_gains, description="SE(3) baseline")
     pid: PIDGains = Field(default_factory=default_pid_gains, description="PX4-style cascade")

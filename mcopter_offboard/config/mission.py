@@ -19,50 +19,91 @@ from .trajectory import (
     TrajectoryConfig,
     WaypointsTrajectory,
 )
-from .types import Frozen, NonNegative, Positive, Vec3
+from .types import (
+    MAX_DISTANCE_M,
+    MAX_DURATION_S,
+    MAX_SPEED_M_S,
+    Frozen,
+    NonNegative,
+    PositionVec3,
+    Positive,
+)
 
 
 class TakeoffConfig(Frozen):
     """Vertical climb from the ground to the trajectory's start height, then transit."""
 
-    climb_speed_m_s: Positive = Field(default=0.5, description="mean climb speed [m/s]")
+    climb_speed_m_s: Positive = Field(
+        default=0.5,
+        le=MAX_SPEED_M_S,
+        description="mean climb speed [m/s], <= 100 (above any multicopter's speed)",
+    )
     transit_speed_m_s: Positive = Field(
-        default=0.5, description="mean horizontal speed to the trajectory start [m/s]"
+        default=0.5,
+        le=MAX_SPEED_M_S,
+        description="mean horizontal speed to the trajectory start [m/s], <= 100 (above any "
+        "multicopter's speed)",
     )
     settle_s: NonNegative = Field(
-        default=1.0, description="hover at the start point before the trajectory [s]"
+        default=1.0,
+        le=MAX_DURATION_S,
+        description="hover at the start point before the trajectory [s], <= 1 day (beyond "
+        "any multicopter's endurance)",
     )
 
 
 class LandConfig(Frozen):
     """Vertical descent from where the trajectory ends, touchdown detection, disarm."""
 
-    descent_speed_m_s: Positive = Field(default=0.4, description="mean descent speed [m/s]")
+    descent_speed_m_s: Positive = Field(
+        default=0.4,
+        le=MAX_SPEED_M_S,
+        description="mean descent speed [m/s], <= 100 (above any multicopter's speed)",
+    )
     below_ground_m: NonNegative = Field(
-        default=0.2, description="the descent aims this far below the take-off height [m]"
+        default=0.2,
+        le=10.0,
+        description="the descent aims this far below the take-off height [m], <= 10 (the "
+        "descent reference ends on the ground: a few decimetres suffice)",
     )
     touchdown_height_m: Positive = Field(
-        default=0.05, description="landed: within this height of the take-off point [m]"
+        default=0.05,
+        le=10.0,
+        description="landed: within this height of the take-off point [m], <= 10 (higher is "
+        "still flying)",
     )
     touchdown_speed_m_s: Positive = Field(
-        default=0.1, description="landed: vertical speed below this [m/s]"
+        default=0.1,
+        le=10.0,
+        description="landed: vertical speed below this [m/s], <= 10 (faster is a crash)",
     )
-    touchdown_s: Positive = Field(default=0.3, description="landed for this long [s]")
+    touchdown_s: Positive = Field(
+        default=0.3,
+        le=MAX_DURATION_S,
+        description="landed for this long [s], <= 1 day (beyond any multicopter's endurance)",
+    )
     timeout_s: Positive = Field(
-        default=30.0, description="give up and hand the landing to the autopilot [s]"
+        default=30.0,
+        le=MAX_DURATION_S,
+        description="give up and hand the landing to the autopilot [s], <= 1 day (beyond any "
+        "multicopter's endurance)",
     )
     max_height_error_m: Positive = Field(
         default=1.0,
+        le=MAX_DISTANCE_M,
         description="not descending: this far above the descent reference, the landing is "
-        "handed to the autopilot [m]",
+        "handed to the autopilot [m], <= 10 km (radio range)",
     )
 
 
 class GeofenceConfig(Frozen):
     """An axis-aligned box in the local frame, ENU [m]."""
 
-    min_m: Vec3 = Field(description="lower corner (x east, y north, z up) [m]")
-    max_m: Vec3 = Field(description="upper corner [m]")
+    min_m: PositionVec3 = Field(
+        description="lower corner (x east, y north, z up) [m], each coordinate within 10 km "
+        "(a multicopter beyond is out of radio range and sight)"
+    )
+    max_m: PositionVec3 = Field(description="upper corner [m], each coordinate within 10 km")
 
     @model_validator(mode="after")
     def _ordered(self) -> GeofenceConfig:
@@ -80,16 +121,25 @@ class SafetyConfig(Frozen):
 
     geofence: GeofenceConfig = Field(description="box the vehicle must stay in")
     max_state_age_s: Positive = Field(
-        default=0.1, description="older state: hold (open loop), then autopilot landing [s]"
+        default=0.1,
+        le=60.0,
+        description="older state: hold (open loop), then autopilot landing [s], <= 60 (a "
+        "multicopter flown on a minute-old state is lost)",
     )
     link_timeout_s: Positive = Field(
-        default=1.5, description="nothing from the vehicle for this long: link lost [s]"
+        default=1.5,
+        le=60.0,
+        description="nothing from the vehicle for this long: link lost [s], <= 60 (a minute "
+        "without telemetry is a lost link)",
     )
     max_tilt_deg: float = Field(
         default=45.0, gt=0, lt=90, strict=True, description="measured tilt limit [deg]"
     )
     max_rate_rad_s: Positive = Field(
-        default=5.0, description="measured body-rate limit, each axis [rad/s]"
+        default=5.0,
+        le=100.0,
+        description="measured body-rate limit, each axis [rad/s], <= 100 (racing multicopters "
+        "reach ~ 35)",
     )
     max_thrust_fraction: float = Field(
         default=0.95,
@@ -99,9 +149,16 @@ class SafetyConfig(Frozen):
         description="commanded thrust is clipped to this fraction of the maximum",
     )
     thrust_limit_s: NonNegative = Field(
-        default=0.25, description="clipped that long without a break: a thrust fault [s]"
+        default=0.25,
+        le=60.0,
+        description="clipped that long without a break: a thrust fault [s], <= 60 (a minute "
+        "at full thrust is no longer a transient)",
     )
-    hold_s: NonNegative = Field(default=2.0, description="hold before landing on a fault [s]")
+    hold_s: NonNegative = Field(
+        default=2.0,
+        le=3600.0,
+        description="hold before landing on a fault [s], <= 1 h (about a multicopter's endurance)",
+    )
 
     @property
     def max_tilt_rad(self) -> float:
@@ -112,15 +169,24 @@ class OffboardConfig(Frozen):
     """How the link is driven (the rate and output mode come from the command line)."""
 
     heartbeat_timeout_s: Positive = Field(
-        default=10.0, description="wait this long for the vehicle's first HEARTBEAT [s]"
+        default=10.0,
+        le=MAX_DURATION_S,
+        description="wait this long for the vehicle's first HEARTBEAT [s], <= 1 day",
     )
     prestream_s: float = Field(
         default=1.2,
         ge=1.0,
+        le=60.0,
         strict=True,
-        description="setpoints stream this long (vehicle clock) before the mode switch [s]",
+        allow_inf_nan=False,
+        description="setpoints stream this long (vehicle clock) before the mode switch [s], "
+        "<= 60 (autopilots need about 1 s)",
     )
-    command_timeout_s: Positive = Field(default=0.5, description="COMMAND_ACK wait [s]")
+    command_timeout_s: Positive = Field(
+        default=0.5,
+        le=60.0,
+        description="COMMAND_ACK wait [s], <= 60 (an autopilot acknowledges within a second)",
+    )
     command_retries: int = Field(default=3, ge=0, le=10, description="resends of a command")
     deadline_factor: float = Field(
         default=1.5,
@@ -144,8 +210,10 @@ class MissionConfig(Frozen):
     trajectory: TrajectoryConfig = Field(description="the reference to fly (ENU)")
     trajectory_duration_s: Positive | None = Field(
         default=None,
+        le=MAX_DURATION_S,
         description="how long the trajectory is flown [s]; null: its own duration "
-        "(required for circle and figure_eight)",
+        "(required for circle and figure_eight); <= 1 day (beyond any multicopter's "
+        "endurance)",
     )
     land: LandConfig = Field(default_factory=LandConfig, description="landing")
     safety: SafetyConfig = Field(description="limits and failsafes")

@@ -11,11 +11,27 @@ naming the file, the key path and the reason.
 from __future__ import annotations
 
 import math
+from typing import Annotated
 
 from pydantic import Field, model_validator
 
 from .trajectory import TrajectoryConfig
-from .types import Frozen, NonNegative, Positive, Real, Vec3
+from .types import (
+    MAX_CONTROL_RATE_HZ,
+    MAX_RATE_HZ,
+    AccelerationVec3,
+    ControlRate,
+    Duration,
+    Frozen,
+    Heading,
+    NonNegative,
+    PositionVec3,
+    Positive,
+    PositiveDuration,
+    Rate,
+    VelocityVec3,
+    at_least,
+)
 
 __all__ = [
     "AccelerationProfile",
@@ -37,6 +53,28 @@ __all__ = [
 _ZERO3 = (0.0, 0.0, 0.0)
 #: Tolerance of the physics time grid when comparing a scheduled time with a step time [s].
 TIME_TOLERANCE_S = 1e-9
+#: Most sinusoids, steps or events of one scenario.
+MAX_TERMS = 1000
+#: Longest motor lag [s]: large rotors spin up in ~ 0.2 s.
+MAX_MOTOR_TIME_CONSTANT_S = 2.0
+#: Longest sensing delay [s]: a state 10 s old cannot close any loop.
+MAX_LATENCY_S = 10.0
+
+_SCALE = Annotated[
+    Positive, at_least(0.01, "a change by more than a factor of 100 is another vehicle")
+]
+#: A speed [m/s], <= 100: above any multicopter's speed and the strongest surface winds.
+_SPEED = Annotated[NonNegative, Field(le=100.0)]
+_DRAG_LIN = Annotated[NonNegative, Field(le=1000.0)]
+_DRAG_QUAD = Annotated[NonNegative, Field(le=100.0)]
+_SIGMA_WIND = Annotated[NonNegative, Field(le=30.0)]
+_LENGTH_SCALE_M = Annotated[
+    Positive,
+    Field(le=10_000.0),
+    at_least(0.01, "turbulence below 1 cm scale does not move a multicopter"),
+]
+_ALTITUDE = Annotated[Positive, Field(le=10_000.0), at_least(1e-3, "below 1 mm is on the ground")]
+_MOTOR_TAU = Annotated[NonNegative, Field(le=MAX_MOTOR_TIME_CONSTANT_S)]
 
 
 def whole_multiple(physics_hz: float, control_hz: float) -> bool:
@@ -48,9 +86,20 @@ def whole_multiple(physics_hz: float, control_hz: float) -> bool:
 class InitialStateConfig(Frozen):
     """Where the flight starts. Airborne starts hover: rotors at the hover speed."""
 
-    position_m: Vec3 = Field(default=_ZERO3, description="initial position, world ENU [m]")
-    velocity_m_s: Vec3 = Field(default=_ZERO3, description="initial velocity, world ENU [m/s]")
-    yaw_rad: Real = Field(default=0.0, description="heading, ENU (from east, CCW) [rad]")
+    position_m: PositionVec3 = Field(
+        default=_ZERO3,
+        description="initial position, world ENU [m], each coordinate within 10 km (radio range)",
+    )
+    velocity_m_s: VelocityVec3 = Field(
+        default=_ZERO3,
+        description="initial velocity, world ENU [m/s], each component within 100 m/s "
+        "(above any multicopter's speed record)",
+    )
+    yaw_rad: Heading = Field(
+        default=0.0,
+        description="heading, ENU (from east, CCW) [rad], within 2 pi either way "
+        "(larger: degrees?)",
+    )
     on_ground: bool | None = Field(
         default=None,
         description="True: at rest on the ground (z must be 0), rotors at omega_min; "
@@ -76,16 +125,27 @@ class InitialStateConfig(Frozen):
 class Sinusoid(Frozen):
     """One term ``a(t) = amplitude * sin(2 pi frequency t + phase)``, world ENU."""
 
-    amplitude_m_s2: Vec3 = Field(description="amplitude per ENU axis [m/s^2]")
-    frequency_hz: NonNegative = Field(description="frequency f [Hz]")
-    phase_rad: Real = Field(default=0.0, description="phase; pi/2 turns sin into cos [rad]")
+    amplitude_m_s2: AccelerationVec3 = Field(
+        description="amplitude per ENU axis [m/s^2], each within 100 (10 g: no airframe "
+        "survives more)"
+    )
+    frequency_hz: NonNegative = Field(
+        le=1000.0,
+        description="frequency f [Hz], <= 1000 (above any rigid-body or control bandwidth)",
+    )
+    phase_rad: Heading = Field(
+        default=0.0,
+        description="phase; pi/2 turns sin into cos [rad], within 2 pi either way (modulo a turn)",
+    )
 
 
 class AccelerationStep(Frozen):
     """One term ``a(t) = amplitude * [t >= t_s]``, world ENU."""
 
-    t_s: NonNegative = Field(description="switch-on time [s]")
-    amplitude_m_s2: Vec3 = Field(description="step height per ENU axis [m/s^2]")
+    t_s: Duration = Field(description="switch-on time [s], 0 .. 1 day (no flight lasts longer)")
+    amplitude_m_s2: AccelerationVec3 = Field(
+        description="step height per ENU axis [m/s^2], each within 100 (10 g)"
+    )
 
 
 class AccelerationProfile(Frozen):
@@ -95,8 +155,12 @@ class AccelerationProfile(Frozen):
     (the paper's Fig. 3 disturbance is stated as an acceleration).
     """
 
-    sinusoids: tuple[Sinusoid, ...] = Field(default=(), description="sinusoidal terms")
-    steps: tuple[AccelerationStep, ...] = Field(default=(), description="step terms")
+    sinusoids: tuple[Sinusoid, ...] = Field(
+        default=(), max_length=MAX_TERMS, description=f"sinusoidal terms, at most {MAX_TERMS}"
+    )
+    steps: tuple[AccelerationStep, ...] = Field(
+        default=(), max_length=MAX_TERMS, description=f"step terms, at most {MAX_TERMS}"
+    )
 
     def at(self, t_s: float) -> tuple[float, float, float]:
         """The acceleration (ax, ay, az) at time ``t_s``, world ENU [m/s^2]."""
@@ -121,11 +185,14 @@ class AccelerationProfile(Frozen):
 class DragConfig(Frozen):
     """Body drag on the airspeed ``u`` (body FLU): ``F = -(k_lin + k_quad |u|) * u`` per axis."""
 
-    linear_n_s_m: tuple[NonNegative, NonNegative, NonNegative] = Field(
-        default=_ZERO3, description="k_lin per body FLU axis [N s/m]"
+    linear_n_s_m: tuple[_DRAG_LIN, _DRAG_LIN, _DRAG_LIN] = Field(
+        default=_ZERO3,
+        description="k_lin per body FLU axis [N s/m], each <= 1000 (10 kN at 10 m/s: the "
+        "weight of the heaviest multicopter)",
     )
-    quadratic_n_s2_m2: tuple[NonNegative, NonNegative, NonNegative] = Field(
-        default=_ZERO3, description="k_quad per body FLU axis [N s^2/m^2]"
+    quadratic_n_s2_m2: tuple[_DRAG_QUAD, _DRAG_QUAD, _DRAG_QUAD] = Field(
+        default=_ZERO3,
+        description="k_quad per body FLU axis [N s^2/m^2], each <= 100 (10 kN at 10 m/s)",
     )
 
     @property
@@ -142,23 +209,35 @@ class DrydenConfig(Frozen):
     constants T = L / V (Taylor's frozen turbulence); the mean wind speed is typical.
     """
 
-    intensity_m_s: tuple[NonNegative, NonNegative, NonNegative] | None = Field(
-        default=None, description="sigma_u, sigma_v, sigma_w [m/s]"
+    intensity_m_s: tuple[_SIGMA_WIND, _SIGMA_WIND, _SIGMA_WIND] | None = Field(
+        default=None,
+        description="sigma_u, sigma_v, sigma_w [m/s], each <= 30 (MIL-F-8785C's severe "
+        "turbulence is ~ 7 m/s)",
     )
-    length_scale_m: tuple[Positive, Positive, Positive] | None = Field(
-        default=None, description="L_u, L_v, L_w [m]"
+    length_scale_m: tuple[_LENGTH_SCALE_M, _LENGTH_SCALE_M, _LENGTH_SCALE_M] | None = Field(
+        default=None,
+        description="L_u, L_v, L_w [m], each 1 cm .. 10 km (MIL-F-8785C: at most 533 m low, "
+        "762 m high)",
     )
-    wind_speed_6m_m_s: NonNegative | None = Field(
-        default=None, description="W20, mean wind speed at 6.1 m (20 ft) [m/s]"
+    wind_speed_6m_m_s: _SPEED | None = Field(
+        default=None,
+        description="W20, mean wind speed at 6.1 m (20 ft) [m/s], <= 100 (above the "
+        "strongest measured surface winds)",
     )
-    altitude_m: Positive | None = Field(
-        default=None, description="altitude of the low-altitude formulas [m]"
+    altitude_m: _ALTITUDE | None = Field(
+        default=None,
+        description="altitude of the low-altitude formulas [m], 1 mm .. 10 km (the formulas "
+        "clamp to 3 .. 305 m anyway)",
     )
-    airspeed_m_s: Positive = Field(default=5.0, description="V of T = L / V [m/s]")
-    update_rate_hz: Positive = Field(
+    airspeed_m_s: Annotated[Positive, at_least(0.01, "T = L / V would exceed any flight")] = Field(
+        default=5.0,
+        le=100.0,
+        description="V of T = L / V [m/s], 0.01 .. 100 (above any multicopter's airspeed)",
+    )
+    update_rate_hz: Rate = Field(
         default=100.0,
         description="the turbulence is advanced at this rate (at most the physics rate) and "
-        "held in between [Hz]",
+        "held in between [Hz], 0.01 .. 100 000 (the fastest physics rate)",
     )
 
     @model_validator(mode="after")
@@ -208,8 +287,10 @@ class DisturbanceConfig(Frozen):
     acceleration_enu: AccelerationProfile = Field(
         default_factory=AccelerationProfile, description="additive acceleration, world ENU"
     )
-    wind_enu_m_s: Vec3 = Field(
-        default=_ZERO3, description="constant wind, world ENU [m/s]; acts through drag"
+    wind_enu_m_s: VelocityVec3 = Field(
+        default=_ZERO3,
+        description="constant wind, world ENU [m/s]; acts through drag; each component "
+        "within 100 m/s (above the strongest measured surface winds)",
     )
     turbulence: DrydenConfig | None = Field(
         default=None, description="Dryden turbulence added to the wind; acts through drag"
@@ -219,9 +300,16 @@ class DisturbanceConfig(Frozen):
 class ParameterEvent(Frozen):
     """At ``t_s`` the mass and inertia become the nominal ones times the scales (not cumulative)."""
 
-    t_s: NonNegative = Field(description="time of the change [s]")
-    mass_scale: Positive = Field(default=1.0, description="m = scale * nominal m")
-    inertia_scale: Positive = Field(default=1.0, description="J = scale * nominal J")
+    t_s: Duration = Field(description="time of the change [s], 0 .. 1 day (no flight lasts longer)")
+    mass_scale: _SCALE = Field(
+        default=1.0,
+        le=100.0,
+        description="m = scale * nominal m, 0.01 .. 100 (a payload changes the mass by a "
+        "factor, not by orders of magnitude)",
+    )
+    inertia_scale: _SCALE = Field(
+        default=1.0, le=100.0, description="J = scale * nominal J, 0.01 .. 100 (as mass_scale)"
+    )
 
 
 class GroundConfig(Frozen):
@@ -229,7 +317,10 @@ class GroundConfig(Frozen):
 
     enabled: bool = Field(default=True, description="False: no ground at all (free fall tests)")
     crash_speed_m_s: Positive = Field(
-        default=3.0, description="touch-down with a vertical speed above this is a crash [m/s]"
+        default=3.0,
+        le=100.0,
+        description="touch-down with a vertical speed above this is a crash [m/s], <= 100 "
+        "(above any multicopter's speed)",
     )
     crash_tilt_deg: Positive = Field(
         default=45.0, le=180.0, description="touch-down with a tilt above this is a crash [deg]"
@@ -237,33 +328,58 @@ class GroundConfig(Frozen):
 
 
 class _SensorBase(Frozen):
-    rate_hz: Positive | None = Field(
-        default=None, description="sample rate [Hz]; null: a sample at every poll"
+    rate_hz: Rate | None = Field(
+        default=None,
+        description="sample rate [Hz]; null: a sample at every poll; 0.01 .. 100 000 (the "
+        "fastest physics rate)",
     )
-    latency_s: NonNegative = Field(default=0.0, description="delay from sampling to delivery [s]")
+    latency_s: NonNegative = Field(
+        default=0.0,
+        le=MAX_LATENCY_S,
+        description="delay from sampling to delivery [s], <= 10 (a state that old closes no loop)",
+    )
 
 
 class PositionSensorConfig(_SensorBase):
     """Position and velocity, world ENU (what LOCAL_POSITION_NED / ODOMETRY report)."""
 
-    position_sigma_m: NonNegative = Field(default=0.0, description="1-sigma per axis [m]")
-    velocity_sigma_m_s: NonNegative = Field(default=0.0, description="1-sigma per axis [m/s]")
+    position_sigma_m: NonNegative = Field(
+        default=0.0, le=100.0, description="1-sigma per axis [m], <= 100 (worse than no GNSS fix)"
+    )
+    velocity_sigma_m_s: NonNegative = Field(
+        default=0.0,
+        le=100.0,
+        description="1-sigma per axis [m/s], <= 100 (any multicopter's speed)",
+    )
 
 
 class AttitudeSensorConfig(_SensorBase):
     """Attitude and body rates (what ATTITUDE_QUATERNION reports)."""
 
     attitude_sigma_deg: NonNegative = Field(
-        default=0.0, description="1-sigma of the small body-frame rotation error per axis [deg]"
+        default=0.0,
+        le=180.0,
+        description="1-sigma of the small body-frame rotation error per axis [deg], <= 180 "
+        "(half a turn: no attitude at all)",
     )
-    rate_sigma_rad_s: NonNegative = Field(default=0.0, description="1-sigma per axis [rad/s]")
+    rate_sigma_rad_s: NonNegative = Field(
+        default=0.0,
+        le=100.0,
+        description="1-sigma per axis [rad/s], <= 100 (above any multicopter's body rate)",
+    )
 
 
 class ImuSensorConfig(_SensorBase):
     """Accelerometer (specific force) and gyroscope, body FLU (what HIGHRES_IMU reports)."""
 
-    accel_sigma_m_s2: NonNegative = Field(default=0.0, description="1-sigma per axis [m/s^2]")
-    gyro_sigma_rad_s: NonNegative = Field(default=0.0, description="1-sigma per axis [rad/s]")
+    accel_sigma_m_s2: NonNegative = Field(
+        default=0.0, le=1000.0, description="1-sigma per axis [m/s^2], <= 1000 (100 g)"
+    )
+    gyro_sigma_rad_s: NonNegative = Field(
+        default=0.0,
+        le=100.0,
+        description="1-sigma per axis [rad/s], <= 100 (above any multicopter's body rate)",
+    )
 
 
 class SensorsConfig(Frozen):
@@ -283,11 +399,24 @@ class SensorsConfig(Frozen):
 class ScenarioConfig(Frozen):
     """One simulated flight: initial state, reference, disturbances, events, motors, sensors."""
 
-    name: str = Field(description="label used in logs and figures")
-    description: str = Field(default="", description="free text")
-    duration_s: Positive = Field(description="length of the flight [s]")
-    physics_rate_hz: Positive = Field(default=1000.0, description="RK4 step rate [Hz]")
-    controller_rate_hz: Positive = Field(default=250.0, description="control loop rate [Hz]")
+    name: str = Field(max_length=200, description="label used in logs and figures")
+    description: str = Field(default="", max_length=10_000, description="free text")
+    duration_s: PositiveDuration = Field(
+        description="length of the flight [s], 1 ms .. 1 day (beyond any multicopter's endurance)"
+    )
+    physics_rate_hz: Annotated[
+        Positive, at_least(1.0, "an RK4 step longer than 1 s resolves no multicopter dynamics")
+    ] = Field(
+        default=1000.0,
+        le=MAX_RATE_HZ,
+        description="RK4 step rate [Hz], 1 .. 100 000 (a finer step resolves nothing more "
+        "and a day's flight would take weeks)",
+    )
+    controller_rate_hz: ControlRate = Field(
+        default=250.0,
+        description=f"control loop rate [Hz], 1 .. {MAX_CONTROL_RATE_HZ:g} (no "
+        "autopilot link or loop runs faster)",
+    )
     initial: InitialStateConfig = Field(
         default_factory=InitialStateConfig, description="initial state of the vehicle"
     )
@@ -295,9 +424,13 @@ class ScenarioConfig(Frozen):
     disturbances: DisturbanceConfig = Field(
         default_factory=DisturbanceConfig, description="drag, wind, turbulence, aero acceleration"
     )
-    events: tuple[ParameterEvent, ...] = Field(default=(), description="parameter changes")
-    motor_time_constant_s: NonNegative | None = Field(
-        default=None, description="overrides the vehicle's motor lag tau [s]; 0 = ideal"
+    events: tuple[ParameterEvent, ...] = Field(
+        default=(), max_length=MAX_TERMS, description=f"parameter changes, at most {MAX_TERMS}"
+    )
+    motor_time_constant_s: _MOTOR_TAU | None = Field(
+        default=None,
+        description="overrides the vehicle's motor lag tau [s]; 0 = ideal; <= 2 s (large "
+        "rotors spin up in ~ 0.2 s)",
     )
     ground: GroundConfig = Field(
         default_factory=GroundConfig, description="ground at z = 0 and crash limits"

@@ -2,22 +2,44 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
 
-from .types import Frozen, NonNegative, Positive, Vec3
+from .types import Frozen, NonNegative, Positive, Vec3, at_least
 
 GRAVITY_M_S2 = 9.81
+#: Largest inertia tensor entry: 1000 kg at 10 m [kg m^2].
+MAX_INERTIA_KG_M2 = 1e5
+#: Smallest principal inertia: 1 g at 1 mm [kg m^2].
+MIN_INERTIA_KG_M2 = 1e-9
+#: Fastest rotor [rad/s] (~ 95 000 rpm).
+MAX_ROTOR_SPEED_RAD_S = 1e4
+#: Slowest motor response [s].
+MAX_MOTOR_TIME_CONSTANT_S = 2.0
+
+#: A rotor hub coordinate in the body frame, within 10 m of the centre of mass [m].
+HubCoordinate = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=-10.0, le=10.0)]
+#: An inertia tensor entry [kg m^2].
+InertiaEntry = Annotated[
+    float,
+    Field(strict=True, allow_inf_nan=False, ge=-MAX_INERTIA_KG_M2, le=MAX_INERTIA_KG_M2),
+]
+InertiaRow = tuple[InertiaEntry, InertiaEntry, InertiaEntry]
 
 
 class RotorConfig(Frozen):
     """One rotor, in the body frame FLU (x forward, y left, z up), metres."""
 
-    position_m: Vec3 = Field(description="rotor hub position in body FLU [m]")
+    position_m: tuple[HubCoordinate, HubCoordinate, HubCoordinate] = Field(
+        description="rotor hub position in body FLU [m], each coordinate within 10 m of the "
+        "centre of mass (the largest multicopters span a few metres)"
+    )
     axis: Vec3 = Field(
-        default=(0.0, 0.0, 1.0), description="thrust direction, unit vector in body FLU"
+        default=(0.0, 0.0, 1.0),
+        description="thrust direction, unit vector in body FLU (its norm 1 +- 1e-6 bounds "
+        "each component)",
     )
     spin: Literal[1, -1] = Field(
         description="+1: rotor angular velocity along +axis (counter-clockwise seen from "
@@ -33,26 +55,70 @@ class RotorConfig(Frozen):
 
 
 class VehicleConfig(Frozen):
-    """Physical parameters of the multicopter, SI units, body frame FLU."""
+    """Physical parameters of the multicopter, SI units, body frame FLU.
 
-    name: str = Field(description="label used in logs and figures")
-    mass_kg: Positive = Field(description="mass m [kg]")
-    inertia_kg_m2: tuple[Vec3, Vec3, Vec3] = Field(
-        description="inertia tensor J about the centre of mass, body FLU [kg m^2]"
+    Bounds: 1 g .. 1000 kg (the smallest flying multicopters weigh grams, the heaviest
+    crewed ones ~ 600 kg); lengths 1 mm .. 10 m; inertias up to m r^2 = 1000 kg x (10 m)^2.
+    """
+
+    name: str = Field(max_length=200, description="label used in logs and figures")
+    mass_kg: Annotated[Positive, at_least(1e-3, "lighter than 1 g is no multicopter")] = Field(
+        le=1000.0,
+        description="mass m [kg], 1 g .. 1000 kg (the heaviest crewed multicopters weigh ~ 600 kg)",
     )
-    rotor_inertia_kg_m2: NonNegative = Field(description="rotor inertia J_R [kg m^2]")
-    thrust_coefficient: Positive = Field(description="b in F_i = b w_i^2 [N s^2/rad^2]")
+    inertia_kg_m2: tuple[InertiaRow, InertiaRow, InertiaRow] = Field(
+        description="inertia tensor J about the centre of mass, body FLU [kg m^2]; entries "
+        f"within {MAX_INERTIA_KG_M2:g} (1000 kg at 10 m), eigenvalues >= "
+        f"{MIN_INERTIA_KG_M2:g} (1 g at 1 mm)"
+    )
+    rotor_inertia_kg_m2: NonNegative = Field(
+        le=10.0,
+        description="rotor inertia J_R [kg m^2], <= 10 (a 10 kg blade of 1.7 m radius: "
+        "larger than any multicopter's rotor)",
+    )
+    thrust_coefficient: Annotated[
+        Positive, at_least(1e-12, "1e-12 N s^2 lifts 1 g only beyond 10^5 rad/s")
+    ] = Field(
+        le=10.0,
+        description="b in F_i = b w_i^2 [N s^2/rad^2], 1e-12 .. 10 (10 lifts 1000 kg at "
+        "31 rad/s, slower than any rotor)",
+    )
     drag_coefficient: NonNegative = Field(
-        description="c in Q_i = c w_i^2, rotor drag torque [N m s^2/rad^2]"
+        le=1.0,
+        description="c in Q_i = c w_i^2, rotor drag torque [N m s^2/rad^2], <= 1 (c / b is a "
+        "fraction of the rotor radius: 0.1 x the largest b times 1 m)",
     )
-    arm_length_m: Positive = Field(description="d, centre of mass to rotor axis [m]")
-    rotors: tuple[RotorConfig, ...] = Field(min_length=1, description="rotor layout")
-    omega_min_rad_s: NonNegative = Field(default=0.0, description="lowest rotor speed [rad/s]")
-    omega_max_rad_s: Positive = Field(description="highest rotor speed [rad/s]")
+    arm_length_m: Annotated[Positive, at_least(1e-3, "below 1 mm is no airframe")] = Field(
+        le=10.0,
+        description="d, centre of mass to rotor axis [m], 1 mm .. 10 m (the largest "
+        "multicopters span a few metres)",
+    )
+    rotors: tuple[RotorConfig, ...] = Field(
+        min_length=1,
+        max_length=64,
+        description="rotor layout, 1 .. 64 rotors (the largest multicopters have 18)",
+    )
+    omega_min_rad_s: NonNegative = Field(
+        default=0.0,
+        le=MAX_ROTOR_SPEED_RAD_S,
+        description="lowest rotor speed [rad/s], below omega_max_rad_s",
+    )
+    omega_max_rad_s: Positive = Field(
+        le=MAX_ROTOR_SPEED_RAD_S,
+        description=f"highest rotor speed [rad/s], <= {MAX_ROTOR_SPEED_RAD_S:g} (~ 95 000 rpm: "
+        "the fastest small brushless motors reach ~ 50 000 rpm)",
+    )
     motor_time_constant_s: NonNegative = Field(
-        default=0.0, description="first-order motor lag tau [s]; 0 = ideal motors"
+        default=0.0,
+        le=MAX_MOTOR_TIME_CONSTANT_S,
+        description="first-order motor lag tau [s]; 0 = ideal motors; <= 2 s (large rotors "
+        "spin up in ~ 0.2 s; a slower 'motor' cannot stabilise a multicopter)",
     )
-    gravity_m_s2: Positive = Field(default=GRAVITY_M_S2, description="g [m/s^2]")
+    gravity_m_s2: Annotated[Positive, at_least(0.1, "below the gravity of Ceres (0.28)")] = Field(
+        default=GRAVITY_M_S2,
+        le=30.0,
+        description="g [m/s^2], 0.1 .. 30 (Ceres 0.28 .. Jupiter 24.8)",
+    )
 
     @model_validator(mode="after")
     def _physical(self) -> VehicleConfig:
@@ -63,6 +129,11 @@ class VehicleConfig(Frozen):
         if eig.min() <= 0:
             raise ValueError(
                 f"inertia_kg_m2 must be positive definite (eigenvalues {eig.round(6).tolist()})"
+            )
+        if eig.min() < MIN_INERTIA_KG_M2:
+            raise ValueError(
+                f"inertia_kg_m2: smallest eigenvalue {eig.min():g} below "
+                f"{MIN_INERTIA_KG_M2:g} kg m^2 (1 g at 1 mm)"
             )
         if self.omega_min_rad_s >= self.omega_max_rad_s:
             raise ValueError("omega_min_rad_s must be below omega_max_rad_s")
