@@ -1,16 +1,20 @@
 """``mcopter-sim``: the quadrotor simulator as a MAVLink vehicle.
 
-    mcopter-sim --mavlink udpout:127.0.0.1:14540 --config configs/paper_quad.yaml \\
-        [--scenario FILE] [--personality px4|ardupilot] [--lockstep] [--speed X]
+    mcopter-sim --mavlink udpout:127.0.0.1:14540 [--config configs/paper_quad.yaml] \\
+        [--scenario FILE] [--personality px4|ardupilot] [--lockstep] [--speed X] \\
+        [--allow-sysid N[,N...]] [--signing-key-file FILE | --signing-key-env VAR]
 
 Runs until Ctrl-C / SIGTERM (or ``--duration`` simulated seconds). Configuration errors
-print one line and exit 2.
+print one line and exit 2. Without ``--config`` the paper's vehicle is found beside the
+installed package (``configs/paper_quad.yaml`` of the source tree), whatever the current
+directory.
 """
 
 from __future__ import annotations
 
 import argparse
 import gc
+import importlib.resources
 import math
 import re
 import signal
@@ -26,6 +30,8 @@ DEFAULT_CONNECTION = "udpout:127.0.0.1:14540"
 MAX_SPEED = 1000.0
 #: --physics-rate range [Hz] (a 1e9 Hz RK4 is a hang, not a simulation).
 PHYSICS_RATE_HZ = (100.0, 20000.0)
+#: The vehicle file flown without --config (relative to the repository / package data).
+DEFAULT_VEHICLE = "configs/paper_quad.yaml"
 
 _HOST = re.compile(r"[A-Za-z0-9_.\-]+")
 _FORMS = (
@@ -55,6 +61,39 @@ def check_connection(text: str) -> str | None:
     if re.fullmatch(r"/dev/[^:,]+", device) and (not sep or re.fullmatch(r"[1-9][0-9]*", baud)):
         return None
     return f"{what}: expected {_FORMS}"
+
+
+def default_vehicle() -> Path | str:
+    """The default vehicle file, found from the package (not the current directory), or
+    the one-line reason it is missing: package data ``mcopter_sim/configs/`` if a build
+    ships it, else ``configs/`` of the source tree the package lives in (editable and
+    in-tree installs)."""
+    candidates: list[Path] = []
+    try:
+        data = importlib.resources.files("mcopter_sim").joinpath(DEFAULT_VEHICLE)
+        if isinstance(data, Path):
+            candidates.append(data)
+    except (ModuleNotFoundError, TypeError):
+        pass
+    candidates.append(Path(__file__).resolve().parent.parent / DEFAULT_VEHICLE)
+    for path in candidates:
+        if path.is_file():
+            return path
+    return (
+        f"no default vehicle file ({DEFAULT_VEHICLE} not found beside the package: "
+        f"{candidates[-1]}); give one with --config FILE"
+    )
+
+
+def parse_sysids(text: str) -> frozenset[int] | str:
+    """``--allow-sysid`` ``N[,N...]`` (1-255 each, not our own 1), or why not."""
+    out = set()
+    for item in text.split(","):
+        item = item.strip()
+        if not re.fullmatch(r"[0-9]+", item) or not 2 <= int(item) <= 255:
+            return f"--allow-sysid {text!r}: expected system ids 2-255 separated by commas"
+        out.add(int(item))
+    return frozenset(out)
 
 
 def check_args(args: argparse.Namespace) -> str | None:
@@ -87,7 +126,9 @@ def build_parser() -> argparse.ArgumentParser:
         "listens with udpin:127.0.0.1:14540); nothing else is bound or sent to",
     )
     p.add_argument(
-        "--config", metavar="FILE", default="configs/paper_quad.yaml", help="vehicle YAML"
+        "--config",
+        metavar="FILE",
+        help=f"vehicle YAML (default: the package's {DEFAULT_VEHICLE}, whatever the cwd)",
     )
     p.add_argument("--scenario", metavar="FILE", help="scenario YAML (disturbances, sensors...)")
     p.add_argument("--personality", choices=("px4", "ardupilot"), default="px4")
@@ -145,6 +186,22 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME=VALUE",
         help="set a vehicle parameter at boot, e.g. --param GUID_OPTIONS=8 (repeatable)",
     )
+    p.add_argument(
+        "--allow-sysid",
+        metavar="N[,N]",
+        help="MAVLink systems whose commands and setpoints are obeyed (default: the first "
+        "system that sends a frame); frames of others are counted (SIM_ERR_SOURCE), ignored",
+    )
+    key = p.add_mutually_exclusive_group()
+    key.add_argument(
+        "--signing-key-file",
+        metavar="FILE",
+        help="MAVLink 2 signing: sign every frame, accept only frames signed with this key "
+        "(64 hex digits, 32 raw bytes or a passphrase, as mcopter-offboard fly)",
+    )
+    key.add_argument(
+        "--signing-key-env", metavar="VAR", help="the signing key from environment variable VAR"
+    )
     p.add_argument("--quiet", action="store_true", help="no start-up / exit summary")
     return p
 
@@ -196,8 +253,21 @@ def main(argv: list[str] | None = None) -> int:
     from mcopter_offboard.config import ConfigError, load_scenario, load_vehicle_file
     from mcopter_offboard.config.scenario import whole_multiple
 
+    allow = None if args.allow_sysid is None else parse_sysids(args.allow_sysid)
+    if isinstance(allow, str):
+        return _error(allow)
+    config = Path(args.config) if args.config is not None else default_vehicle()
+    if isinstance(config, str):
+        return _error(config)
+    from mcopter_offboard.offboard.errors import LinkError
+    from mcopter_offboard.offboard.mav import load_signing_key
+
     try:
-        vehicle_file = load_vehicle_file(Path(args.config))
+        key = load_signing_key(key_file=args.signing_key_file, key_env=args.signing_key_env)
+    except LinkError as exc:
+        return _error(str(exc))
+    try:
+        vehicle_file = load_vehicle_file(config)
         scenario = load_scenario(Path(args.scenario)) if args.scenario else None
     except ConfigError as exc:
         return _error(str(exc))
@@ -218,6 +288,8 @@ def main(argv: list[str] | None = None) -> int:
             physics_rate_hz=args.physics_rate,
             control_rate_hz=rate,
             params=params,
+            allow_sysids=allow,
+            signing_key=key,
         )
         ctrl_hz, phys_hz = core.params.get("SIM_CTRL_HZ"), 1.0 / core.dt_s
         if args.lockstep and not whole_multiple(phys_hz, ctrl_hz):
@@ -241,9 +313,10 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, _terminate)
     if not args.quiet:
         mode = f"lockstep at {rate:g} Hz" if args.lockstep else f"real time x{args.speed:g}"
+        who = "first system" if allow is None else "systems " + ",".join(map(str, sorted(allow)))
         print(
             f"mcopter-sim: {args.personality} vehicle {vehicle_file.vehicle.name} on "
-            f"{args.mavlink}, {mode}",
+            f"{args.mavlink}, {mode}, obeying the {who}{', signed' if key else ''}",
             file=sys.stderr,
             flush=True,
         )
@@ -264,7 +337,9 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"mcopter-sim: stopped at t = {core.t_s:.3f} s; frames {c.frames}, bad "
             f"{c.bad_frames}, unknown {c.unknown}, wrong target {c.wrong_target}, "
-            f"setpoints {c.setpoints}, sent {c.sent}",
+            f"setpoints {c.setpoints} (duplicates {c.duplicate}), not obeyed {c.source}, "
+            f"bad signature {c.signature}, over rate {c.rate}, over work bound {c.flood}, "
+            f"sent {c.sent}",
             file=sys.stderr,
         )
     return 0

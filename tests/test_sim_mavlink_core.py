@@ -46,7 +46,9 @@ class Link:
         self.inbox: list = []
 
     def send(self, msg) -> int:
-        return self.core.receive(bytes(msg.pack(self.tx)))
+        frame = bytes(msg.pack(self.tx))
+        self.tx.seq = (self.tx.seq + 1) % 256  # as MAVLink.send: a sequence number per frame
+        return self.core.receive(frame)
 
     def pump(self) -> list:
         for frame in self.core.take_output():
@@ -522,7 +524,8 @@ def test_garbage_bad_frames_and_bad_values_are_counted_not_fatal(vehicle):
     assert core.receive(bytes(bad_crc)) == 0 and c.crc >= 1
     assert core.receive(good[:15]) == 0 and c.truncated >= 1
     assert core.receive(bytes(unknown)) == 0 and c.unknown >= 1
-    assert core.receive(good) == 1  # the parser recovered
+    assert link.send(link.attitude(thrust=0.5)) == 1  # the parser recovered
+    assert core.receive(good) == 0 and c.duplicate == 1  # the same frame again: no step
     nan = link.attitude(q=(math.nan, 0, 0, 0), thrust=0.5)
     assert link.send(nan) == 0 and c.nonfinite == 1
     assert link.send(link.attitude(thrust=math.inf)) == 0 and c.nonfinite == 2

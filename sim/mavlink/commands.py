@@ -98,11 +98,26 @@ def set_custom_mode(core: VehicleCore, main_or_number: float, sub: float) -> int
     return ap.set_mode(mode, core.t_s).code
 
 
+#: Largest SET_MESSAGE_INTERVAL interval [us] (MESSAGE_INTERVAL.interval_us is an int32).
+INTERVAL_US_MAX = 2**31 - 1
+
+
 def set_message_interval(core: VehicleCore, cmd: Command) -> int:
+    """MAVLink's interval_us: -1 stops the stream, 0 restores its default, otherwise
+    1..INT32_MAX us. DENIED: not a number, < -1, beyond int32, or shorter than the physics
+    step (a stream cannot be faster than the physics rate, and a request for it is refused
+    rather than silently clamped). FAILED: not a stream, or HEARTBEAT."""
     msg_id = _whole(cmd.p(1))
-    if msg_id is None or not math.isfinite(cmd.p(2)):
+    interval_us = cmd.p(2)
+    if msg_id is None or not math.isfinite(interval_us):
         return DENIED
-    ok = core.streams.set_interval(msg_id, cmd.p(2), core.t_s)
+    if interval_us < 0 and interval_us != -1:
+        return DENIED
+    if interval_us > INTERVAL_US_MAX:
+        return DENIED
+    if interval_us > 0 and interval_us * 1e-6 < core.dt_s * (1.0 - 1e-9):
+        return DENIED
+    ok = core.streams.set_interval(msg_id, interval_us, core.t_s)
     return ACCEPTED if ok else FAILED
 
 

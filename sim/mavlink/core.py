@@ -9,13 +9,38 @@ collect the MAVLink 2 frames to send with :meth:`take_output`. The socket loop
 Order inside one physics step at time t: the autopilot computes the rotor command from
 the state at t and the setpoints received so far; the plant integrates to t + dt; the
 sensors are sampled at t + dt; the streams due at t + dt are sent; then STATUSTEXTs.
+
+Who is obeyed, and how much work inbound traffic may cause (docs/mavlink_sim.md, "Sources"):
+
+- sources: commands, setpoints and parameter requests are handled only from the systems
+  of ``allow_sysids``, by default from the first system (other than ours and 0) whose
+  valid frame arrives; frames of any other system are counted (SIM_ERR_SOURCE) and
+  ignored. With ``signing_key`` every frame sent is signed and every frame received must
+  be signed with it (unsigned, badly signed, replayed or unknown-id frames: SIM_ERR_SIGN).
+- framing: one parser per source (UDP address); a datagram carries whole frames, so what
+  a datagram leaves unfinished is dropped (SIM_ERR_TRUNC), never joined to the next one.
+- bounded work: each source may send ``max(SOURCE_BYTES_PER_S, 256 B x SIM_CTRL_HZ)``
+  bytes per simulated second (a burst of ``SOURCE_BURST_BYTES``); addresses that have
+  not yet sent an obeyed frame share one such budget; beyond it datagrams are dropped
+  unparsed (SIM_ERR_RATE). At most ``MESSAGES_PER_STEP`` messages are handled per
+  physics step (``MESSAGE_BURST`` saved up); the rest are dropped (SIM_ERR_FLOOD).
+- freshness: a setpoint that repeats one of the last ``DUPLICATE_WINDOW`` setpoints of
+  its (system, component) - same message and content with a sequence number it already
+  came with (a duplicated datagram), or the same content with the same non-zero time
+  stamp (a re-send) - is a duplicate (SIM_ERR_DUP): it does not advance lockstep time; a
+  copy of the newest setpoint still refreshes it (offboard-loss timer), a copy of an older
+  one is dropped. Exception: of consecutive re-sends of the newest setpoint every second
+  one steps (and is not counted), so a client whose fresh setpoint equals the previous
+  one within the same millisecond (fly's idle setpoint in the rates modes) and who then
+  waits for state cannot deadlock lockstep: it costs one re-send period.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections import deque
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
 from mcopter_offboard.config import ScenarioConfig, VehicleConfig
@@ -40,6 +65,18 @@ SETPOINT_TYPES = (
 )
 #: Limits of SIM_CTRL_HZ, the lockstep control rate [Hz].
 CTRL_HZ_RANGE = (1.0, 5000.0)
+#: Messages handled per physics step (the work bound of one tick), and the most saved up.
+MESSAGES_PER_STEP = 8
+MESSAGE_BURST = 512
+#: Bytes one source may send per simulated second (at least; also 256 B per control
+#: period of SIM_CTRL_HZ), and its burst (a whole UDP datagram fits).
+SOURCE_BYTES_PER_S = 96_000.0
+SOURCE_BYTES_PER_PERIOD = 256.0
+SOURCE_BURST_BYTES = 65_536.0
+#: Most sources with a parser (and a budget) of their own; beyond, the oldest is forgotten.
+MAX_SOURCES = 64
+#: Setpoints per (system, component) remembered to recognise re-sends and duplicates.
+DUPLICATE_WINDOW = 8
 
 
 @dataclass
@@ -60,6 +97,11 @@ class Counters:
     own: int = 0  # frames carrying our own system/component id (ignored)
     internal: int = 0  # exceptions while handling a message (should stay 0)
     setpoints: int = 0  # setpoints that advanced lockstep time
+    source: int = 0  # frames from systems that are not obeyed (ignored)
+    signature: int = 0  # unsigned, badly signed or replayed frames while signing is on
+    rate: int = 0  # datagrams dropped unparsed: their source exceeded its byte rate
+    flood: int = 0  # messages dropped: more than the per-step work bound
+    duplicate: int = 0  # setpoints that repeated a recent one (no lockstep step)
     commands: int = 0
     sent: int = 0
     by_type: dict[str, int] = field(default_factory=dict)
@@ -67,6 +109,34 @@ class Counters:
     @property
     def bad_frames(self) -> int:
         return self.crc + self.prefix + self.truncated + self.malformed
+
+
+@dataclass
+class _Recent:
+    """A recent setpoint of one source: message id, payload, the sequence numbers it came
+    with, and how many times it was re-sent."""
+
+    mid: int
+    payload: bytes
+    seqs: set[int]
+    resends: int = 0
+
+
+@dataclass
+class _Budget:
+    """A token bucket of bytes, refilled in simulated time."""
+
+    tokens: float = SOURCE_BURST_BYTES
+    t_s: float = 0.0
+
+    def take(self, n: int, t_s: float, rate_per_s: float) -> bool:
+        if t_s > self.t_s:
+            self.tokens = min(SOURCE_BURST_BYTES, self.tokens + (t_s - self.t_s) * rate_per_s)
+        self.t_s = max(self.t_s, t_s)
+        if self.tokens < n:
+            return False
+        self.tokens -= n
+        return True
 
 
 class VehicleCore:
@@ -85,6 +155,8 @@ class VehicleCore:
         rate_loop_hz: float = 500.0,
         position_loop_hz: float = 100.0,
         params: dict[str, float] | None = None,
+        allow_sysids: Iterable[int] | None = None,
+        signing_key: bytes | None = None,
     ) -> None:
         self.vehicle = vehicle
         self.scenario = scenario
@@ -117,8 +189,19 @@ class VehicleCore:
             if not self.params.set(name, value):
                 raise ValueError(f"parameter {name} = {value!r}: unknown, read-only or invalid")
         self.streams = StreamScheduler(self.plant.dt_s)
-        self.mav, self._sink = encoder()
-        self.rx = decoder()
+        self.mav, self._sink = encoder(signing_key)
+        self.signing = signing_key is not None
+        #: systems obeyed (None: the first that talks to us, once it has)
+        self.allow_sysids = None if allow_sysids is None else frozenset(allow_sysids)
+        #: whether the last :meth:`receive` held a frame that was obeyed
+        self.accepted = False
+        self._parsers: dict[object, mavlink.MAVLink] = {}
+        self._budgets: dict[object, _Budget] = {}  # sources that sent an obeyed frame
+        self._strangers = _Budget()  # one budget for every other address
+        self._work = float(MESSAGE_BURST)
+        self._recent: dict[tuple[int, int], deque] = {}
+        self._stepping = True
+        self.rx = self._parser(None)
         self.telemetry = Telemetry(self)
         self.boot_unix_us = int(time.time() * 1e6)
         self._reported: set[str] = set()
@@ -212,6 +295,11 @@ class VehicleCore:
             live("SIM_ERR_IGNORED", lambda: c.ignored, "setpoints ignored"),
             live("SIM_ERR_REJECT", lambda: c.rejected, "commands not accepted"),
             live("SIM_ERR_INTERNAL", lambda: c.internal, "internal errors"),
+            live("SIM_ERR_SOURCE", lambda: c.source, "frames of systems not obeyed"),
+            live("SIM_ERR_SIGN", lambda: c.signature, "unsigned / badly signed frames"),
+            live("SIM_ERR_RATE", lambda: c.rate, "datagrams over a source's rate"),
+            live("SIM_ERR_FLOOD", lambda: c.flood, "messages over the per-step bound"),
+            live("SIM_ERR_DUP", lambda: c.duplicate, "duplicate / re-sent setpoints"),
         ]
         return ParamStore(specs + sim)
 
@@ -261,6 +349,7 @@ class VehicleCore:
         ap, plant = self.autopilot, self.plant
         omega = ap.step(plant.t_s, self._estimate(), plant.landed, plant.crashed)
         plant.step(omega)
+        self._work = min(self._work + MESSAGES_PER_STEP, float(MESSAGE_BURST))
         if self._eager:
             self._poll_eager()
         t = plant.t_s
@@ -335,14 +424,23 @@ class VehicleCore:
         )
 
     # -- input -----------------------------------------------------------------------
-    def receive(self, data: bytes, *, datagram: bool = True) -> int:
-        """Parse and handle received bytes; returns how many valid setpoints they held.
+    def receive(self, data: bytes, *, datagram: bool = True, source: object = None) -> int:
+        """Parse and handle received bytes; returns how many fresh setpoints they held.
 
         ``datagram``: the bytes are one whole UDP datagram, so a partial frame at its end
         is a truncated frame (dropped, counted) rather than the start of the next read.
+        ``source``: where they came from (a UDP address; None: the one stream), which
+        selects the parser and the byte budget. :attr:`accepted` tells afterwards whether
+        they held a frame that was obeyed.
         """
-        msgs = self.rx.parse_buffer(data) or []
-        if datagram and reset_parser(self.rx):
+        self.accepted = False
+        budget = self._budgets.get(source, self._strangers)
+        if not budget.take(len(data), self.t_s, self._source_rate()):
+            self._count("rate", "datagrams beyond a source's rate")
+            return 0
+        rx = self._parser(source)
+        msgs = rx.parse_buffer(data) or []
+        if datagram and reset_parser(rx):
             self._count("truncated", "a truncated frame")
         n = 0
         for msg in msgs:
@@ -351,7 +449,19 @@ class VehicleCore:
             except Exception as exc:  # never let one message stop the vehicle
                 self.counters.internal += 1
                 self.say(M.MAV_SEVERITY_ERROR, f"sim: {type(exc).__name__} on {msg.get_type()}")
+        if self.accepted and source not in self._budgets:
+            _bounded(self._budgets, source, _Budget(SOURCE_BURST_BYTES, self.t_s))
         return n
+
+    def _parser(self, source: object) -> mavlink.MAVLink:
+        rx = self._parsers.get(source)
+        if rx is None:
+            rx = decoder(self.mav.signing if self.signing else None)
+            _bounded(self._parsers, source, rx)
+        return rx
+
+    def _source_rate(self) -> float:
+        return max(SOURCE_BYTES_PER_S, SOURCE_BYTES_PER_PERIOD * self.params.get("SIM_CTRL_HZ"))
 
     def _count(self, what: str, text: str) -> None:
         setattr(self.counters, what, getattr(self.counters, what) + 1)
@@ -364,7 +474,9 @@ class VehicleCore:
         kind = msg.get_type()
         if kind == "BAD_DATA":
             reason = str(msg.reason)
-            if "CRC" in reason:
+            if "signature" in reason.lower():
+                self._count("signature", "an unsigned or badly signed frame")
+            elif "CRC" in reason:
                 self._count("crc", "a frame with a bad CRC")
             elif "prefix" in reason.lower():
                 self._count("prefix", "bytes that are not MAVLink")
@@ -372,7 +484,10 @@ class VehicleCore:
                 self._count("malformed", "a malformed frame")
             return 0
         if kind.startswith("UNKNOWN_"):
-            self._count("unknown", "an unknown message id")
+            if self.signing:  # pymavlink returns these before it checks the signature
+                self._count("signature", "an unsigned or badly signed frame")
+            else:
+                self._count("unknown", "an unknown message id")
             return 0
         c = self.counters
         c.frames += 1
@@ -380,8 +495,58 @@ class VehicleCore:
         if (msg.get_srcSystem(), msg.get_srcComponent()) == (SYSTEM_ID, COMPONENT_ID):
             c.own += 1
             return 0
+        if not self._obeyed(msg.get_srcSystem()):
+            return 0
+        self.accepted = True
         handler = self._handlers.get(kind)
-        return handler(msg) if handler is not None else 0
+        if handler is None:
+            return 0
+        if self._work < 1.0:
+            self._count("flood", "messages beyond the per-step work bound")
+            return 0
+        self._work -= 1.0
+        if kind in SETPOINT_TYPES:
+            fresh, latest = self._fresh(msg)
+            if not fresh:
+                c.duplicate += 1
+                if latest:  # a copy of the newest: refreshes it, does not step
+                    self._stepping = False
+                    try:
+                        handler(msg)
+                    finally:
+                        self._stepping = True
+                return 0
+        return handler(msg)
+
+    def _obeyed(self, sysid: int) -> bool:
+        """Whether frames of system ``sysid`` are obeyed (the first talker, if none is set)."""
+        if self.allow_sysids is None and sysid not in (0, SYSTEM_ID):
+            self.allow_sysids = frozenset((sysid,))  # silently: no STATUSTEXT to a client
+        if self.allow_sysids is not None and sysid in self.allow_sysids:
+            return True
+        self._count("source", f"system {sysid}: not obeyed")
+        return False
+
+    def _fresh(self, msg: mavlink.MAVLink_message) -> tuple[bool, bool]:
+        """(whether a setpoint is fresh, whether it repeats the newest one of its source)."""
+        key = (msg.get_srcSystem(), msg.get_srcComponent())
+        recent = self._recent.get(key)
+        if recent is None:
+            recent = self._recent[key] = deque(maxlen=DUPLICATE_WINDOW)
+        mid, seq, payload = msg.get_msgId(), msg.get_seq(), bytes(msg.get_payload() or b"")
+        stamp = getattr(msg, "time_boot_ms", None)
+        stamped = (getattr(msg, "time_usec", 0) if stamp is None else stamp) != 0
+        for age, entry in enumerate(reversed(recent)):
+            if entry.mid != mid or entry.payload != payload:
+                continue
+            if seq in entry.seqs or (stamped and age > 0):
+                return False, age == 0  # a duplicated datagram, or a copy of an older one
+            if stamped:  # a re-send of the newest: every second one in a row steps
+                entry.seqs.add(seq)
+                entry.resends += 1
+                return entry.resends % 2 == 0, True
+        recent.append(_Recent(mid, payload, {seq}))
+        return True, True
 
     # -- commands --------------------------------------------------------------------
     def _ack(self, msg: mavlink.MAVLink_message, command: int, result: int) -> None:
@@ -444,7 +609,7 @@ class VehicleCore:
         if decoded.status == "ignored":
             c.ignored += 1
             return 1
-        c.setpoints += 1
+        c.setpoints += self._stepping
         if decoded.status == "reinit":
             self.autopilot.guided_reinit(self.t_s)
             return 1
@@ -535,10 +700,24 @@ class VehicleCore:
         return 0
 
 
+def _bounded(table: dict, key: object, value: object) -> None:
+    """``table[key] = value``, forgetting the oldest entry beyond :data:`MAX_SOURCES`."""
+    if key not in table and len(table) >= MAX_SOURCES:
+        del table[next(iter(table))]
+    table[key] = value
+
+
 def _param_name(raw: str | bytes) -> str:
     if isinstance(raw, bytes):
         raw = raw.decode("ascii", "replace")
     return str(raw).rstrip("\x00")
 
 
-__all__ = ["CTRL_HZ_RANGE", "ID_OF", "SETPOINT_TYPES", "Counters", "VehicleCore"]
+__all__ = [
+    "CTRL_HZ_RANGE",
+    "ID_OF",
+    "MESSAGES_PER_STEP",
+    "SETPOINT_TYPES",
+    "Counters",
+    "VehicleCore",
+]

@@ -24,6 +24,13 @@ Pacing:
   client flies with (0.1-0.3 s), so a client that is descheduled for a while, and
   survives it, finds the vehicle where it left it instead of having flown on its stale
   setpoint (a 0.2 s stall with a 0.1 s timeout turned 9 mm into 39 mm of error).
+  Only fresh setpoints step: a re-send or a duplicated datagram does not (see
+  :mod:`.core`).
+
+Sources: on UDP each datagram is read with its sender's address, which selects the
+core's parser and byte budget for it (:meth:`VehicleCore.receive`). With ``udpin`` the
+simulator answers only addresses that sent a frame it obeyed (pymavlink would send the
+whole stream to every address that ever sent it a datagram).
 """
 
 from __future__ import annotations
@@ -137,6 +144,7 @@ class SimServer:
         self.open()
         conn, core = self._conn, self.core
         datagram = isinstance(conn, mavutil.mavudp | mavutil.mavmcast)
+        udp = isinstance(conn, mavutil.mavudp)
         fd = _fileno(conn)
         anchor_wall, anchor_sim = time.monotonic(), core.t_s
         last_setpoint = -math.inf
@@ -146,11 +154,14 @@ class SimServer:
                 break
             # 1. input, datagram by datagram; lockstep advances per setpoint
             for _ in range(MAX_DATAGRAMS_PER_TURN):
-                data = _recv(conn)
+                data, source = _recvfrom(conn) if udp else (_recv(conn), None)
                 if not data:
                     break
                 with self.lock:
-                    n = core.receive(data, datagram=datagram)
+                    n = core.receive(data, datagram=datagram, source=source)
+                    if udp and core.accepted and conn.udp_server:
+                        conn.clients.add(source)  # answer only the obeyed
+                        conn.clients_last_alive[source] = time.time()
                     if n and self.lockstep:
                         for _ in range(n):
                             core.advance(core.control_period_s)
@@ -201,6 +212,15 @@ def _fileno(conn: mavutil.mavfile) -> int | None:
         except (OSError, AttributeError, ValueError):
             continue
     return None
+
+
+def _recvfrom(conn: mavutil.mavudp) -> tuple[bytes, object]:
+    """One datagram and its sender's address (b"" when none is waiting)."""
+    try:
+        data, address = conn.port.recvfrom(mavutil.UDP_MAX_PACKET_LEN)
+    except (OSError, ValueError):  # EAGAIN, ECONNREFUSED (ICMP of an absent client)...
+        return b"", None
+    return data, address
 
 
 def _recv(conn: mavutil.mavfile) -> bytes:

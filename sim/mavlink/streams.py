@@ -2,8 +2,10 @@
 
 Default rates are those of PX4's onboard MAVLink instance (``mavlink_main.cpp``,
 MAVLINK_MODE_ONBOARD, the port 14540 of PX4 SITL), used for both personalities.
-SET_MESSAGE_INTERVAL: interval < 0 stops a stream, 0 restores its default, > 0 sets it
-(at most one message per physics step). HEARTBEAT stays at 1 Hz, as in PX4.
+SET_MESSAGE_INTERVAL: interval -1 stops a stream, 0 restores its default, > 0 sets it
+(the command refuses other negative values, intervals beyond int32 and intervals shorter
+than the physics step: :func:`.commands.set_message_interval`). HEARTBEAT stays at 1 Hz,
+as in PX4.
 
 A stream with interval ``T`` that was (re)configured at ``t0`` emits at the first physics
 step at or after ``t0 + k T`` (k = 0, 1, ...), so its average rate is exact in simulated
@@ -80,7 +82,7 @@ class StreamScheduler:
         if name is None:
             return 0
         interval = self._streams[name].interval_s
-        return round(interval * 1e6) if interval > 0 else -1
+        return min(round(interval * 1e6), 2**31 - 1) if interval > 0 else -1
 
     def rate_hz(self, name: str) -> float:
         interval = self._streams[name].interval_s
