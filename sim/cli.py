@@ -259,12 +259,11 @@ def main(argv: list[str] | None = None) -> int:
     config = Path(args.config) if args.config is not None else default_vehicle()
     if isinstance(config, str):
         return _error(config)
-    from mcopter_offboard.offboard.errors import LinkError
-    from mcopter_offboard.offboard.mav import load_signing_key
+    from mcopter_offboard.signing import SigningKeyError, load_signing_key
 
     try:
         key = load_signing_key(key_file=args.signing_key_file, key_env=args.signing_key_env)
-    except LinkError as exc:
+    except SigningKeyError as exc:
         return _error(str(exc))
     try:
         vehicle_file = load_vehicle_file(config)

@@ -19,6 +19,14 @@ FORBIDDEN = {
     "mcopter_offboard/offboard": ("commands", "harness", "mcopter_sim"),
     "mcopter_offboard/config": ("algebra", "model", "control", "offboard", "mcopter_sim"),
     "mcopter_offboard/frames.py": ("algebra", "model", "control", "offboard", "mcopter_sim"),
+    "mcopter_offboard/signing.py": (
+        "algebra",
+        "model",
+        "control",
+        "offboard",
+        "config",
+        "mcopter_sim",
+    ),
     "sim": ("algebra", "model", "control", "offboard", "trajectory", "harness", "commands"),
 }
 

@@ -179,7 +179,9 @@ def _set_param(port: int, name: str, value: float) -> None:
 
 def test_ardupilot_refused_until_guid_options_bit_3(tmp_path: Path) -> None:
     port = free_udp_port()
-    with simulator(f"udpin:127.0.0.1:{port}", personality="ardupilot"):
+    # sysid 250 is the test's own second client (it sets GUID_OPTIONS): allowed by name,
+    # as mcopter-sim obeys only its first talker otherwise
+    with simulator(f"udpin:127.0.0.1:{port}", "--allow-sysid", "255,250", personality="ardupilot"):
         link = open_link(f"udpout:127.0.0.1:{port}", signing_key=None, log_dir=None)
         with pytest.raises(VehicleRefusedError, match=r"GUID_OPTIONS = 0 lacks bit 3"):
             fly_on_link(link, VEHICLE, hover_mission(), make_controller(CONTROLLER, VEHICLE),
@@ -269,7 +271,7 @@ def test_stale_state_hands_the_landing_to_px4(tmp_path: Path) -> None:
     its HEARTBEAT: level hold on the hover-thrust estimate, then NAV_LAND, then disarm."""
     port = free_udp_port()
     progress = _Progress()
-    with simulator(f"udpin:127.0.0.1:{port}"):
+    with simulator(f"udpin:127.0.0.1:{port}", "--allow-sysid", "255,250"):  # 250: the test
         link = open_link(f"udpout:127.0.0.1:{port}", signing_key=None, log_dir=tmp_path)
         client = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=250)
 

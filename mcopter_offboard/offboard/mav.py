@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import contextlib
 import errno
-import hashlib
 import os
 import re
 import select
@@ -22,7 +21,6 @@ import struct
 import sys
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 os.environ["MAVLINK20"] = "1"
 
@@ -31,6 +29,7 @@ from pymavlink import mavutil
 if mavutil.mavlink.WIRE_PROTOCOL_VERSION != "2.0":  # imported before us, as MAVLink 1
     mavutil.set_dialect("ardupilotmega")
 
+from .. import signing
 from .errors import ConnectionStringError, LinkError
 from .tlog import TlogWriter
 
@@ -109,33 +108,11 @@ def _split_serial(text: str) -> tuple[str | None, int]:
 
 
 def load_signing_key(*, key_file: str | None = None, key_env: str | None = None) -> bytes | None:
-    """The 32-byte MAVLink 2 signing key, from a file or an environment variable.
-
-    The source holds either 64 hexadecimal digits (the key itself), 32 raw bytes (file only)
-    or a passphrase, whose SHA-256 is the key (as MAVProxy's ``signing setup``). Raises
-    :class:`LinkError` if the named source is missing or empty.
-    """
-    if key_file is not None and key_env is not None:
-        raise LinkError("give the signing key by file or by environment variable, not both")
-    if key_file is not None:
-        try:
-            raw = Path(key_file).read_bytes()
-        except OSError as exc:
-            raise LinkError(f"signing key file {key_file}: {exc.strerror or exc}") from None
-        if len(raw) == 32:
-            return raw
-        text = raw.decode("utf-8", errors="replace").strip()
-        source = f"signing key file {key_file}"
-    elif key_env is not None:
-        text = os.environ.get(key_env, "").strip()
-        source = f"environment variable {key_env}"
-    else:
-        return None
-    if not text:
-        raise LinkError(f"{source} is empty or unset")
-    if re.fullmatch(r"[0-9a-fA-F]{64}", text):
-        return bytes.fromhex(text)
-    return hashlib.sha256(text.encode("utf-8")).digest()
+    """:func:`mcopter_offboard.signing.load_signing_key`, its errors as :class:`LinkError`."""
+    try:
+        return signing.load_signing_key(key_file=key_file, key_env=key_env)
+    except signing.SigningKeyError as exc:
+        raise LinkError(str(exc)) from None
 
 
 @dataclass(slots=True)
