@@ -40,6 +40,13 @@ VEHICLE = load_vehicle_file(ROOT / "configs/paper_quad.yaml")
 CMD = mavlink
 
 
+#: the fake's tilt and rate spikes (a wrong value reported for 30 ms) and, with its attitude
+#: following the setpoint at once, a flip the law asks for, are 4 ms apart from the samples
+#: before: no vehicle turns that fast, and the plausibility check would reject them. The
+#: missions here allow any attitude change; test_offboard_monitors.py tests that check.
+INSTANT_ATTITUDE = {"plausibility": {"attitude_margin_deg": 180.0}}
+
+
 def mission(**over: object) -> MissionConfig:
     data: dict = {
         "name": "short_hover",
@@ -52,6 +59,7 @@ def mission(**over: object) -> MissionConfig:
             "link_timeout_s": 0.6,
             "hold_s": 0.5,
             "max_state_age_s": 0.3,  # the fake shares our process (GIL): no false stale
+            **INSTANT_ATTITUDE,
         },
         "offboard": {"heartbeat_timeout_s": 3.0},
     }
@@ -269,6 +277,7 @@ def test_geofence_breach_holds_inside_and_lands(tmp_path: Path) -> None:
             "link_timeout_s": 0.6,
             "hold_s": 0.5,
             "max_state_age_s": 0.3,
+            **INSTANT_ATTITUDE,
         },
         trajectory={
             "kind": "waypoints",
@@ -368,7 +377,10 @@ def test_limit_violation_holds_then_lands(tmp_path: Path, kind: str) -> None:
             rig.fake.knobs.spike_until_t = rig.fake.t + 0.03
 
     rig.when("inject", traj_time(rig, 0.3), inject)
-    r = rig.fly(mission(trajectory_duration_s=3.0))
+    m = mission(trajectory_duration_s=3.0)
+    if kind == "thrust":  # the law asks for a flip to brake the climb: at once, as before
+        rig.fake.knobs.max_rotation_rate_rad_s = math.inf
+    r = rig.fly(m)
     assert (r.exit_code, r.outcome) == (errors.EXIT_FAULT_LANDED, f"fault_{kind}"), r.message
     assert not rig.fake.armed and rig.fake.p[2] == 0.0
     c, meta = load_log(rig.log_dir)

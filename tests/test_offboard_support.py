@@ -57,6 +57,18 @@ class Knobs:
     ignore_disarm: bool = False  # no answer to a disarm command, stay armed
     spike_kind: str = ""  # "rate" or "tilt": report a wrong value ...
     spike_until_t: float = -math.inf  # ... until this simulated time
+    #: everything the fake sends leaves this long late (a one-way link latency) [s]
+    delay_s: float = 0.0
+    #: the next ODOMETRY only is forged: "time" (time_usec 1e15), "tilt" (60 deg roll) or
+    #: "position" (+100 m east); "position_offset": every later one is 100 m east
+    forge: str = ""
+    #: the attitude turns towards the SET_ATTITUDE_TARGET attitude at this rate at most:
+    #: 0.2 rad a 4 ms step, nearly at once but within what the plausibility check allows
+    max_rotation_rate_rad_s: float = 50.0
+    forge_offset_m: float = 100.0  # the east offset of "position" / "position_offset" [m]
+    #: each ODOMETRY is followed by a HEARTBEAT (POSCTL, disarmed) and an ODOMETRY 100 m east
+    #: from this component of the vehicle's system (0: none)
+    foreign_component: int = 0
 
 
 @dataclass
@@ -117,6 +129,8 @@ class FakeVehicle(threading.Thread):
         self.odo_interval = 1.0 / 30.0
         self.next_odo = 0.0
         self.landing = False
+        self.forged: list[str] = []  # what was forged, in order
+        self._delayed: list[tuple[float, object]] = []  # (due wall time, message)
         self._halt = threading.Event()
         self._last_hb = -math.inf
         self._last_step_wall = time.monotonic()
@@ -143,10 +157,16 @@ class FakeVehicle(threading.Thread):
             now = time.monotonic()
             if not stepped and now - self._last_step_wall > 0.02:
                 self._step(min(now - self._last_step_wall, 0.05))
+            while self._delayed and self._delayed[0][0] <= time.monotonic():
+                self.conn.mav.send(self._delayed.pop(0)[1])
 
     # -- messages -----------------------------------------------------------------------------
     def _send(self, msg: object) -> None:
-        if not self.knobs.silent:
+        if self.knobs.silent:
+            return
+        if self.knobs.delay_s > 0.0:
+            self._delayed.append((time.monotonic() + self.knobs.delay_s, msg))
+        else:
             self.conn.mav.send(msg)
 
     def _heartbeat(self) -> None:
@@ -259,9 +279,23 @@ class FakeVehicle(threading.Thread):
             if m.type_mask & 128:  # rates
                 self.w = frames.frd_to_flu([m.body_roll_rate, m.body_pitch_rate, m.body_yaw_rate])
             else:
-                self.q = frames.q_enu_flu_from_ned_frd(np.array(m.q))
+                self._slew(frames.q_enu_flu_from_ned_frd(np.array(m.q)))
                 self.w = np.zeros(3)
         self._step(self.dt)
+
+    def _slew(self, q_cmd: np.ndarray) -> None:
+        """Turn towards ``q_cmd`` by at most ``max_rotation_rate_rad_s`` x one step."""
+        q_cmd = q_cmd if float(np.dot(q_cmd, self.q)) >= 0.0 else -q_cmd
+        dq = frames.quat_multiply(self.q * np.array([1.0, -1.0, -1.0, -1.0]), q_cmd)
+        angle = 2.0 * math.acos(min(1.0, abs(float(dq[0]))))
+        limit = self.knobs.max_rotation_rate_rad_s * self.dt
+        if angle <= limit:
+            self.q = q_cmd
+            return
+        axis = dq[1:] / np.linalg.norm(dq[1:])
+        step = np.concatenate([[math.cos(0.5 * limit)], math.sin(0.5 * limit) * axis])
+        q = frames.quat_multiply(self.q, step)
+        self.q = q / np.linalg.norm(q)
 
     def _actuators(self, m: object) -> None:
         """Group 0: thrust only (level flight); group 1: collective from the rotor speeds."""
@@ -314,12 +348,24 @@ class FakeVehicle(threading.Thread):
             w_report = np.array([0.0, 6.0, 0.0])  # 6 rad/s pitch rate (limit 5)
         if self.t < self.knobs.spike_until_t and self.knobs.spike_kind == "tilt":
             q_report = np.array([math.cos(0.45), math.sin(0.45), 0.0, 0.0])  # 51.6 deg roll
+        t_usec = int((self.t + self.clock_offset_s) * 1e6)
+        forge, self.knobs.forge = self.knobs.forge, ""
+        if forge == "position_offset":
+            self.knobs.forge = forge
+        if forge:
+            self.forged.append(forge)
+        if forge == "time":
+            t_usec = 10**15
+        elif forge == "tilt":  # 60 deg roll
+            q_report = np.array([math.cos(math.radians(30)), math.sin(math.radians(30)), 0, 0])
+        elif forge in ("position", "position_offset"):
+            p = p + frames.enu_to_ned([self.knobs.forge_offset_m, 0.0, 0.0])
         q = frames.q_ned_frd_from_enu_flu(q_report)
         w = frames.flu_to_frd(w_report)
         nan21 = [float("nan")] * 21
         self._send(
             self.conn.mav.odometry_encode(
-                int((self.t + self.clock_offset_s) * 1e6),
+                t_usec,
                 mavlink.MAV_FRAME_LOCAL_NED,
                 mavlink.MAV_FRAME_LOCAL_NED,
                 *map(float, p),
@@ -330,6 +376,35 @@ class FakeVehicle(threading.Thread):
                 nan21,
             )
         )
+        if self.knobs.foreign_component:
+            self._foreign(t_usec, p + frames.enu_to_ned([100.0, 0.0, 0.0]), [float(c) for c in q])
+
+    def _foreign(self, t_usec: int, p_ned: np.ndarray, q: list[float]) -> None:
+        """A HEARTBEAT (POSCTL, disarmed) and an ODOMETRY from another component."""
+        mav = self.conn.mav
+        own, mav.srcComponent = mav.srcComponent, self.knobs.foreign_component
+        try:
+            ap = mavlink.MAV_AUTOPILOT_PX4 if self.px4 else mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
+            custom = PX4_POSCTL_MODE if self.px4 else AP_STABILIZE
+            self._send(
+                mav.heartbeat_encode(
+                    mavlink.MAV_TYPE_QUADROTOR,
+                    ap,
+                    mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                    custom,
+                    mavlink.MAV_STATE_STANDBY,
+                )
+            )
+            nan21 = [float("nan")] * 21
+            frame = mavlink.MAV_FRAME_LOCAL_NED
+            zero = (0.0, 0.0, 0.0)
+            self._send(
+                mav.odometry_encode(
+                    t_usec, frame, frame, *map(float, p_ned), q, *zero, *zero, nan21, nan21
+                )
+            )
+        finally:
+            mav.srcComponent = own
 
 
 class PDController:

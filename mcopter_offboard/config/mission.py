@@ -116,6 +116,47 @@ class GeofenceConfig(Frozen):
         return all(lo <= c <= hi for c, lo, hi in zip(p, self.min_m, self.max_m, strict=True))
 
 
+class PlausibilityConfig(Frozen):
+    """What a state sample may differ from the last accepted one (a forged or corrupted
+    frame is rejected and counted; ``max_rejected`` in a row: a fault, hold, land)."""
+
+    max_time_jump_s: Positive = Field(
+        default=1.0,
+        le=60.0,
+        description="a stamp this much further ahead of the last accepted one than the "
+        "receipt times are apart is rejected; a stamp going backwards is too [s]",
+    )
+    max_speed_m_s: Positive = Field(
+        default=20.0,
+        le=100.0,
+        description="a position further from the last accepted one than this speed x the "
+        "stamp interval + position_margin_m is rejected [m/s]",
+    )
+    position_margin_m: Positive = Field(
+        default=0.5, le=100.0, description="allowed on top of the position jump [m]"
+    )
+    max_rotation_rate_rad_s: Positive = Field(
+        default=10.0,
+        le=100.0,
+        description="an attitude further (rotation angle) from the last accepted one than "
+        "this rate x the stamp interval + attitude_margin_deg is rejected [rad/s]",
+    )
+    attitude_margin_deg: float = Field(
+        default=15.0,
+        gt=0,
+        le=180,
+        strict=True,
+        description="allowed on top of the attitude jump [deg]",
+    )
+    max_rejected: int = Field(
+        default=5,
+        ge=1,
+        le=1000,
+        description="this many implausible samples in a row: a fault (exit 11), and the "
+        "newest becomes the reference (an estimator reset is then flown from)",
+    )
+
+
 class SafetyConfig(Frozen):
     """Limits whose violation ends the mission (hold, then land)."""
 
@@ -158,6 +199,32 @@ class SafetyConfig(Frozen):
         default=2.0,
         le=3600.0,
         description="hold before landing on a fault [s], <= 1 h (about a multicopter's endurance)",
+    )
+    max_tracking_error_m: Positive = Field(
+        default=1.0,
+        le=100.0,
+        description="position error |p - p_ref| limit from lift-off to the end of the "
+        "trajectory (the firmware flights reach 0.4 m) [m]",
+    )
+    tracking_error_s: NonNegative = Field(
+        default=0.5,
+        le=60.0,
+        description="beyond max_tracking_error_m this long without a break: a fault [s]",
+    )
+    min_height_m: Positive = Field(
+        default=0.2,
+        le=100.0,
+        description="settling or flying the trajectory lower than this above the take-off "
+        "point while the reference is more than twice as high: a ground fault [m]",
+    )
+    max_link_latency_s: Positive = Field(
+        default=0.03,
+        le=10.0,
+        description="link latency estimate (TIMESYNC round trip; synchronised clocks: at "
+        "least the state's age at receipt + half the round trip) limit in flight [s]",
+    )
+    plausibility: PlausibilityConfig = Field(
+        default_factory=PlausibilityConfig, description="state samples rejected as implausible"
     )
 
     @property

@@ -9,8 +9,11 @@ than ``land.touchdown_speed_m_s`` vertically, or the autopilot's landed state, f
 ``land.touchdown_s``: reported, the loop disarms; none ``land.timeout_s`` into the current
 landing segment, or the vehicle ``land.max_height_error_m`` above the descent reference and
 not descending for ``NOT_DESCENDING_GRACE_S``: the autopilot lands) -> tilt / rate /
-geofence check -> the control law (on an exception or a non-finite setpoint: reset,
-hold-then-land and one retry, then the autopilot lands) -> thrust [N] (the law's collective
+geofence check -> the flight-quality monitors (tracking error after lift-off, ground
+proximity while settling or on the trajectory, link latency, an implausible state
+re-anchored: on the mission as planned, hold then land) -> the control law (on an
+exception or a non-finite setpoint: reset, hold-then-land and one retry, then the
+autopilot lands) -> thrust [N] (the law's collective
 thrust for an output the autopilot stabilises, what the rotor allocation leaves for the
 actuator outputs) clipped by the safety monitor and corrected by the hover-thrust estimate
 -> the setpoint sent.
@@ -23,7 +26,7 @@ from dataclasses import dataclass
 
 from ..config.mission import MissionConfig
 from ..control.interface import Controller, Reference, Setpoint, VehicleState
-from .plan import AIRBORNE, LANDING, Plan
+from .plan import AIRBORNE, LANDING, NOMINAL, Phase, Plan
 from .reactions import Reactions
 from .safety import Fault, SafetyMonitor, setpoint_is_finite
 from .setpoints import SetpointStream
@@ -123,6 +126,10 @@ class ControlStep:
             return NOTHING_SENT
         if not self._lifted_off:
             self._lifted_off = self._lift_off(st, plan)
+        monitor = self._monitor(sample, ref, plan)
+        if monitor is not None and self.reactions.monitor_fired(monitor, st, plan):
+            phase, ref = plan.reference(st.t_s, self.feedforward_lead_s)
+            self.status.set_phase(phase)
         used = self._run_controller(st, ref, plan)
         if used is None:
             return NOTHING_SENT
@@ -136,6 +143,25 @@ class ControlStep:
         self._last_thrust_n = thrust
         self.stream.setpoint(sp, cmd, st.q_enu_flu)
         return StepResult(Commanded(ref, sp, cmd))
+
+    def _monitor(self, sample: StateSample, ref: Reference, plan: Plan) -> Fault | None:
+        """The flight-quality monitors (:mod:`.safety`): an implausible state accepted as the
+        new reference, tracking error, ground proximity, link latency."""
+        st = sample.state
+        if sample.reanchored:
+            return Fault("implausible", sample.reanchored)
+        phase = self.status.phase
+        fault = None
+        if phase in NOMINAL and self._lifted_off:
+            fault = self.safety.check_tracking(st, ref.p_enu)
+        else:
+            self.safety.tracking_off()
+        if fault is None and phase in (Phase.SETTLE, Phase.TRAJECTORY):
+            ground_z = plan.ground_enu[2]
+            fault = self.safety.check_ground(st.p_enu[2] - ground_z, ref.p_enu[2] - ground_z)
+        if fault is None:
+            fault = self.safety.check_latency(self.reactions.exchange.link_latency_s())
+        return fault
 
     def _run_controller(
         self, st: VehicleState, ref: Reference, plan: Plan

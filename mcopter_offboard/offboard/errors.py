@@ -11,6 +11,19 @@ Exit codes of ``mcopter-offboard fly`` (see docs/offboard.md):
 - 6: the vehicle left the offboard mode or disarmed in flight (pilot, RC, its own
   failsafe): streaming stopped.
 - 7: landed, but the vehicle did not confirm the disarm: check it before approaching.
+- 8: tracking error beyond ``safety.max_tracking_error_m`` for ``tracking_error_s``: held,
+  then landed under our control.
+- 9: near the ground (below ``safety.min_height_m``) while settling or on the trajectory
+  with the reference well above: held, then landed.
+- 10: link latency beyond ``safety.max_link_latency_s`` in flight: held, then landed (or,
+  if already landing, the landing went on).
+- 11: ``safety.plausibility.max_rejected`` implausible state samples in a row (time going
+  backwards or jumping, a position or attitude jump the dynamics do not allow): held at
+  the newest, then landed.
+
+A flight is "landed", exit 0, only if it was nominal: a fault or a monitor that fired ends
+with its code, even when the landing that followed went well (the first code counts, the
+autopilot's landing, 5, overrides it).
 - 130 / 143: interrupted by SIGINT / SIGTERM (landed and disarmed after the first signal,
   or streaming stopped at once after the second).
 """
@@ -24,8 +37,38 @@ EXIT_FAULT_LANDED = 4
 EXIT_AUTOPILOT_LAND = 5
 EXIT_MODE_CHANGED = 6
 EXIT_NOT_DISARMED = 7
+EXIT_TRACKING = 8
+EXIT_GROUND = 9
+EXIT_LATENCY = 10
+EXIT_IMPLAUSIBLE = 11
 EXIT_SIGINT = 130
 EXIT_SIGTERM = 143
+
+
+#: the exit code of a fault by its kind (:class:`~.safety.Fault`); any other kind: 4
+FAULT_EXIT_CODES = {
+    "tracking": EXIT_TRACKING,
+    "ground": EXIT_GROUND,
+    "latency": EXIT_LATENCY,
+    "implausible": EXIT_IMPLAUSIBLE,
+}
+
+
+def fault_exit_code(kind: str) -> int:
+    """The exit code of a fault of ``kind`` that ended the mission (held, landed)."""
+    return FAULT_EXIT_CODES.get(kind, EXIT_FAULT_LANDED)
+
+
+def no_heartbeat_message(url: str, timeout_s: float, rejected_signatures: int) -> str:
+    """The "no HEARTBEAT" error; with frames rejected for their signature, it says so (the
+    vehicle is there, but does not sign with our key, or does not sign at all)."""
+    head = f"no HEARTBEAT from a vehicle on {url} within {timeout_s:g} s"
+    if rejected_signatures > 0:
+        return (
+            f"{head}: {rejected_signatures} frames with a bad or missing signature: is the "
+            "key the vehicle's?"
+        )
+    return f"{head} (is it running? udpin listens for a vehicle that sends, udpout sends first)"
 
 
 class OffboardError(RuntimeError):

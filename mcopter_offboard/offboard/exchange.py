@@ -6,18 +6,33 @@ target: into the :class:`~.vehicle.VehicleView`, COMMAND_ACK to the
 telemetry to the :class:`~.state.StateAssembler`, whose new samples it returns.
 :meth:`Exchange.periodic` sends our HEARTBEAT and TIMESYNC requests and resends the
 unacknowledged commands. Times are ``time.monotonic()`` [s].
+
+Authenticity: only the adopted autopilot's (system, component) is heard (state, status,
+acknowledgements, TIMESYNC); once a vehicle is adopted, a UDP link accepts frames only from
+the address that sent its HEARTBEAT and sends only there (:meth:`~.mav.Link.pin_peer`).
+
+Link latency (:meth:`Exchange.link_latency_s`): the median of the last ``RTT_WINDOW``
+TIMESYNC round trips of ours (what a state takes to reach us plus what a setpoint takes
+to reach the vehicle); when the clocks are synchronised, at least the median vehicle-clock
+age of the state samples at their receipt plus half that round trip.
 """
 
 from __future__ import annotations
 
-from .events import message_source
+import statistics
+from collections import deque
+
 from .mav import Link, mavlink
 from .state import StateAssembler, StateSample
 from .timesync import Timesync
-from .vehicle import Commander, PendingCommand, VehicleView, update_view
+from .vehicle import Commander, PendingCommand, VehicleView, is_target, update_view
 
 HEARTBEAT_PERIOD_S = 1.0
 TIMESYNC_PERIOD_S = 0.5
+#: TIMESYNC round trips whose median is the latency estimate (2.5 s at 2 Hz)
+RTT_WINDOW = 5
+#: state samples whose median vehicle-clock age at receipt enters the estimate
+AGE_WINDOW = 32
 
 
 class Exchange:
@@ -39,20 +54,51 @@ class Exchange:
         #: when our next HEARTBEAT is due (the loop never waits past it) [s]
         self.next_heartbeat_mono_s = 0.0
         self._next_timesync_mono_s = 0.0
+        self._pinned = False
+        self._asked: deque[int] = deque(maxlen=32)
+        self._rtts: deque[float] = deque(maxlen=RTT_WINDOW)
+        self._receipt_ages: deque[float] = deque(maxlen=AGE_WINDOW)
+        #: the largest latency estimate made (meta.json link_latency_max_s) [s]
+        self.latency_max_s = 0.0
+        #: messages of the target system from another component (ignored)
+        self.foreign_components = 0
 
     def pump(self, timeout_s: float) -> list[StateSample]:
         """Wait up to ``timeout_s`` for data, handle every message; return new samples."""
         samples: list[StateSample] = []
+        self._pin()
         if not self.link.wait(timeout_s):
             return samples
         for rx, msg in self.link.recv():
             sample = self._dispatch(msg, rx)
             if sample is not None:
                 samples.append(sample)
+                vehicle_rx = self.timesync.vehicle_now_s(sample.rx_mono_s)
+                if vehicle_rx is not None:
+                    self._receipt_ages.append(vehicle_rx - sample.stamp_s)
         return samples
 
+    def _pin(self) -> None:
+        """Once a vehicle is adopted: hear and answer only its UDP address (if known)."""
+        if not self._pinned and self.view.system:
+            self._pinned = True
+            self.link.pin_peer(self.view.system, self.view.component)
+
+    def link_latency_s(self) -> float | None:
+        """The link latency estimate [s] (module docstring); None before 3 round trips."""
+        if len(self._rtts) < 3:
+            return None
+        rtt = statistics.median(self._rtts)
+        latency = rtt
+        if self.timesync.synced and len(self._receipt_ages) >= AGE_WINDOW // 4:
+            latency = max(latency, statistics.median(self._receipt_ages) + 0.5 * rtt)
+        self.latency_max_s = max(self.latency_max_s, latency)
+        return latency
+
     def _dispatch(self, msg: object, rx: float) -> StateSample | None:
-        if message_source(msg)[0] != self.view.system or self.view.system == 0:
+        if not is_target(self.view, msg):
+            if self.view.system and msg.get_srcSystem() == self.view.system:
+                self.foreign_components += 1
             return None
         update_view(self.view, msg, rx)
         kind = msg.get_type()
@@ -61,6 +107,11 @@ class Exchange:
                 self.commander.on_ack(msg, rx)
             return None
         if kind == "TIMESYNC":
+            if msg.tc1 != 0 and msg.ts1 in self._asked:
+                self._asked.remove(msg.ts1)
+                rtt = rx - msg.ts1 * 1.0e-9
+                if 0.0 <= rtt <= 1.0:
+                    self._rtts.append(rtt)
             reply = self.timesync.on_timesync(msg.tc1, msg.ts1, rx)
             if reply is not None:
                 self.link.send(self.link.mav.timesync_encode(*reply))
@@ -81,9 +132,12 @@ class Exchange:
                     mavlink.MAV_STATE_ACTIVE,
                 )
             )
+        self._pin()
         if now >= self._next_timesync_mono_s and self.view.system:
             self._next_timesync_mono_s = now + TIMESYNC_PERIOD_S
-            self.link.send(self.link.mav.timesync_encode(*self.timesync.request(now)))
+            tc1, ts1 = self.timesync.request(now)
+            self._asked.append(ts1)
+            self.link.send(self.link.mav.timesync_encode(tc1, ts1))
         self.commander.poll(now)
 
     def disarm(self, now: float) -> PendingCommand:

@@ -135,7 +135,7 @@ class Flight:
         self._intervals: deque[float] = deque(maxlen=STATE_RATE_WINDOW)
         self.cfg = mission.offboard
         self.view = VehicleView(events=options.events)
-        self.states = StateAssembler()
+        self.states = StateAssembler(mission.safety.plausibility)
         self.timesync = Timesync()
         self.recorder = FlightRecorder()
         self.timing = Timing()
@@ -459,6 +459,8 @@ class Flight:
             "thrust_scale": self.hover.scale if self.hover else None,
             "state_source": self.states.source,
             "states_rejected": self.states.rejected,
+            "states_implausible": self.states.implausible,
+            "link_latency_max_s": self.exchange.latency_max_s,
             "timing": self.timing.summary(),
             "link": dataclasses.asdict(self.link.stats),
             "trajectory_t0_vehicle_s": self.plan.trajectory_t0_s if self.plan else None,

@@ -22,7 +22,7 @@ from ..config import AutopilotInterfaceConfig, VehicleConfig
 from ..config.mission import MissionConfig
 from . import errors
 from .autopilot import ARDUPILOT, GUID_OPTIONS_THRUST_BIT, identify, is_vehicle_heartbeat
-from .errors import LinkError, VehicleRefusedError
+from .errors import LinkError, VehicleRefusedError, no_heartbeat_message
 from .exchange import Exchange
 from .mav import mavlink
 from .outputs import AttitudeOutput, Output
@@ -103,8 +103,7 @@ class Handshake:
             if self.link.closed_by_peer:
                 raise LinkError(f"{self.link.spec.url}: connection closed by the peer")
         raise LinkError(
-            f"no HEARTBEAT from a vehicle on {self.link.spec.url} within {timeout:g} s "
-            "(is it running? udpin listens for a vehicle that sends, udpout sends first)"
+            no_heartbeat_message(self.link.spec.url, timeout, self.link.stats.rejected_signatures)
         )
 
     def _adopt_vehicle(self, msg: object, rx: float) -> bool:

@@ -123,6 +123,8 @@ class LinkStats:
     tx_messages: int = 0
     bad_data: int = 0
     rejected_signatures: int = 0
+    #: frames from another UDP address than the adopted vehicle's (dropped)
+    foreign_frames: int = 0
 
 
 class Link:
@@ -153,6 +155,11 @@ class Link:
         self._wrap_write()
         self._datagram_rx: float | None = None
         self._head_rx: float | None = None
+        #: UDP: the sender of the last datagram read, the sender of each (system, component)'s
+        #: last HEARTBEAT, and the adopted vehicle's address (see :meth:`pin_peer`)
+        self._datagram_addr: tuple | None = None
+        self._heartbeat_addr: dict[tuple[int, int], tuple] = {}
+        self.peer_address: tuple | None = None
         self.kernel_timestamps = self._enable_kernel_timestamps()
         self.mav = self._conn.mav
         self.mav.set_send_callback(self._on_send)
@@ -216,6 +223,8 @@ class Link:
                 if "signature" in str(getattr(msg, "reason", "")).lower():
                     self.stats.rejected_signatures += 1
                 continue
+            if not self._from_peer(msg):
+                continue
             self.stats.rx_messages += 1
             if self._tlog is not None:
                 self._tlog.write(msg.get_msgbuf())
@@ -240,6 +249,31 @@ class Link:
         else:
             self._head_rx = None
         return min(t, t_pick)
+
+    def pin_peer(self, system: int, component: int) -> bool:
+        """UDP: from now on, accept frames only from the address that sent the HEARTBEAT of
+        ``(system, component)`` and send only to it (pymavlink's udpin sends to every address
+        that ever sent a datagram). False if that address is not known (TCP, serial, no
+        kernel-timestamp receive path)."""
+        addr = self._heartbeat_addr.get((system, component))
+        if addr is None:
+            return False
+        self.peer_address = addr
+        return True
+
+    def _from_peer(self, msg: object) -> bool:
+        """Record a HEARTBEAT's sender; once pinned, False for a frame from elsewhere."""
+        addr = self._datagram_addr
+        if addr is None:
+            return True
+        if self.peer_address is not None and addr != self.peer_address:
+            self.stats.foreign_frames += 1
+            return False
+        if msg.get_type() == "HEARTBEAT":
+            if len(self._heartbeat_addr) >= 64:
+                self._heartbeat_addr.clear()
+            self._heartbeat_addr[(msg.get_srcSystem(), msg.get_srcComponent())] = addr
+        return True
 
     def send(self, msg: object) -> None:
         """Pack (and sign) one encoded message and write it to the link."""
@@ -285,6 +319,7 @@ class Link:
                 if exc.errno in (errno.EAGAIN, errno.EWOULDBLOCK, errno.ECONNREFUSED):
                     return b""
                 raise
+            self._datagram_addr = addr
             if conn.udp_server:
                 conn.clients.add(addr)
                 conn.clients_last_alive[addr] = time.time()
@@ -306,6 +341,11 @@ class Link:
 
         def timed_write(buf: bytes) -> object:
             self.last_write_mono_s = time.monotonic()
+            peer = self.peer_address
+            if peer is not None and getattr(self._conn, "udp_server", False):
+                with contextlib.suppress(OSError):  # as pymavlink's write
+                    self._conn.port.sendto(buf, peer)
+                return None
             return write(buf)
 
         self._conn.write = timed_write

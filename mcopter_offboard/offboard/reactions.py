@@ -75,6 +75,7 @@ class Reactions:
         self._land_deadline_mono = math.inf
         self._land_command: PendingCommand | None = None
         self._land_confirmed = False
+        self._monitors_fired: set[str] = set()
 
     def armed_at(self, heartbeats: int) -> None:
         """Arming was accepted with ``heartbeats`` HEARTBEATs counted: the next must confirm it."""
@@ -92,7 +93,11 @@ class Reactions:
         if status.phase in NOMINAL:
             self._note_fault(fault)
             self.hold_then_land(plan, st, self.mission.safety.hold_s, Phase.FAULT_LAND)
-            status.fault_landed(f"fault_{fault.kind}", f"{fault}: held, then landed")
+            status.fault_landed(
+                f"fault_{fault.kind}",
+                f"{fault}: held, then landed",
+                errors.fault_exit_code(fault.kind),
+            )
             self._limit_since = None
             return True
         if fault.kind == "controller":
@@ -112,6 +117,24 @@ class Reactions:
                 self._limit_since = st.t_s
             if st.t_s - self._limit_since > LIMIT_GRACE_S:
                 self.autopilot_land(f"{fault} persists while holding/landing")
+        return False
+
+    def monitor_fired(self, fault: Fault, st: VehicleState, plan: Plan) -> bool:
+        """A flight-quality monitor (tracking, ground, latency, implausible) fired: on the
+        mission as planned, hold then land (:meth:`react`); already holding or landing, the
+        landing goes on, the fault is noted and its code kept (unless the result is already
+        not 0). Each kind counts once. True if the plan changed."""
+        if fault.kind in self._monitors_fired:
+            return False
+        self._monitors_fired.add(fault.kind)
+        if self.status.phase in NOMINAL:
+            return self.react(fault, st, plan)
+        self._note_fault(fault)
+        self.status.fault_landed(
+            f"fault_{fault.kind}",
+            f"{fault} while {self.status.phase.name}",
+            errors.fault_exit_code(fault.kind),
+        )
         return False
 
     def hold_then_land(self, plan: Plan, st: VehicleState, hold_s: float, landing: Phase) -> None:

@@ -9,6 +9,18 @@ Checks (limits from :class:`~mcopter_offboard.config.mission.SafetyConfig`):
 - commanded thrust above ``max_thrust_fraction`` of the maximum (it is clipped) for longer
   than ``thrust_limit_s`` -> ``thrust``.
 
+Flight-quality monitors (each with its own exit code, :data:`~.errors.FAULT_EXIT_CODES`):
+
+- ``|p - p_ref|`` > ``max_tracking_error_m`` for longer than ``tracking_error_s`` from
+  lift-off to the end of the trajectory -> ``tracking``;
+- settling or on the trajectory, height above the take-off point below ``min_height_m``
+  while the reference is more than twice that high -> ``ground`` (unexpected ground
+  proximity or contact);
+- the link latency estimate (:meth:`~.exchange.Exchange.link_latency_s`) above
+  ``max_link_latency_s`` -> ``latency``;
+- ``plausibility.max_rejected`` implausible state samples in a row (:mod:`.state`) ->
+  ``implausible``.
+
 The monitor only reports a :class:`Fault`; :mod:`~mcopter_offboard.offboard.flight`
 decides what to do (hold, land, hand over to the autopilot).
 """
@@ -27,8 +39,8 @@ from .state import tilt_cos
 
 @dataclass(frozen=True, slots=True)
 class Fault:
-    """What went wrong: ``kind`` (stale, tilt, rate, geofence, controller, thrust) and a
-    one-line ``detail`` with the numbers."""
+    """What went wrong: ``kind`` (stale, tilt, rate, geofence, controller, thrust, tracking,
+    ground, latency, implausible) and a one-line ``detail`` with the numbers."""
 
     kind: str
     detail: str
@@ -58,16 +70,56 @@ def clamp_into_fence(p_enu: np.ndarray, fence: GeofenceConfig, margin_m: float) 
 
 
 class SafetyMonitor:
-    """Stateful only for the thrust-clip timer; everything else is a pure check."""
+    """Stateful only for the thrust-clip and tracking timers; everything else is a pure
+    check."""
 
     def __init__(self, cfg: SafetyConfig, max_thrust_n: float) -> None:
         self.cfg = cfg
         self.thrust_cap_n = cfg.max_thrust_fraction * max_thrust_n
         self._cos_tilt_max = math.cos(cfg.max_tilt_rad)
         self._clipped_since: float | None = None
+        self._tracking_since: float | None = None
 
     def reset(self) -> None:
         self._clipped_since = None
+        self._tracking_since = None
+
+    def check_tracking(self, state: VehicleState, p_ref: np.ndarray) -> Fault | None:
+        """``|p - p_ref|`` beyond ``max_tracking_error_m`` for ``tracking_error_s`` (vehicle
+        time); call it on every sample it applies to, :meth:`tracking_off` on the others."""
+        e = math.dist(np.asarray(state.p_enu, dtype=float), np.asarray(p_ref, dtype=float))
+        limit = self.cfg.max_tracking_error_m
+        if e <= limit:
+            self._tracking_since = None
+            return None
+        if self._tracking_since is None:
+            self._tracking_since = state.t_s
+        lasted = state.t_s - self._tracking_since
+        if lasted < self.cfg.tracking_error_s:
+            return None
+        return Fault("tracking", f"position error {e:.2f} m > {limit:g} m for {lasted:.2f} s")
+
+    def tracking_off(self) -> None:
+        """The tracking check does not apply (before lift-off, holding, landing)."""
+        self._tracking_since = None
+
+    def check_ground(self, height_m: float, ref_height_m: float) -> Fault | None:
+        """Below ``min_height_m`` above the take-off point with the reference above twice it."""
+        low = self.cfg.min_height_m
+        if height_m < low and ref_height_m > 2.0 * low:
+            return Fault(
+                "ground",
+                f"{height_m:.2f} m above the take-off point (limit {low:g} m) with the "
+                f"reference at {ref_height_m:.2f} m",
+            )
+        return None
+
+    def check_latency(self, latency_s: float | None) -> Fault | None:
+        """The link latency estimate [s] beyond ``max_link_latency_s``."""
+        limit = self.cfg.max_link_latency_s
+        if latency_s is not None and latency_s > limit:
+            return Fault("latency", f"link latency {latency_s * 1e3:.0f} ms > {limit * 1e3:.0f} ms")
+        return None
 
     def check_age(self, age_s: float) -> Fault | None:
         limit = self.cfg.max_state_age_s

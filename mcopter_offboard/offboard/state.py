@@ -12,6 +12,16 @@ Two sources, chosen by what the vehicle sends:
 Every conversion goes through :mod:`mcopter_offboard.frames`. A message with a non-finite
 value or a quaternion far from unit norm is counted in ``rejected`` and gives no sample:
 the state then ages, and the safety monitor acts on its age.
+
+Plausibility (limits: :class:`~mcopter_offboard.config.mission.PlausibilityConfig`): a
+sample is compared with the last accepted one and rejected (counted in ``rejected`` and
+``implausible``, no sample) if its stamp goes backwards, or runs ahead by more than
+``max_time_jump_s`` beyond the time between the two receipts, or its position moved more
+than ``max_speed_m_s`` x stamp interval + ``position_margin_m``, or its attitude turned more
+than ``max_rotation_rate_rad_s`` x stamp interval + ``attitude_margin_deg``. One forged or
+corrupted frame thus changes nothing. After ``max_rejected`` rejections in a row the newest
+sample is accepted as the new reference (an estimator reset is real: the autopilot flies on
+it too) with ``reanchored`` saying why; the control step treats that as a fault.
 """
 
 from __future__ import annotations
@@ -22,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import frames
+from ..config.mission import PlausibilityConfig
 from ..control.interface import VehicleState
 from ..control.reference import yaw_of as yaw_of  # the heading of q_enu_flu, re-exported
 from .mav import mavlink
@@ -40,7 +51,9 @@ class StateSample:
 
     ``state.t_s`` = ``stamp_s``, the vehicle clock at the measurement [s]; ``rx_mono_s`` the
     companion monotonic time the triggering message was read [s]; ``oldest_rx_mono_s`` the
-    receipt time of its oldest part; ``source`` ODOMETRY or PAIR; ``seq`` counts samples.
+    receipt time of its oldest part; ``source`` ODOMETRY or PAIR; ``seq`` counts samples;
+    ``reanchored``: not empty when this sample was accepted only after
+    ``max_rejected`` implausible ones in a row (why they were rejected).
     """
 
     state: VehicleState
@@ -49,6 +62,7 @@ class StateSample:
     oldest_rx_mono_s: float
     source: str
     seq: int
+    reanchored: str = ""
 
 
 def _finite(*values: float) -> bool:
@@ -68,11 +82,19 @@ def _unit_quat(q: tuple[float, ...]) -> np.ndarray | None:
 class StateAssembler:
     """Turns telemetry messages into :class:`StateSample` values (ENU/FLU)."""
 
-    def __init__(self) -> None:
+    def __init__(self, plausibility: PlausibilityConfig | None = None) -> None:
+        self.limits = plausibility if plausibility is not None else PlausibilityConfig()
+        self._margin_rad = math.radians(self.limits.attitude_margin_deg)
         self.source: str | None = None
         self.latest: StateSample | None = None
         self.samples = 0
         self.rejected = 0
+        #: of ``rejected``: implausible samples (time, position or attitude jumps)
+        self.implausible = 0
+        #: implausible samples since the last accepted one (the ``max_rejected``-th is accepted)
+        self.consecutive_implausible = 0
+        #: why the last implausible sample was rejected
+        self.last_implausible = ""
         self._position: tuple[float, float, np.ndarray, np.ndarray] | None = None
 
     def on_message(self, msg: object, rx_mono_s: float) -> StateSample | None:
@@ -143,7 +165,7 @@ class StateAssembler:
         rx: float,
         oldest_rx: float,
         source: str,
-    ) -> StateSample:
+    ) -> StateSample | None:
         state = VehicleState(
             t_s=stamp,
             p_enu=frames.ned_to_enu(p_ned),
@@ -151,10 +173,48 @@ class StateAssembler:
             q_enu_flu=frames.q_enu_flu_from_ned_frd(q_ned_frd),
             w_flu=frames.frd_to_flu(w_frd),
         )
+        reanchored = ""
+        why = self.implausibility(state, rx)
+        if why:
+            self.consecutive_implausible += 1
+            self.last_implausible = why
+            if self.consecutive_implausible < self.limits.max_rejected:
+                self.rejected += 1
+                self.implausible += 1
+                return None
+            reanchored = (
+                f"{self.consecutive_implausible} state samples in a row implausible ({why})"
+            )
+        self.consecutive_implausible = 0
         self.samples += 1
-        sample = StateSample(state, stamp, rx, oldest_rx, source, self.samples)
+        sample = StateSample(state, stamp, rx, oldest_rx, source, self.samples, reanchored)
         self.latest = sample
         return sample
+
+    def implausibility(self, state: VehicleState, rx_mono_s: float) -> str:
+        """Why ``state`` (received at ``rx_mono_s``) cannot follow the last accepted sample
+        (module docstring), or "" if it can."""
+        last = self.latest
+        if last is None:
+            return ""
+        lim = self.limits
+        dt = state.t_s - last.stamp_s
+        if dt < -1.0e-6:
+            return f"time went back {-dt:.3f} s"
+        ahead = dt - max(rx_mono_s - last.rx_mono_s, 0.0)
+        if ahead > lim.max_time_jump_s:
+            return f"time jumped {dt:.3g} s ahead in {rx_mono_s - last.rx_mono_s:.3f} s"
+        p0, p1 = last.state.p_enu, state.p_enu
+        dp = math.sqrt(sum((float(a) - float(b)) ** 2 for a, b in zip(p1, p0, strict=True)))
+        if dp > lim.max_speed_m_s * dt + lim.position_margin_m:
+            return f"position jumped {dp:.2f} m in {dt * 1e3:.0f} ms"
+        q0, q1 = last.state.q_enu_flu, state.q_enu_flu
+        dot = abs(sum(float(a) * float(b) for a, b in zip(q0, q1, strict=True)))
+        angle = 2.0 * math.acos(min(1.0, dot))  # the rotation between the two attitudes
+        if angle > lim.max_rotation_rate_rad_s * dt + self._margin_rad:
+            angle = math.degrees(angle)
+            return f"attitude turned {angle:.1f} deg in {dt * 1e3:.0f} ms"
+        return ""
 
 
 def tilt_cos(q_enu_flu: np.ndarray) -> float:

@@ -41,10 +41,11 @@ class FlightStatus:
         """Append ``text`` to the message ("; " between notes)."""
         self.message = f"{self.message}; {text}" if self.message else text
 
-    def fault_landed(self, outcome: str, text: str) -> None:
-        """A fault ended the mission, we land: exit 4 unless the result is already not 0."""
+    def fault_landed(self, outcome: str, text: str, code: int = errors.EXIT_FAULT_LANDED) -> None:
+        """A fault ended the mission, we land: exit ``code`` (4, or a monitor's own) unless
+        the result is already not 0."""
         if self.exit_code == errors.EXIT_OK:
-            self.exit_code, self.outcome, self.message = errors.EXIT_FAULT_LANDED, outcome, text
+            self.exit_code, self.outcome, self.message = code, outcome, text
 
     def handed_to_autopilot(self, reason: str) -> None:
         """The autopilot lands for ``reason``: exit 5, whatever the result was."""

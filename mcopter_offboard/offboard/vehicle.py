@@ -156,13 +156,20 @@ class Commander:
         pc.sent_mono_s = now_mono_s
 
 
+def is_target(view: VehicleView, msg: object) -> bool:
+    """The message comes from the adopted autopilot: its system *and* component (another
+    component of the system, e.g. a companion's own ODOMETRY or a camera's HEARTBEAT, is
+    not the autopilot)."""
+    return view.system != 0 and message_source(msg) == (view.system, view.component)
+
+
 def update_view(view: VehicleView, msg: object, rx_mono_s: float) -> None:
-    """Fold one received message of the target vehicle into the view."""
-    if message_source(msg)[0] != view.system:
+    """Fold one received message of the target vehicle (:func:`is_target`) into the view."""
+    if not is_target(view, msg):
         return
     view.last_message_mono_s = rx_mono_s
     kind = msg.get_type()
-    if kind == "HEARTBEAT" and msg.get_srcComponent() == view.component:
+    if kind == "HEARTBEAT":
         if not is_vehicle_heartbeat(msg):
             return
         view.base_mode = msg.base_mode
