@@ -59,6 +59,8 @@ SETUP = {
     },
 }
 FLIGHT_LIMIT_S = 400.0
+AIR_PHASES = (Phase.TAKEOFF, Phase.SETTLE, Phase.TRAJECTORY, Phase.LAND, Phase.HOLD)
+AIR_PHASES += (Phase.FAULT_LAND, Phase.BLIND_HOLD)
 AIRBORNE_M = 0.1
 
 
@@ -88,6 +90,23 @@ def run_flight(
     else:
         row.update(_fly_row(log, workdir, setup))
     return row
+
+
+def rescore(out: Path) -> dict[tuple[str, str], list[dict]]:
+    """The rows of ``out/fleet.json`` scored again from the logs left in ``out``."""
+    saved = json.loads((out / "fleet.json").read_text())
+    rows: dict[tuple[str, str], list[dict]] = {}
+    for key, runs in saved.items():
+        autopilot, kind = key.split("/")
+        for n, old in enumerate(runs):
+            workdir = out / autopilot / kind / str(n)
+            new = (
+                _anchor_row(workdir.with_name(f"{n}.json"))
+                if kind == "anchor"
+                else _fly_row(workdir.with_name(f"{n}_log"), workdir, SETUP[autopilot])
+            )
+            rows.setdefault((autopilot, kind), []).append({**old, **new})
+    return rows
 
 
 def _anchor_row(path: Path) -> dict:
@@ -120,7 +139,9 @@ def _fly_row(log: Path, workdir: Path, setup: dict) -> dict:
     err = np.linalg.norm(c["p_enu"][fresh] - c["ref_p_enu"][fresh], axis=1)
     row.update({"rmse_m": _rms(err), "max_m": float(err.max()) if err.size else None})
     q = c["q_enu_flu"]
-    airborne = (phase >= Phase.TAKEOFF) & (phase <= Phase.FAULT_LAND)
+    # in the air (not DISARM: SIH has no rotational ground contact, an armed vehicle at idle
+    # can tip over on the ground while PX4's land detector makes up its mind)
+    airborne = np.isin(phase, list(AIR_PHASES))
     tilt = np.degrees(np.arccos(np.clip(1 - 2 * (q[:, 1] ** 2 + q[:, 2] ** 2), -1, 1)))
     row["tilt_deg"] = float(np.nanmax(tilt[airborne])) if airborne.any() else None
     row.update(_times(c, t))
@@ -202,13 +223,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--write", type=Path, help="markdown file whose HEADING section is replaced")
     ap.add_argument("--heading", default="## Fleet", help="the section's heading line")
     ap.add_argument(
+        "--rescore", action="store_true",
+        help="fly nothing: score again the flights of OUT/fleet.json from their logs",
+    )  # fmt: skip
+    ap.add_argument(
         "--vehicle", action="append", default=[], metavar="AUTOPILOT=YAML",
         help="fly this vehicle file on that autopilot (default: configs/<its quad>.yaml)",
     )  # fmt: skip
     args = ap.parse_args(argv)
     configs = dict(v.split("=", 1) for v in args.vehicle)
     rows: dict[tuple[str, str], list[dict]] = {}
-    for autopilot in args.autopilots.split(","):
+    if args.rescore:
+        rows = rescore(args.out)
+    for autopilot in args.autopilots.split(",") if not args.rescore else ():
         for kind in args.kinds.split(","):
             for n in range(args.runs):
                 workdir = args.out / autopilot / kind / str(n)
