@@ -106,7 +106,7 @@ class _Event:
 class EventCatalog:
     """PX4 event metadata: turns an event id and its argument bytes into text.
 
-    Made by :meth:`load` or :meth:`empty`; immutable.
+    Made by :meth:`load`, :meth:`from_json` or :meth:`empty`; immutable.
     """
 
     __slots__ = ("_events",)
@@ -129,6 +129,27 @@ class EventCatalog:
             raise ValueError(f"{where}: invalid JSON at line {e.lineno}: {e.msg}") from e
         try:
             return cls(_parse(data))
+        except KeyError as e:
+            raise ValueError(f"{where}: invalid: missing key {e}") from e
+        except (TypeError, ValueError, AttributeError) as e:
+            raise ValueError(f"{where}: invalid: {e}") from e
+
+    @classmethod
+    def from_json(cls, data: bytes | str, source: str) -> EventCatalog:
+        """The catalog of an ``all_events.json`` held in memory (e.g. downloaded from the
+        vehicle); ``ValueError`` naming ``source`` if it is not UTF-8, not JSON or invalid."""
+        where = f"PX4 event metadata {source}"
+        try:
+            text = data.decode("utf-8") if isinstance(data, bytes | bytearray) else data
+            parsed = json.loads(text)
+        except UnicodeDecodeError as e:
+            raise ValueError(f"{where}: not UTF-8 text") from e
+        except json.JSONDecodeError as e:
+            raise ValueError(f"{where}: invalid JSON at line {e.lineno}: {e.msg}") from e
+        except RecursionError as e:
+            raise ValueError(f"{where}: invalid JSON: nested too deeply") from e
+        try:
+            return cls(_parse(parsed))
         except KeyError as e:
             raise ValueError(f"{where}: invalid: missing key {e}") from e
         except (TypeError, ValueError, AttributeError) as e:

@@ -1,7 +1,9 @@
 """Set-up, before any setpoint is streamed: find the vehicle, check it, ask for telemetry.
 
 Steps (each wait bounded in time, blocking is fine here): HEARTBEAT of a vehicle (the
-``target_system`` if given) -> identify PX4 / ArduPilot -> checks (output mode possible,
+``target_system`` if given) -> identify PX4 / ArduPilot -> PX4 without ``--px4-events``:
+its event metadata from the vehicle (:mod:`.metadata`, at most ``metadata.FETCH_TIMEOUT_S``;
+on failure one line and on) -> checks (output mode possible,
 not armed, ArduPilot's GUID_OPTIONS thrust bit, SET_ACTUATOR_CONTROL_TARGET support) ->
 thrust input (the hover thrust parameter, ArduPilot's angle boost) -> the autopilot's
 attitude P gains (rates output, and attitude output with ``autopilot.attitude_lead``) ->
@@ -21,10 +23,11 @@ from collections.abc import Callable
 from ..config import AutopilotInterfaceConfig, VehicleConfig
 from ..config.mission import MissionConfig
 from . import errors
-from .autopilot import ARDUPILOT, GUID_OPTIONS_THRUST_BIT, identify, is_vehicle_heartbeat
+from .autopilot import ARDUPILOT, GUID_OPTIONS_THRUST_BIT, PX4, identify, is_vehicle_heartbeat
 from .errors import LinkError, VehicleRefusedError, no_heartbeat_message
 from .exchange import Exchange
 from .mav import mavlink
+from .metadata import LinkPort, MetadataError, fetch_event_catalog
 from .outputs import AttitudeOutput, Output
 from .thrust import ThrustModel
 from .vehicle import ACCEPTED, PendingCommand, param_wire, update_view
@@ -99,6 +102,7 @@ class Handshake:
             self.link.wait(min(0.05, max(0.0, deadline - time.monotonic())))
             for rx, msg in self.link.recv():
                 if self._adopt_vehicle(msg, rx):
+                    self._fetch_event_metadata()
                     return
             if self.link.closed_by_peer:
                 raise LinkError(f"{self.link.spec.url}: connection closed by the peer")
@@ -128,6 +132,30 @@ class Handshake:
             f"mode {self.view.mode_name}, {'armed' if self.view.armed else 'disarmed'}"
         )
         return True
+
+    def _fetch_event_metadata(self) -> None:
+        """PX4 with no event metadata given: fetch it from the vehicle, as QGC does."""
+        if self.view.personality is not PX4 or len(self.view.events) > 0:
+            return
+
+        def tick() -> None:
+            self._check_interrupt()
+            self.exchange.periodic(time.monotonic())
+            if self.link.closed_by_peer:
+                raise LinkError(f"{self.link.spec.url}: connection closed by the peer")
+
+        port = LinkPort(
+            self.link, on_message=lambda rx, msg: update_view(self.view, msg, rx), tick=tick
+        )
+        try:
+            got = fetch_event_catalog(port, self.view.system, self.view.component)
+        except MetadataError as e:
+            self.echo(
+                f"PX4 event metadata not available ({e}): refusal reasons will show as event ids"
+            )
+            return
+        self.view.events = got.catalog
+        self.echo(f"PX4 event metadata: {len(got.catalog)} events from the vehicle ({got.uri})")
 
     def check_vehicle(self) -> None:
         """Refuse an output the autopilot cannot take, an armed vehicle, a bad GUID_OPTIONS."""
