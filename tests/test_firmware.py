@@ -20,6 +20,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from mcopter_offboard.offboard.flightlog import load_log
+
 ROOT = Path(__file__).resolve().parents[1]
 FIRMWARE = ROOT.parent / "shared" / "firmware"
 PX4_RUN = FIRMWARE / "px4-sih" / "run"
@@ -86,9 +88,8 @@ def _fly(
     lines = [ln for ln in done.stdout.splitlines() if ln.startswith("{")]
     assert lines, f"launcher exit {done.returncode}: {done.stderr[-2000:]}"
     report = json.loads(lines[-1])
-    if (log / "meta.json").exists():
-        report["meta"] = json.loads((log / "meta.json").read_text())
-        report["columns"] = dict(np.load(log / "flight.npz"))
+    if (log / "meta.json").exists():  # after SIGKILL: the chunks up to the kill
+        report["columns"], report["meta"] = load_log(log)
     return report
 
 

@@ -451,8 +451,8 @@ def test_duplicates_and_resends_do_not_step(vehicle):
     resend = gcs.frame(gcs.attitude(0.5, 10))  # a re-send: new sequence, same stamp
     assert core.receive(resend, source=gcs.address) == 0
     assert core.receive(resend, source=gcs.address) == 0  # ...duplicated
-    assert gcs.send(gcs.attitude(0.5, 10)) == 1  # the second re-send in a row steps
-    assert gcs.send(gcs.attitude(0.5, 10)) == 0
+    assert gcs.send(gcs.attitude(0.5, 10)) == 0  # re-sends never step (fly stamps fresh
+    assert gcs.send(gcs.attitude(0.5, 10)) == 0  # setpoints at least 1 ms apart)
     assert gcs.send(gcs.attitude(0.5, 11)) == 1  # a fresh one
     b = gcs.frame(gcs.attitude(0.6, 12))
     assert core.receive(b, source=gcs.address) == 1
@@ -460,7 +460,7 @@ def test_duplicates_and_resends_do_not_step(vehicle):
     assert core.autopilot.setpoint.thrust == pytest.approx(0.6)  # ...and not applied
     # unstamped (time_boot_ms 0) equal setpoints are fresh unless the sequence repeats
     assert gcs.send(gcs.attitude(0.5, 0)) == 1 and gcs.send(gcs.attitude(0.5, 0)) == 1
-    assert c.duplicate == 5 and param(core, "SIM_ERR_DUP") == 5 and c.setpoints == 6
+    assert c.duplicate == 6 and param(core, "SIM_ERR_DUP") == 6 and c.setpoints == 5
 
 
 class DuplicatingProxy:

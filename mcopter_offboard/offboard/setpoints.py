@@ -4,7 +4,11 @@ Three kinds of setpoint, built by the :class:`~.outputs.Output` of the flight: t
 controller's (airborne), idle (level at the last heading, no thrust: on the ground) and
 level hold (level at the last heading, the estimated hover thrust: airborne without
 state). Headings are ENU [rad]; times are ``time.monotonic()`` [s], the messages'
-``time_boot_ms`` counts from the flight's start [ms].
+``time_boot_ms`` counts from the flight's start [ms] and grows by at least 1 from one
+fresh setpoint to the next, so that only a re-send (:meth:`SetpointStream.resend`) repeats
+one: a lockstep simulator steps on fresh setpoints only, and two fresh idle setpoints
+within one millisecond would otherwise look like a re-send. (PX4 and ArduPilot stamp a
+SET_ATTITUDE_TARGET with their own receive time; the field is ours to use.)
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ class SetpointStream:
         #: when the last setpoint (or its resend) was written [s]
         self.sent_mono_s = -math.inf
         self._last_msg: object | None = None
+        self._last_time_ms = -1
 
     @property
     def mode(self) -> str:
@@ -73,4 +78,7 @@ class SetpointStream:
         self.sent_mono_s = self.link.last_write_mono_s
 
     def _time_ms(self) -> int:
-        return int((time.monotonic() - self.t_start_mono_s) * 1000.0)
+        """``time_boot_ms`` of a fresh setpoint: since the start, strictly increasing."""
+        t = int((time.monotonic() - self.t_start_mono_s) * 1000.0)
+        self._last_time_ms = max(t, self._last_time_ms + 1)
+        return self._last_time_ms & 0xFFFFFFFF

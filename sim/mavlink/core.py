@@ -29,10 +29,8 @@ Who is obeyed, and how much work inbound traffic may cause (docs/mavlink_sim.md,
   came with (a duplicated datagram), or the same content with the same non-zero time
   stamp (a re-send) - is a duplicate (SIM_ERR_DUP): it does not advance lockstep time; a
   copy of the newest setpoint still refreshes it (offboard-loss timer), a copy of an older
-  one is dropped. Exception: of consecutive re-sends of the newest setpoint every second
-  one steps (and is not counted), so a client whose fresh setpoint equals the previous
-  one within the same millisecond (fly's idle setpoint in the rates modes) and who then
-  waits for state cannot deadlock lockstep: it costs one re-send period.
+  one is dropped. A client's fresh setpoints must therefore differ in content or stamp
+  (fly stamps each fresh one at least 1 ms after the previous).
 """
 
 from __future__ import annotations
@@ -114,12 +112,11 @@ class Counters:
 @dataclass
 class _Recent:
     """A recent setpoint of one source: message id, payload, the sequence numbers it came
-    with, and how many times it was re-sent."""
+    with."""
 
     mid: int
     payload: bytes
     seqs: set[int]
-    resends: int = 0
 
 
 @dataclass
@@ -539,12 +536,9 @@ class VehicleCore:
         for age, entry in enumerate(reversed(recent)):
             if entry.mid != mid or entry.payload != payload:
                 continue
-            if seq in entry.seqs or (stamped and age > 0):
-                return False, age == 0  # a duplicated datagram, or a copy of an older one
-            if stamped:  # a re-send of the newest: every second one in a row steps
+            if seq in entry.seqs or stamped:
                 entry.seqs.add(seq)
-                entry.resends += 1
-                return entry.resends % 2 == 0, True
+                return False, age == 0  # a duplicated datagram or a re-send
         recent.append(_Recent(mid, payload, {seq}))
         return True, True
 
