@@ -79,20 +79,12 @@ def test_a_20_ms_one_way_delay_is_the_latency_monitor_not_landed(tmp_path: Path)
     assert _on_ground_disarmed(f), (f.armed_at_end, f.height_at_end_m)
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="known defect (reported, bench/faults.py 'mixed' / '50 % loss'): a lost state or "
-    "setpoint can stall the lockstep pair until mcopter-sim's 0.5 s lockstep timeout, longer "
-    "than the 0.3 s state-age limit (stale hold), and fly's 3 s wall-clock deadline for the "
-    "first HEARTBEAT after arming then ends the flight, exit 6",
-)
 def test_ten_percent_loss_with_reordering_still_lands(tmp_path: Path) -> None:
-    # The vehicle's HEARTBEATs are spared: fly stops streaming (exit 6) when no HEARTBEAT
-    # follows the arming within 3 s of the wall clock, and a lossy lockstep link slows the
-    # vehicle's 1 Hz (vehicle-clock) HEARTBEAT below that (bench/faults.py, 'mixed' and
-    # '50 % loss' rows: a known defect of fly, reported, not this test's subject).
+    # HEARTBEATs are lost like the rest: lost state is sent again by the lockstep simulator
+    # when fly's watchdog re-sends, and the first HEARTBEAT after arming is awaited on the
+    # vehicle's clock as well as the wall's.
     mission = lockstep_mission(tmp_path / "m.yaml", trajectory_duration_s=6.0)
-    faults = Faults(loss=0.1, reorder=0.1, spare_heartbeats=True)
+    faults = Faults(loss=0.1, reorder=0.1)
     f = run_flight(
         tmp_path, to_client=faults, to_vehicle=faults, seed=1, mission=mission, timeout_s=240
     )

@@ -333,7 +333,7 @@ class Flight:
 
     # -- airborne ---------------------------------------------------------------------------
     def _take_off(self, latest: StateSample) -> None:
-        self.reactions.armed_at(self.view.heartbeats)
+        self.reactions.armed_at(self.view.heartbeats, latest.stamp_s)
         self.controller.reset()
         self.hover.reset()
         self.safety.reset()

@@ -15,7 +15,8 @@ The checks are :mod:`~mcopter_offboard.offboard.safety`'s; the reactions (docs/o
   the landing mode, the disarm is awaited up to ``land.timeout_s``;
 - link silent for ``safety.link_timeout_s`` or closed: stop streaming (exit 3); in
   flight, the vehicle out of the offboard mode or disarmed: stop streaming (exit 6);
-  no HEARTBEAT within ``NO_HEARTBEAT_AFTER_ARMING_S`` (3 s) after arming: stop streaming
+  no HEARTBEAT within ``NO_HEARTBEAT_AFTER_ARMING_S`` (5 s, of the wall and of the
+  vehicle's clock) after arming: stop streaming
   (exit 6).
 
 Positions are world ENU [m]; times are ``time.monotonic()`` [s] unless named vehicle time.
@@ -43,7 +44,10 @@ from .vehicle import PendingCommand
 FENCE_MARGIN_M = 0.2
 LIMIT_GRACE_S = 0.5
 BLIND_HOLD_S = 0.5
-NO_HEARTBEAT_AFTER_ARMING_S = 3.0
+#: the first HEARTBEAT after the arming ACK must come within this long [s]: ArduPilot's
+#: FS_GCS_TIMEOUT default, the silence after which a link counts as lost (a 1 Hz HEARTBEAT
+#: on a link losing half its frames misses 3 in a row one time in 8)
+NO_HEARTBEAT_AFTER_ARMING_S = 5.0
 LAND_RETRY_S = 1.0
 #: outside the geofence this long while holding or landing: the autopilot lands [s]
 GEOFENCE_GRACE_S = 2.0
@@ -69,6 +73,7 @@ class Reactions:
         self.controller = controller
         self.echo = echo
         self._heartbeats_at_arming = 0
+        self._armed_vehicle_s = math.inf
         self._limit_since: float | None = None
         self._fence_since: float | None = None
         self._blind_since_mono: float | None = None
@@ -77,9 +82,10 @@ class Reactions:
         self._land_confirmed = False
         self._monitors_fired: set[str] = set()
 
-    def armed_at(self, heartbeats: int) -> None:
+    def armed_at(self, heartbeats: int, vehicle_s: float) -> None:
         """Arming was accepted with ``heartbeats`` HEARTBEATs counted: the next must confirm it."""
         self._heartbeats_at_arming = heartbeats
+        self._armed_vehicle_s = vehicle_s
 
     # -- faults in flight -------------------------------------------------------------------
     def within_limits(self) -> None:
@@ -251,7 +257,12 @@ class Reactions:
         if status.phase not in IN_FLIGHT:
             return
         if view.heartbeats <= self._heartbeats_at_arming:
-            if time.monotonic() - view.last_heartbeat_mono_s > NO_HEARTBEAT_AFTER_ARMING_S:
+            # on both clocks: a lockstep vehicle's 1 Hz HEARTBEAT follows its own clock,
+            # which a lossy link slows down against the wall
+            latest = self.exchange.states.latest
+            vehicle_wait = latest.stamp_s - self._armed_vehicle_s if latest else math.inf
+            wall_wait = time.monotonic() - view.last_heartbeat_mono_s
+            if min(wall_wait, vehicle_wait) > NO_HEARTBEAT_AFTER_ARMING_S:
                 status.stop(errors.EXIT_MODE_CHANGED, "no_heartbeat", "no HEARTBEAT since arming")
             return
         if not view.armed:

@@ -28,7 +28,8 @@ Who is obeyed, and how much work inbound traffic may cause (docs/mavlink_sim.md,
   its (system, component) - same message and content with a sequence number it already
   came with (a duplicated datagram), or the same content with the same non-zero time
   stamp (a re-send) - is a duplicate (SIM_ERR_DUP): it does not advance lockstep time; a
-  copy of the newest setpoint still refreshes it (offboard-loss timer), a copy of an older
+  copy of the newest setpoint still refreshes it (offboard-loss timer) and, in lockstep,
+  sends the newest state again (the client re-sends because it lacks it); a copy of an older
   one is dropped. A client's fresh setpoints must therefore differ in content or stamp
   (fly stamps each fresh one at least 1 ms after the previous).
 """
@@ -61,6 +62,8 @@ SETPOINT_TYPES = (
     "SET_POSITION_TARGET_LOCAL_NED",
     "SET_ACTUATOR_CONTROL_TARGET",
 )
+#: The streams that carry the vehicle's state (re-sent in lockstep on a client's re-send).
+STATE_STREAMS = frozenset({"ODOMETRY", "ATTITUDE_QUATERNION", "LOCAL_POSITION_NED"})
 #: Limits of SIM_CTRL_HZ, the lockstep control rate [Hz].
 CTRL_HZ_RANGE = (1.0, 5000.0)
 #: Messages handled per physics step (the work bound of one tick), and the most saved up.
@@ -100,6 +103,7 @@ class Counters:
     rate: int = 0  # datagrams dropped unparsed: their source exceeded its byte rate
     flood: int = 0  # messages dropped: more than the per-step work bound
     duplicate: int = 0  # setpoints that repeated a recent one (no lockstep step)
+    state_resends: int = 0  # lockstep: the newest state sent again on a client's re-send
     commands: int = 0
     sent: int = 0
     by_type: dict[str, int] = field(default_factory=dict)
@@ -197,6 +201,8 @@ class VehicleCore:
         self._strangers = _Budget()  # one budget for every other address
         self._work = float(MESSAGE_BURST)
         self._recent: dict[tuple[int, int], deque] = {}
+        #: the newest message of each state stream (lockstep re-sends it, see _resend_state)
+        self._last_state: dict[str, mavlink.MAVLink_message] = {}
         self._stepping = True
         self.rx = self._parser(None)
         self.telemetry = Telemetry(self)
@@ -354,6 +360,8 @@ class VehicleCore:
             msg = self.telemetry.build(name)
             if msg is not None:
                 self.send(msg)
+                if name in STATE_STREAMS:
+                    self._last_state[name] = msg
         if ap.events:
             for event in ap.events:
                 self.say(event.severity, event.text)
@@ -512,8 +520,18 @@ class VehicleCore:
                         handler(msg)
                     finally:
                         self._stepping = True
+                    if self.lockstep:  # the client re-sends: it lacks the state it awaits
+                        self._resend_state()
                 return 0
         return handler(msg)
+
+    def _resend_state(self) -> None:
+        """In lockstep, a re-send of the newest setpoint means the client's watchdog fired:
+        the state it waits for was lost, so the newest state messages go out again (time
+        does not move; the client takes a sample it has not seen, a repeat it skips)."""
+        for msg in self._last_state.values():
+            self.send(msg)
+        self.counters.state_resends += 1
 
     def _obeyed(self, sysid: int) -> bool:
         """Whether frames of system ``sysid`` are obeyed (the first talker, if none is set)."""
