@@ -117,22 +117,13 @@ class EventCatalog:
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> EventCatalog:
         """Read an ``all_events.json``; ``ValueError`` naming the file if unreadable or invalid."""
-        where = f"PX4 event metadata {os.fspath(path)}"
         try:
-            with open(path, encoding="utf-8") as f:
-                data = json.load(f)
+            data = Path(path).read_bytes()
         except OSError as e:
-            raise ValueError(f"{where}: cannot read: {e.strerror or e}") from e
-        except UnicodeDecodeError as e:
-            raise ValueError(f"{where}: not UTF-8 text") from e
-        except json.JSONDecodeError as e:
-            raise ValueError(f"{where}: invalid JSON at line {e.lineno}: {e.msg}") from e
-        try:
-            return cls(_parse(data))
-        except KeyError as e:
-            raise ValueError(f"{where}: invalid: missing key {e}") from e
-        except (TypeError, ValueError, AttributeError) as e:
-            raise ValueError(f"{where}: invalid: {e}") from e
+            raise ValueError(
+                f"PX4 event metadata {os.fspath(path)}: cannot read: {e.strerror or e}"
+            ) from e
+        return cls.from_json(data, os.fspath(path))
 
     @classmethod
     def from_json(cls, data: bytes | str, source: str) -> EventCatalog:
