@@ -71,3 +71,71 @@ class Controller(Protocol):
 
     def update(self, state: VehicleState, ref: Reference) -> Setpoint:
         """One control step at ``state.t_s``; raises ValueError on a non-finite state."""
+
+
+@dataclass(frozen=True, slots=True)
+class BatchVehicleState:
+    """Measured states of N vehicles at one instant ``t_s`` [s]; frames and units as
+    :class:`VehicleState`: ``p_enu``, ``v_enu``, ``w_flu`` (N, 3), ``q_enu_flu`` (N, 4)
+    (w, x, y, z). Member k is ``self[k]``."""
+
+    t_s: float
+    p_enu: np.ndarray
+    v_enu: np.ndarray
+    q_enu_flu: np.ndarray
+    w_flu: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.p_enu.shape[0])
+
+    def __getitem__(self, k: int) -> VehicleState:
+        return VehicleState(
+            self.t_s, self.p_enu[k], self.v_enu[k], self.q_enu_flu[k], self.w_flu[k]
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class BatchSetpoint:
+    """N setpoints, fields as :class:`Setpoint` with a leading axis N:
+    ``rotor_speeds_rad_s`` (N, n), ``thrust_n`` and ``collective_thrust_n`` (N,) [N],
+    ``torque_flu_nm`` and ``w_flu_d`` (N, 3), ``q_enu_flu_d`` (N, 4), ``saturated`` (N,) bool."""
+
+    rotor_speeds_rad_s: np.ndarray
+    thrust_n: np.ndarray
+    torque_flu_nm: np.ndarray
+    q_enu_flu_d: np.ndarray
+    w_flu_d: np.ndarray
+    saturated: np.ndarray
+    collective_thrust_n: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.thrust_n.shape[0])
+
+    def __getitem__(self, k: int) -> Setpoint:
+        return Setpoint(
+            self.rotor_speeds_rad_s[k],
+            float(self.thrust_n[k]),
+            self.torque_flu_nm[k],
+            self.q_enu_flu_d[k],
+            self.w_flu_d[k],
+            bool(self.saturated[k]),
+            float(self.collective_thrust_n[k]),
+        )
+
+
+class BatchController(Protocol):
+    """N copies of one law stepped at once (each member its own state, gains and nominal
+    vehicle); member k equals the single :class:`Controller` built the same way, to
+    round-off. Members share the reference (one scenario)."""
+
+    name: str
+
+    def reset(self) -> None:
+        """Every member back to its initial state."""
+
+    def update(self, state: BatchVehicleState, ref: Reference) -> BatchSetpoint:
+        """One step of all members at ``state.t_s``; a member whose state is non-finite is
+        reported by :attr:`BatchSetpoint.saturated` and ``diverged`` below, never raised."""
+
+    def diverged(self) -> np.ndarray:
+        """(N,) bool: members whose law state has become non-finite (latched until reset)."""
