@@ -1,83 +1,126 @@
-"""One-way dependencies: algebra <- model <- control <- offboard <- cli; the simulator
-never imports the controller's algebra, model or control (it checks them independently)."""
+"""One-way layers, as the ranked allow-list of tests/layers.py checked over the import
+closure of every module of both packages (docs/architecture.md)."""
 
 from __future__ import annotations
 
-import ast
 from pathlib import Path
 
 import pytest
+from layers import GROUPS, group_of, imported, module_name, modules, violations
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: Package -> first-party modules it must never import (directly, in any function).
-FORBIDDEN = {
-    "mcopter_offboard/algebra.py": ("model", "control", "offboard", "commands", "harness"),
-    "mcopter_offboard/model.py": ("control", "offboard", "commands", "harness"),
-    "mcopter_offboard/control": ("offboard", "commands", "harness", "mcopter_sim"),
-    "mcopter_offboard/trajectory": ("offboard", "commands", "harness", "mcopter_sim"),
-    "mcopter_offboard/offboard": ("commands", "harness", "mcopter_sim"),
-    "mcopter_offboard/config": ("algebra", "model", "control", "offboard", "mcopter_sim"),
-    "mcopter_offboard/frames.py": ("algebra", "model", "control", "offboard", "mcopter_sim"),
-    "mcopter_offboard/signing.py": (
-        "algebra",
-        "model",
-        "control",
-        "offboard",
-        "config",
-        "mcopter_sim",
-    ),
-    "sim": ("algebra", "model", "control", "offboard", "trajectory", "harness", "commands"),
+
+def test_every_module_is_in_its_layer_and_reaches_only_lower_ones() -> None:
+    assert violations(ROOT) == []
+
+
+def test_every_module_has_a_group() -> None:
+    """The allow-list covers both packages (a new module must be placed in GROUPS)."""
+    found = modules(ROOT)
+    assert len(found) > 100
+    assert {m for m in found if group_of(m) is None} == set()
+    assert group_of("mcopter_sim.mavlink.core") == ("simulator", 5)
+    assert group_of("mcopter_offboard.offboard.flight") == ("offboard", 5)
+    assert group_of("mcopter_offboard.offboarding") is None  # a prefix, not a look-alike
+
+
+def test_relative_imports_and_parent_packages_resolve() -> None:
+    """``from ..config import X`` and ``from .motor_sta import Y`` in control/registry.py
+    resolve to modules, and importing a module runs its parent packages."""
+    known = modules(ROOT)
+    path = ROOT / "mcopter_offboard/control/registry.py"
+    targets = imported(ROOT, path, known)
+    assert module_name(ROOT, path) == "mcopter_offboard.control.registry"
+    assert {"mcopter_offboard.config", "mcopter_offboard.control.motor_sta"} <= targets
+    assert "mcopter_offboard" in targets
+
+
+def _plant(root: Path, files: dict[str, str]) -> None:
+    for rel, text in files.items():
+        path = root / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text, encoding="utf-8")
+
+
+_CLEAN = {
+    "mcopter_offboard/__init__.py": '"""pkg"""\n',
+    "mcopter_offboard/config/__init__.py": "",
+    "mcopter_offboard/control/__init__.py": "",
+    "mcopter_offboard/control/law.py": "from ..config import X\n",
+    "mcopter_offboard/metrics.py": "def f():\n    from .harness import run\n",
+    "mcopter_offboard/harness.py": "def run():\n    import mcopter_sim.plant\n",
+    "sim/__init__.py": "",
+    "sim/plant.py": "from mcopter_offboard.config import X\n",
 }
 
 
-def _imports(path: Path) -> set[str]:
-    """Absolute dotted names imported by ``path`` (relative imports resolved)."""
-    rel = path.relative_to(ROOT).with_suffix("")
-    parts = list(rel.parts)
-    if parts[0] == "sim":
-        parts[0] = "mcopter_sim"
-    package = parts[:-1]  # the package of a module and of an __init__ alike
-    names: set[str] = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-        if isinstance(node, ast.Import):
-            names.update(alias.name for alias in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            base = package[: len(package) - node.level + 1] if node.level else []
-            module = ".".join([*base, node.module] if node.module else base)
-            names.add(module)
-            names.update(f"{module}.{alias.name}" for alias in node.names)
-    return names
+def test_a_clean_planted_tree_passes(tmp_path: Path) -> None:
+    _plant(tmp_path, _CLEAN)
+    assert violations(tmp_path) == []
 
 
-def _files(target: str) -> list[Path]:
-    path = ROOT / target
-    return [path] if path.is_file() else sorted(path.rglob("*.py"))
+def test_a_violation_through_intermediate_modules_fails(tmp_path: Path) -> None:
+    """control imports metrics (a function-level import), which reaches harness and then the
+    simulator: the closure names the whole path."""
+    _plant(
+        tmp_path, {**_CLEAN, "mcopter_offboard/control/law.py": "import mcopter_offboard.metrics\n"}
+    )
+    bad = violations(tmp_path)
+    assert (
+        "mcopter_offboard.control.law -> mcopter_offboard.metrics: control (rank 3) may not "
+        "reach metrics (rank 7)" in bad
+    )
+    assert any(
+        v.startswith("mcopter_offboard.control.law -> mcopter_offboard.metrics -> "
+                     "mcopter_offboard.harness -> mcopter_sim")
+        for v in bad
+    )  # fmt: skip
 
 
-def _violates(name: str, forbidden: str) -> bool:
-    if forbidden == "mcopter_sim":
-        return name == "mcopter_sim" or name.startswith("mcopter_sim.")
-    full = f"mcopter_offboard.{forbidden}"
-    return name == full or name.startswith(full + ".")
+def test_the_simulator_reaching_the_law_through_a_package_init_fails(tmp_path: Path) -> None:
+    """sim imports only the shared schema, but the schema's package __init__ imports the law:
+    importing it runs the law, so the simulator reaches control."""
+    _plant(
+        tmp_path, {**_CLEAN, "mcopter_offboard/config/__init__.py": "from ..control import law\n"}
+    )
+    bad = violations(tmp_path)
+    assert any(v.startswith("mcopter_sim.plant -> mcopter_offboard.config -> ") for v in bad)
+    assert "shared (rank 0) may not reach control (rank 3)" in "\n".join(bad)
+    assert "simulator may reach only shared, not control" in "\n".join(bad)
 
 
-@pytest.mark.parametrize("target", sorted(FORBIDDEN))
-def test_layer_imports_only_what_it_may(target: str) -> None:
-    bad = [
-        f"{path.relative_to(ROOT)} imports {name}"
-        for path in _files(target)
-        for name in sorted(_imports(path))
-        if any(_violates(name, f) for f in FORBIDDEN[target])
+def test_the_simulator_may_not_reach_the_algebra(tmp_path: Path) -> None:
+    _plant(tmp_path, {**_CLEAN, "sim/plant.py": "from mcopter_offboard import algebra\n",
+                      "mcopter_offboard/algebra.py": ""})  # fmt: skip
+    assert violations(tmp_path) == [
+        "mcopter_sim.plant -> mcopter_offboard.algebra: simulator may reach only shared, not "
+        "algebra"
     ]
-    assert bad == []
 
 
-def test_relative_imports_resolve_so_the_rule_can_fail() -> None:
-    """``from ..config import X`` and ``from .motor_sta import Y`` in control/registry.py
-    resolve to absolute names; a name in a forbidden layer is caught, a look-alike is not."""
-    names = _imports(ROOT / "mcopter_offboard/control/registry.py")
-    assert "mcopter_offboard.config.VehicleFile" in names
-    assert "mcopter_offboard.control.motor_sta" in names
-    assert _violates("mcopter_offboard.offboard.flight", "offboard")
-    assert not _violates("mcopter_offboard.offboarding", "offboard")
+def test_a_new_module_outside_every_group_fails(tmp_path: Path) -> None:
+    _plant(tmp_path, {**_CLEAN, "mcopter_offboard/newthing.py": ""})
+    assert violations(tmp_path) == [
+        "mcopter_offboard.newthing: in no group of tests/layers.py GROUPS"
+    ]
+
+
+@pytest.mark.parametrize(("prefix", "group", "rank"), GROUPS)
+def test_each_group_prefix_names_modules_that_exist(prefix: str, group: str, rank: int) -> None:
+    """No stale rule: every prefix of the allow-list matches at least one module."""
+    assert any(m == prefix or m.startswith(prefix + ".") for m in modules(ROOT)) or prefix in (
+        "mcopter_offboard.fleet",
+        "mcopter_offboard.tune",
+    )
+
+
+def test_groups_of_one_rank_do_not_reach_each_other(tmp_path: Path) -> None:
+    """offboard and the simulator share rank 5: fly never runs the simulator in process."""
+    link = {"mcopter_offboard/offboard/link.py": "import mcopter_sim.plant\n"}
+    _plant(tmp_path, {**_CLEAN, "mcopter_offboard/offboard/__init__.py": "", **link})
+    why = "offboard (rank 5) may not reach simulator (rank 5)"
+    assert violations(tmp_path) == [  # the package mcopter_sim runs first, then its plant
+        f"mcopter_offboard.offboard.link -> mcopter_sim: {why}",
+        f"mcopter_offboard.offboard.link -> mcopter_sim.plant: {why}",
+    ]

@@ -4,6 +4,7 @@ state assembly, setpoint encoding, safety checks, mission schema and plan."""
 from __future__ import annotations
 
 import math
+import statistics
 import time
 from pathlib import Path
 
@@ -15,6 +16,7 @@ from mcopter_offboard.config import ConfigError
 from mcopter_offboard.config.mission import MissionConfig, load_mission
 from mcopter_offboard.control.interface import Setpoint, VehicleState
 from mcopter_offboard.offboard import errors
+from mcopter_offboard.offboard.exchange import Exchange
 from mcopter_offboard.offboard.ground import GroundSequence
 from mcopter_offboard.offboard.mav import mavlink
 from mcopter_offboard.offboard.outputs import (
@@ -129,6 +131,46 @@ def test_timesync_lockstep_clock_is_not_synchronised() -> None:
         ts.add_sample(TimesyncSample(t, 0.001, 3.0 * t))
     assert not ts.synced and ts.skew == pytest.approx(3.0)
     assert ts.sample_age_s(10.0, 9.95, 1.0e6) == pytest.approx(0.05)
+
+
+def _exchange_with_clock(vehicle_rate: float, state_delay_s: float) -> tuple[Exchange, float]:
+    """An exchange fed 8 s of TIMESYNC round trips (2 ms, at 2 Hz) and 125 Hz state samples
+    of a vehicle whose clock runs at the wall's rate until t = 7 s and at ``vehicle_rate``
+    after it, the states arriving ``state_delay_s`` after their stamp; returns it and the
+    companion time [s] of the last receipt (7.49 s: before the next round trip)."""
+    ex = Exchange(None, None, None, None, Timesync())  # type: ignore[arg-type]
+    offset = 100.0
+
+    def vehicle(t: float) -> float:
+        return offset + t if t <= 7.0 else offset + 7.0 + vehicle_rate * (t - 7.0)
+
+    for i in range(15):  # round trips at 0 .. 7 s
+        t = 0.5 * i
+        ex.timesync.add_sample(TimesyncSample(t + 0.002, 0.002, vehicle(t + 0.001) - t - 0.001))
+        ex._rtts.append(0.002)
+    t = 0.0
+    while t < 7.49:
+        ex._receipts.append((t + state_delay_s, vehicle(t)))
+        t += 0.008
+    return ex, t
+
+
+def test_link_latency_ignores_a_lockstep_clock_that_stalls_between_round_trips() -> None:
+    """docs/reliability.md "mixed": after 7 s of real time the lockstep clock slows to 0.7x
+    (setpoints lost). Ages measured with the old offset grow to 0.15 s within the 0.5 s
+    before the next round trip shows the clocks apart; the estimate uses only receipts the
+    last synchronised round trip checked, and stays at the 2 ms link."""
+    ex, _ = _exchange_with_clock(vehicle_rate=0.7, state_delay_s=0.0005)
+    stale = [rx + ex.timesync.offset_s - stamp for rx, stamp in list(ex._receipts)[-32:]]
+    assert statistics.median(stale) > 0.05  # what the estimate read before
+    assert ex.link_latency_s() < 0.005
+
+
+def test_link_latency_sees_a_one_way_state_delay() -> None:
+    """A 50 ms vehicle -> companion delay on a real-time clock: the checked receipt ages say
+    so (50 ms + half the 2 ms round trip), beyond the 30 ms monitor limit."""
+    ex, _ = _exchange_with_clock(vehicle_rate=1.0, state_delay_s=0.050)
+    assert ex.link_latency_s() == pytest.approx(0.051, abs=0.002)
 
 
 # -- state -------------------------------------------------------------------------------------

@@ -14,7 +14,11 @@ the address that sent its HEARTBEAT and sends only there (:meth:`~.mav.Link.pin_
 Link latency (:meth:`Exchange.link_latency_s`): the median of the last ``RTT_WINDOW``
 TIMESYNC round trips of ours (what a state takes to reach us plus what a setpoint takes
 to reach the vehicle); when the clocks are synchronised, at least the median vehicle-clock
-age of the state samples at their receipt plus half that round trip.
+age of the state samples at their receipt plus half that round trip. Only samples received
+up to the newest round trip that found the clocks synchronised count, with that round
+trip's offset: a lockstep simulator whose clock slows down while it waits for lost
+setpoints makes every later sample look old until the next round trip shows the clocks
+apart (the monitor then fired on a 2 ms link, docs/reliability.md "mixed").
 """
 
 from __future__ import annotations
@@ -33,6 +37,8 @@ TIMESYNC_PERIOD_S = 0.5
 RTT_WINDOW = 5
 #: state samples whose median vehicle-clock age at receipt enters the estimate
 AGE_WINDOW = 32
+#: receipts kept for it: more than a TIMESYNC period of state samples at 250 Hz
+RECEIPTS_KEPT = 256
 
 
 class Exchange:
@@ -57,7 +63,8 @@ class Exchange:
         self._pinned = False
         self._asked: deque[int] = deque(maxlen=32)
         self._rtts: deque[float] = deque(maxlen=RTT_WINDOW)
-        self._receipt_ages: deque[float] = deque(maxlen=AGE_WINDOW)
+        #: (companion receipt time, vehicle stamp) of recent state samples [s]
+        self._receipts: deque[tuple[float, float]] = deque(maxlen=RECEIPTS_KEPT)
         #: the largest latency estimate made (meta.json link_latency_max_s) [s]
         self.latency_max_s = 0.0
         #: messages of the target system from another component (ignored)
@@ -73,9 +80,7 @@ class Exchange:
             sample = self._dispatch(msg, rx)
             if sample is not None:
                 samples.append(sample)
-                vehicle_rx = self.timesync.vehicle_now_s(sample.rx_mono_s)
-                if vehicle_rx is not None:
-                    self._receipt_ages.append(vehicle_rx - sample.stamp_s)
+                self._receipts.append((sample.rx_mono_s, sample.stamp_s))
         return samples
 
     def _pin(self) -> None:
@@ -90,10 +95,20 @@ class Exchange:
             return None
         rtt = statistics.median(self._rtts)
         latency = rtt
-        if self.timesync.synced and len(self._receipt_ages) >= AGE_WINDOW // 4:
-            latency = max(latency, statistics.median(self._receipt_ages) + 0.5 * rtt)
+        ages = self._checked_receipt_ages()
+        if len(ages) >= AGE_WINDOW // 4:
+            latency = max(latency, statistics.median(ages) + 0.5 * rtt)
         self.latency_max_s = max(self.latency_max_s, latency)
         return latency
+
+    def _checked_receipt_ages(self) -> list[float]:
+        """Vehicle-clock ages at receipt [s] of the last ``AGE_WINDOW`` samples received up to
+        the newest synchronised round trip, with its offset (module docstring)."""
+        checked, offset = self.timesync.checked_mono_s, self.timesync.offset_s
+        if checked is None or offset is None:
+            return []
+        ages = [rx + offset - stamp for rx, stamp in self._receipts if rx <= checked]
+        return ages[-AGE_WINDOW:]
 
     def _dispatch(self, msg: object, rx: float) -> StateSample | None:
         if not is_target(self.view, msg):

@@ -8,8 +8,12 @@ round trip ``rtt = t2 - ts1`` and offset ``vehicle - companion = tc1 - (ts1 + t2
 The companion clock is ``time.monotonic()``. The estimate is the offset of the sample with
 the smallest round trip in a sliding window (the one least disturbed by queueing). The
 clocks are *synchronised* only when the window's offsets drift by less than
-``max_skew`` (1e-3 s/s): a lockstep simulator, whose clock runs faster than the wall,
-never is, and then a sample's age is just the time since its receipt.
+``max_skew`` (1e-3 s/s) and every offset of the window agrees with the estimate within
+what its round trip allows (a measured offset is off by at most half its round trip, plus
+``OFFSET_TOLERANCE_S``): a lockstep simulator, whose clock runs faster than the wall, or
+slower while it waits for lost setpoints, never is, and then a sample's age is just the
+time since its receipt. (The slope alone is not enough: a window that was real time for
+7 s and then stalls still fits a small slope while its offset is already 0.1 s stale.)
 """
 
 from __future__ import annotations
@@ -19,6 +23,9 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
+
+#: slack beyond half the round trips for two offsets of one clock pair to agree [s]
+OFFSET_TOLERANCE_S = 1.0e-3
 
 
 @dataclass(frozen=True, slots=True)
@@ -42,6 +49,9 @@ class Timesync:
         self.rtt_s: float | None = None
         self.synced = False
         self.skew = float("nan")
+        #: companion time of the newest round trip that found the clocks synchronised [s]:
+        #: an age measured up to then is checked by it (None while not synchronised)
+        self.checked_mono_s: float | None = None
 
     # -- protocol ---------------------------------------------------------------------------
     def request(self, now_mono_s: float | None = None) -> tuple[int, int]:
@@ -77,9 +87,13 @@ class Timesync:
             o = np.array([s.offset_s for s in self._samples])
             span = t[-1] - t[0]
             self.skew = float(np.polyfit(t - t[0], o, 1)[0]) if span > 0 else float("inf")
-            self.synced = abs(self.skew) <= self._max_skew
+            self.synced = abs(self.skew) <= self._max_skew and all(
+                abs(s.offset_s - best.offset_s) <= 0.5 * (s.rtt_s + best.rtt_s) + OFFSET_TOLERANCE_S
+                for s in self._samples
+            )
         else:
             self.synced = False
+        self.checked_mono_s = sample.t_mono_s if self.synced else None
 
     def vehicle_now_s(self, now_mono_s: float) -> float | None:
         """Estimated vehicle clock [s] at companion time ``now_mono_s``; None if unsynced."""
