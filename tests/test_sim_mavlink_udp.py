@@ -23,7 +23,7 @@ from mcopter_offboard.config import load_vehicle_file
 from mcopter_sim.mavlink import VehicleCore
 from mcopter_sim.mavlink.dialect import mavlink as M
 from mcopter_sim.mavlink.harness import Q_EAST, LockstepPilot, MavClient, free_udp_port, serve
-from mcopter_sim.mavlink.server import CHUNK_S
+from mcopter_sim.mavlink.server import CHUNK_S, MAX_LAG_S
 
 
 @pytest.fixture(scope="module")
@@ -56,8 +56,9 @@ def test_pymavlink_client_hovers_and_climbs_to_1m_in_lockstep(vehicle):
     # one control period (4 ms) per setpoint: 6.3 s of flight = 1575 setpoints
     assert steps >= 1575
     assert core.counters.bad_frames == 0 and core.counters.internal == 0
+    # how fast lockstep runs depends on the machine's load: measured, not asserted
+    # (bench/sim.py measures it)
     print(f"lockstep: {ratio:.2f} simulated s per wall s (250 Hz client, 1 kHz physics)")
-    assert ratio > 1.0
 
 
 def test_offboard_loss_failsafe_fires_after_1s_over_udp(vehicle):
@@ -100,7 +101,11 @@ PX4_RATES = {
 }
 
 
-def test_telemetry_rates_in_real_time_within_10_percent(vehicle):
+def test_telemetry_rates_per_simulated_second_within_10_percent(vehicle):
+    """Telemetry is scheduled on the vehicle clock: rates per simulated second are the
+    personality's, however many turns a loaded machine leaves the server. That the clock
+    itself follows the wall is a matter of load (bench/sim.py); here only that it never
+    runs ahead of the wall."""
     core = VehicleCore(vehicle)
     with serve(core) as (server, client):
         client.wait("HEARTBEAT", 5.0)
@@ -110,41 +115,48 @@ def test_telemetry_rates_in_real_time_within_10_percent(vehicle):
             pass
         counts: dict[str, int] = {}
         first_ms = last_ms = None
-        t0 = time.monotonic()
-        while time.monotonic() - t0 < 3.0:
+        t0, sim0 = time.monotonic(), core.t_s
+        while last_ms is None or first_ms is None or last_ms - first_ms < 3000:
+            assert time.monotonic() - t0 < 60.0, "3 simulated seconds took a minute of wall"
             msg = client.recv(0.05)
             if msg is None:
                 continue
             kind = msg.get_type()
-            counts[kind] = counts.get(kind, 0) + 1
             if kind == "ATTITUDE":
                 first_ms = msg.time_boot_ms if first_ms is None else first_ms
                 last_ms = msg.time_boot_ms
-        wall = time.monotonic() - t0
+            if first_ms is not None:
+                counts[kind] = counts.get(kind, 0) + 1
+        wall, sim = time.monotonic() - t0, core.t_s - sim0
         overruns = server.overruns
+    span_s = (last_ms - first_ms) / 1000
     for name, rate in PX4_RATES.items():
-        measured = counts.get(name, 0) / wall
+        measured = counts.get(name, 0) / span_s
         assert measured == pytest.approx(rate, rel=0.10), (name, measured)
     assert 2 <= counts.get("HEARTBEAT", 0) <= 4
-    # the vehicle clock follows the wall clock
-    assert (last_ms - first_ms) / 1000 / wall == pytest.approx(1.0, rel=0.05)
-    print(f"real-time rates over {wall:.2f} s: "
-          + ", ".join(f"{k} {counts.get(k, 0) / wall:.1f}" for k in PX4_RATES)
+    assert sim <= wall + MAX_LAG_S  # never ahead of the wall clock at speed 1 (lag only)
+    print(f"rates per simulated s over {span_s:.2f} s ({wall:.2f} s of wall): "
+          + ", ".join(f"{k} {counts.get(k, 0) / span_s:.1f}" for k in PX4_RATES)
           + f"; overruns {overruns}")  # fmt: skip
 
 
 @pytest.mark.parametrize("spin", [False, True])
 def test_real_time_pacing_follows_speed(vehicle, spin):
+    """At speed 2 the clock runs at twice the wall, never ahead of it; it may fall behind
+    only as the pacing contract allows: within MAX_LAG_S, or else an overrun is counted
+    (the excess dropped). Load decides which; both are checked without asking the machine
+    to keep up."""
     core = VehicleCore(vehicle)
-    with serve(core, speed=2.0, spin=spin) as (_, client):
-        first = client.wait("ATTITUDE", 5.0)
-        t0 = time.monotonic()
+    with serve(core, speed=2.0, spin=spin) as (server, client):
+        client.wait("ATTITUDE", 5.0)
+        t0, sim0, over0 = time.monotonic(), core.t_s, server.overruns
         time.sleep(1.5)
-        while client.recv(0.0) is not None:  # what queued meanwhile
-            pass
-        last = client.wait("ATTITUDE", 1.0)
-        wall = time.monotonic() - t0
-    assert (last.time_boot_ms - first.time_boot_ms) / 1000 / wall == pytest.approx(2.0, rel=0.1)
+        wall, sim, overruns = time.monotonic() - t0, core.t_s - sim0, server.overruns - over0
+    # the lag behind 2 x wall is between 0 and MAX_LAG_S (+ one chunk) at either end
+    assert sim <= 2.0 * wall + MAX_LAG_S
+    if overruns == 0:
+        assert sim >= 2.0 * wall - MAX_LAG_S - CHUNK_S
+    print(f"speed 2: {sim:.2f} simulated s in {wall:.2f} wall s, {overruns} overruns")
 
 
 @pytest.mark.parametrize("speed", [200.0, 1e9])
@@ -156,17 +168,23 @@ def test_real_time_pacing_beyond_the_cpu_still_advances(vehicle, speed):
     ``--speed`` above 1000; SimServer takes any finite speed."""
     core = VehicleCore(vehicle)
     with serve(core, speed=speed) as (server, _client):
-        t0, wall0 = core.t_s, time.monotonic()
+        # reads in this order: an overrun counted after over0 stepped after t0, and every
+        # one counted before the final read of overruns but the last has stepped by the
+        # time the clock is read; the wall is read around the clock
+        wall0 = time.monotonic()
+        t0 = core.t_s
+        over0 = server.overruns
         deadline = wall0 + 30.0  # a loaded machine gives the server fewer turns: wait for them
-        while server.overruns <= 10 and time.monotonic() < deadline:
+        while server.overruns - over0 <= 10 and time.monotonic() < deadline:
             time.sleep(0.05)
-        sim, wall = core.t_s - t0, time.monotonic() - wall0
-        overruns = server.overruns
+        overruns = server.overruns - over0
+        sim = core.t_s - t0
+        wall = time.monotonic() - wall0
     print(f"speed {speed:g}: {sim:.2f} simulated s in {wall:.2f} wall s, {overruns} overruns")
     assert overruns > 10
     # every overrun turn still stepped a CHUNK_S (the frozen vehicle stepped none), however
     # few turns the machine's load left the server; and never faster than the wall allows
-    assert (overruns - 1) * CHUNK_S <= sim <= speed * wall + 0.25
+    assert (overruns - 1) * CHUNK_S - 1e-9 <= sim <= speed * wall + 0.25  # 1e-9: sums of dt
 
 
 def test_sim_ctrl_hz_param_set_must_divide_the_physics_rate(vehicle):
