@@ -40,6 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from mcopter_offboard.commands import demo  # noqa: E402
 from mcopter_offboard.offboard.mav import mavlink  # noqa: E402  (sets MAVLINK20 first)
 
 HOST = "127.0.0.1"
@@ -502,7 +503,12 @@ MISSION_PATH = ROOT / "configs/missions/paper_square.yaml"
 FLY_EXE = str(Path(sys.executable).with_name("mcopter-offboard"))
 #: State-age limit of the lockstep flights [s], as ``mcopter-offboard demo``'s
 #: (``demo.LOCKSTEP_STATE_AGE_S``): in lockstep the vehicle waits for the controller.
-LOCKSTEP_STATE_AGE_S = 0.3
+LOCKSTEP_STATE_AGE_S = demo.LOCKSTEP_STATE_AGE_S
+#: ``max_link_latency_s`` of the tests' lockstep missions [s], as ``make demo`` flies
+#: (:data:`~mcopter_offboard.commands.demo.LOCKSTEP_LINK_LATENCY_S`: on a loaded machine the
+#: proxy and both processes queue for the CPU). A test of the monitor passes
+#: ``max_link_latency_s`` itself; bench/faults.py sets this to None: the mission's 30 ms.
+LINK_LATENCY_S: float | None = demo.LOCKSTEP_LINK_LATENCY_S
 
 
 def lockstep_mission(
@@ -513,14 +519,16 @@ def lockstep_mission(
     **safety: object,
 ) -> Path:
     """``source`` (the paper square) with ``max_state_age_s`` raised to
-    :data:`LOCKSTEP_STATE_AGE_S`, other ``safety`` keys set and optionally a shorter
-    trajectory, written to ``path``."""
+    :data:`LOCKSTEP_STATE_AGE_S`, ``max_link_latency_s`` set to :data:`LINK_LATENCY_S` (if not
+    None), other ``safety`` keys set and optionally a shorter trajectory, written to ``path``."""
     import yaml
 
     d = yaml.safe_load(source.read_text())
     if trajectory_duration_s is not None:
         d["trajectory_duration_s"] = trajectory_duration_s
     d["safety"]["max_state_age_s"] = max(d["safety"]["max_state_age_s"], LOCKSTEP_STATE_AGE_S)
+    if LINK_LATENCY_S is not None:
+        d["safety"]["max_link_latency_s"] = LINK_LATENCY_S
     d["safety"].update(safety)
     path.write_text(yaml.safe_dump(d, sort_keys=False))
     return path

@@ -45,13 +45,16 @@ def test_late_trajectory_start_is_an_error() -> None:
     assert "use --start 9 or later" in msg
 
 
-def test_lockstep_mission_raises_only_the_state_age() -> None:
+def test_lockstep_mission_raises_only_the_state_age_and_link_latency() -> None:
     mission = load_mission(demo.MISSION)
     relaxed = demo.lockstep_mission(mission)
     assert mission.safety.max_state_age_s == pytest.approx(0.1)
+    assert mission.safety.max_link_latency_s == pytest.approx(0.03)
     assert relaxed.safety.max_state_age_s == pytest.approx(demo.LOCKSTEP_STATE_AGE_S)
+    assert relaxed.safety.max_link_latency_s == pytest.approx(demo.LOCKSTEP_LINK_LATENCY_S)
     same = relaxed.model_dump()
     same["safety"]["max_state_age_s"] = mission.safety.max_state_age_s
+    same["safety"]["max_link_latency_s"] = mission.safety.max_link_latency_s
     assert same == mission.model_dump()
 
 

@@ -67,7 +67,9 @@ def test_the_proxy_loses_duplicates_reorders_and_delays_as_asked() -> None:
 def test_a_20_ms_one_way_delay_is_the_latency_monitor_not_landed(tmp_path: Path) -> None:
     """Issue 10 item 2: 20 ms each way ended 'landed, exit 0' with 188-301 mm RMSE. Now the
     TIMESYNC round trip (>= 40 ms) exceeds max_link_latency_s (30 ms): hold, land, exit 10."""
-    mission = lockstep_mission(tmp_path / "m.yaml", trajectory_duration_s=4.0)
+    mission = lockstep_mission(
+        tmp_path / "m.yaml", trajectory_duration_s=4.0, max_link_latency_s=0.03
+    )
     f = run_flight(
         tmp_path, to_client=Faults(delay_s=0.02), to_vehicle=Faults(delay_s=0.02),
         mission=mission, timeout_s=240,

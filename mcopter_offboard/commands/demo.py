@@ -53,6 +53,11 @@ TARGETS = {
 #: controller, so a desktop that deschedules it for 0.1-0.3 s is not a stale vehicle
 #: (mcopter-sim's lockstep timeout, 0.5 s, is longer still).
 LOCKSTEP_STATE_AGE_S = 0.3
+#: Link-latency limit of the demo's flights [s], for the same reason: in lockstep a late
+#: setpoint costs no tracking (the vehicle waits for it), while on a loaded desktop the two
+#: processes queue for the CPU (TIMESYNC round trips of 30-60 ms were measured over a 5 ms
+#: link at load 7.5 on 2 cores) and the mission's 30 ms monitor would land a good flight.
+LOCKSTEP_LINK_LATENCY_S = 0.25
 #: Latest --start [s]: an hour of hovering is about a multicopter's endurance.
 MAX_START_S = 3600.0
 #: A trajectory start later than requested by more than this shifts the disturbances [s].
@@ -94,9 +99,12 @@ def _seconds(text: str) -> float:
 
 
 def lockstep_mission(mission: MissionConfig) -> MissionConfig:
-    """``mission`` with its state-age limit raised to :data:`LOCKSTEP_STATE_AGE_S`."""
+    """``mission`` with its state-age and link-latency limits raised to
+    :data:`LOCKSTEP_STATE_AGE_S` and :data:`LOCKSTEP_LINK_LATENCY_S`."""
     age = max(mission.safety.max_state_age_s, LOCKSTEP_STATE_AGE_S)
-    safety = mission.safety.model_copy(update={"max_state_age_s": age})
+    latency = max(mission.safety.max_link_latency_s, LOCKSTEP_LINK_LATENCY_S)
+    update = {"max_state_age_s": age, "max_link_latency_s": latency}
+    safety = mission.safety.model_copy(update=update)
     return mission.model_copy(update={"safety": safety})
 
 
