@@ -418,11 +418,17 @@ def row_interval_1us(work: Path, nominal: Flight) -> Row:
     acks = [r for c, r in f.notes["acks"] if c == M.MAV_CMD_SET_MESSAGE_INTERVAL]
     denied = sum(r == M.MAV_RESULT_DENIED for r in acks)
     sent, ref = f.sim_counters.get("sent", 0), nominal.sim_counters["sent"]
-    ok = landed(f) and as_nominal(f, nominal) and denied >= 15 and sent <= 1.2 * ref
+    # per simulated second: a loaded run lasts longer in lockstep, and each of fly's re-sends
+    # makes the simulator send its newest state again (1 us on 15 streams: 33x the frames)
+    rate, ref_rate = (1e3 * c["sent"] / c["t_ms"] for c in (f.sim_counters, nominal.sim_counters))
+    ok = landed(f) and as_nominal(f, nominal) and denied >= 15 and rate <= 1.2 * ref_rate
     return flight_row(
         "SET_MESSAGE_INTERVAL 1 us on 15 streams (in flight, the obeyed system)",
-        "DENIED (shorter than the physics step); frames sent as nominal; landed, exit 0", f,
-        ok, f"{denied} DENIED acks, sim sent {sent} frames (nominal {ref})",
+        "DENIED (shorter than the physics step); frames per simulated s as nominal (x1.2); "
+        "landed, exit 0", f, ok,
+        f"{denied} DENIED acks, sim sent {sent} frames in {f.sim_counters['t_ms'] / 1e3:.1f} s, "
+        f"{rate:.0f}/s (nominal {ref} in {nominal.sim_counters['t_ms'] / 1e3:.1f} s, "
+        f"{ref_rate:.0f}/s)",
     )  # fmt: skip
 
 
