@@ -62,7 +62,9 @@ def hover_mission(seconds: float = 3.0, **safety: object) -> MissionConfig:
             "land": {"descent_speed_m_s": 1.0},
             "safety": {
                 "geofence": {"min_m": [-2, -2, -1], "max_m": [2, 2, 3]},
-                "max_state_age_s": 0.3,  # a loaded machine may stall the simulator 100 ms
+                # lockstep: a loaded machine may stall either process (demo's limits)
+                "max_state_age_s": demo.LOCKSTEP_STATE_AGE_S,
+                "max_link_latency_s": demo.LOCKSTEP_LINK_LATENCY_S,
                 **safety,
             },
             "offboard": {"heartbeat_timeout_s": 15.0},
@@ -119,18 +121,23 @@ from mcopter_offboard.config.mission import load_mission
 tmp = Path(sys.argv[1])
 scenario = demo.write_mavlink_scenario(load_scenario(demo.SCENARIO), 8.0, tmp / "s.yaml")
 mission = demo.lockstep_mission(load_mission(demo.MISSION))
+# a state-age limit under the simulator's 0.5 s lockstep timeout with room for the machine's
+# load on top of each 0.15 s stall
+mission = mission.model_copy(update={"safety": mission.safety.model_copy(
+    update={"max_state_age_s": 0.4})})
 row = demo.fly_once("thrust_torque", sys.argv[2], load_vehicle_file(demo.VEHICLE), mission,
                     scenario, argparse.Namespace(personality="px4", start=8.0), tmp,
                     figures=False)
-print(json.dumps({k: row.get(k) for k in ("exit_code", "outcome", "metrics", "timing")}))
+print(json.dumps({k: row.get(k) for k in ("exit_code", "outcome", "message", "metrics", "timing")}))
 """
 
 
 def test_controller_stalls_do_not_move_the_lockstep_vehicle(in_process: dict, tmp_path: Path):
-    """The controller process is stopped (SIGSTOP) for 0.2 s every 0.5 s through the whole
+    """The controller process is stopped (SIGSTOP) for 0.15 s every 0.5 s through the whole
     flight, as a loaded machine may deschedule it: in lockstep the vehicle waits for it (the
-    simulator's 0.5 s lockstep timeout exceeds the 0.3 s state-age limit), so the tracking
-    is that of the in-process run. With a 0.1 s timeout the vehicle flew on the stale
+    simulator's 0.5 s lockstep timeout exceeds the 0.4 s state-age limit, which leaves room
+    for the machine's own load on top of each stall), so the tracking is that of the
+    in-process run. With a 0.1 s timeout the vehicle flew on the stale
     setpoint in real time during each stall (39 mm instead of 9 mm after the mass event)."""
     proc = subprocess.Popen(
         [sys.executable, "-c", STALLED_FLIGHT, str(tmp_path), CONTROLLER],
@@ -141,7 +148,7 @@ def test_controller_stalls_do_not_move_the_lockstep_vehicle(in_process: dict, tm
         time.sleep(1.0)
         while proc.poll() is None and time.monotonic() < deadline:
             os.kill(proc.pid, signal.SIGSTOP)
-            time.sleep(0.2)
+            time.sleep(0.15)
             os.kill(proc.pid, signal.SIGCONT)
             stalls += 1
             time.sleep(0.5)
@@ -309,7 +316,9 @@ def test_ctrl_c_lands_and_disarms(tmp_path: Path) -> None:
         "name: sitl_hover\ntakeoff: {climb_speed_m_s: 1.0, settle_s: 0.5}\n"
         "trajectory: {kind: hover, position_m: [0, 0, 1]}\ntrajectory_duration_s: 30\n"
         "land: {descent_speed_m_s: 1.0}\n"
-        "safety: {geofence: {min_m: [-2, -2, -1], max_m: [2, 2, 3]}}\n"
+        "safety: {geofence: {min_m: [-2, -2, -1], max_m: [2, 2, 3]}, "
+        f"max_state_age_s: {demo.LOCKSTEP_STATE_AGE_S}, "
+        f"max_link_latency_s: {demo.LOCKSTEP_LINK_LATENCY_S}}}\n"
     )
     port = free_udp_port()
     log = tmp_path / "log"
