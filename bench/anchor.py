@@ -4,7 +4,7 @@
                                      --out out/anchor.json [--duration-limit S]
 
 A plain pymavlink client, no control law of ours: it builds the flight's reference with
-:class:`mcopter_offboard.offboard.plan.Plan` exactly as ``fly`` does (take-off from the
+:class:`mcopter_offboard.offboard.mission.plan.Plan` exactly as ``fly`` does (take-off from the
 local position at the arming ACK, on the vehicle clock; mission positions are in the
 vehicle's local frame, ENU z up) and streams it as SET_POSITION_TARGET_LOCAL_NED (frame
 LOCAL_NED, position + velocity + acceleration + yaw, 50 Hz), converted with
@@ -47,8 +47,8 @@ from mcopter_offboard.frames import enu_to_ned, ned_to_enu, yaw_ned_from_enu
 from mcopter_offboard.metrics import SETTLE_S
 
 # MAVLink 2: mav sets MAVLINK20=1 before it imports pymavlink (and re-selects the dialect)
-from mcopter_offboard.offboard.mav import mavlink, mavutil
-from mcopter_offboard.offboard.plan import Plan
+from mcopter_offboard.offboard.link.mav import mavlink, mavutil
+from mcopter_offboard.offboard.mission.plan import Plan
 
 RATE_HZ = 50.0
 PRESTREAM_S = 1.0

@@ -41,7 +41,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 import faultproxy as fp  # noqa: E402
 from faultproxy import Encoder, FaultProxy, Faults, Flight, HostileSender  # noqa: E402
 
-from mcopter_offboard.offboard.mav import mavlink  # noqa: E402
+from mcopter_offboard.offboard.link.mav import mavlink  # noqa: E402
 
 M = mavlink
 DOC = ROOT / "docs/reliability.md"
@@ -525,7 +525,7 @@ def burst_row(seconds: float, codes: tuple[int, ...], expected: str) -> Callable
 
 
 def row_sigkill(work: Path, nominal: Flight) -> Row:
-    from mcopter_offboard.offboard.flightlog import load_log
+    from mcopter_offboard.offboard.log.flightlog import load_log
 
     def setup(p: FaultProxy, fly: subprocess.Popen, _sim: subprocess.Popen) -> None:
         p.at(10.0, lambda: os.kill(fly.pid, signal.SIGKILL))

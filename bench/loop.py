@@ -52,9 +52,9 @@ from mcopter_offboard.commands.demo import stop_simulator  # noqa: E402
 from mcopter_offboard.config import load_vehicle_file  # noqa: E402
 from mcopter_offboard.config.mission import MissionConfig  # noqa: E402
 from mcopter_offboard.control.registry import make_controller  # noqa: E402
-from mcopter_offboard.offboard.flight import FlyOptions  # noqa: E402
-from mcopter_offboard.offboard.plan import Phase  # noqa: E402
-from mcopter_offboard.offboard.session import fly_on_link, open_link  # noqa: E402
+from mcopter_offboard.offboard.mission.flight import FlyOptions  # noqa: E402
+from mcopter_offboard.offboard.mission.plan import Phase  # noqa: E402
+from mcopter_offboard.offboard.mission.session import fly_on_link, open_link  # noqa: E402
 
 VEHICLE = ROOT / "configs/paper_quad.yaml"
 

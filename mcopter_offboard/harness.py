@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, fields, is_dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -29,9 +29,18 @@ import numpy as np
 
 from .config import ScenarioConfig, VehicleFile, load_scenario, load_vehicle_file
 from .control.interface import Controller, Reference, Setpoint, VehicleState
+from .logschema import (
+    DIAG_PREFIX,
+    REFERENCE_COLUMNS,
+    SETPOINT_COLUMNS,
+    diagnostic_leaves,
+    reference_columns,
+    setpoint_columns,
+)
 from .trajectory import make_trajectory
 
-#: Recorded columns: name -> (shape per sample, unit, meaning and frame).
+#: Recorded columns: name -> (shape per sample, unit, meaning and frame); the reference and
+#: setpoint columns are the shared ones of :mod:`.logschema` (``fly`` writes them too).
 COLUMNS: dict[str, tuple[str, str, str]] = {
     "t_s": ("()", "s", "controller instant t_k"),
     "true_p_enu": ("(3,)", "m", "true position, world ENU"),
@@ -45,25 +54,13 @@ COLUMNS: dict[str, tuple[str, str, str]] = {
     "meas_w_flu": ("(3,)", "rad/s", "measured body rates, body FLU"),
     "meas_age_position_s": ("()", "s", "t_k minus the sample time of the position used"),
     "meas_age_attitude_s": ("()", "s", "t_k minus the sample time of the attitude used"),
-    "ref_p_enu": ("(3,)", "m", "reference position, world ENU"),
-    "ref_v_enu": ("(3,)", "m/s", "reference velocity, world ENU"),
-    "ref_a_enu": ("(3,)", "m/s^2", "reference acceleration, world ENU"),
-    "ref_j_enu": ("(3,)", "m/s^3", "reference jerk, world ENU"),
-    "ref_yaw_rad": ("()", "rad", "reference heading, ENU (from east, counter-clockwise)"),
-    "ref_yaw_rate_rad_s": ("()", "rad/s", "reference heading rate"),
-    "cmd_rotor_speeds_rad_s": ("(n,)", "rad/s", "setpoint rotor speeds (held over the period)"),
-    "cmd_thrust_n": ("()", "N", "setpoint collective thrust along body +z"),
-    "cmd_torque_flu_nm": ("(3,)", "N m", "setpoint body torque, body FLU"),
-    "cmd_q_enu_flu_d": ("(4,)", "-", "setpoint attitude quaternion (w, x, y, z)"),
-    "cmd_w_flu_d": ("(3,)", "rad/s", "setpoint body-rate feedforward, body FLU"),
-    "saturated": ("()", "bool", "the allocation clipped the setpoint"),
+    **REFERENCE_COLUMNS,
+    **SETPOINT_COLUMNS,
     "active": ("()", "bool", "the controller ran (False: waiting for the first state)"),
     "dist_accel_enu_m_s2": ("(3,)", "m/s^2", "scenario's aerodynamic acceleration, world ENU"),
     "wind_enu_m_s": ("(3,)", "m/s", "wind over the last physics step, world ENU"),
     "mass_scale": ("()", "-", "plant mass / nominal mass (parameter events)"),
 }
-#: Columns of controller internals are named ``diag_<field>`` (shape and units per law).
-DIAG_PREFIX = "diag_"
 
 
 @dataclass(frozen=True)
@@ -159,7 +156,7 @@ class _Recorder:
 
     def diagnostics(self, k: int, value: object) -> None:
         """Record the numeric leaves of a controller's ``diagnostics()`` value at sample k."""
-        for name, leaf in _numeric_leaves("", value):
+        for name, leaf in diagnostic_leaves(value):
             samples = self.diag.setdefault(name, [])
             if not samples or samples[0][1].shape == leaf.shape:
                 samples.append((k, leaf))
@@ -174,25 +171,6 @@ class _Recorder:
         for arr in (*self.buf.values(), *diag.values()):
             arr.flags.writeable = False
         return self.buf, diag
-
-
-def _numeric_leaves(prefix: str, value: object) -> list[tuple[str, np.ndarray]]:
-    """Flatten a dataclass / mapping / sequence of numbers into (dotted name, float array)."""
-    if value is None:
-        return []
-    if is_dataclass(value) and not isinstance(value, type):
-        items = [(f.name, getattr(value, f.name)) for f in fields(value)]
-    elif isinstance(value, Mapping):
-        items = list(value.items())
-    else:
-        try:
-            return [(prefix, np.asarray(value, dtype=float))]
-        except (TypeError, ValueError):
-            return []
-    out = []
-    for name, v in items:
-        out.extend(_numeric_leaves(f"{prefix}.{name}" if prefix else str(name), v))
-    return out
 
 
 class _StateFeed:
@@ -234,7 +212,7 @@ class _ControllerPolicy:
         setpoint = self.ctrl.update(state, ref) if state is not None else None
         if setpoint is not None:
             self.hold = setpoint.rotor_speeds_rad_s
-            self.rec.diagnostics(self.k, _diagnostics_of(self.ctrl))
+            self.rec.diagnostics(self.k, self.ctrl.diagnostics())
         _record(self.rec.buf, self.k, t_s, self.plant, self.feed, state, ref, setpoint)
         self.rec.buf["dist_accel_enu_m_s2"][self.k] = self.accel.at(t_s)
         self.k += 1
@@ -305,11 +283,6 @@ def run_closed_loop(
     )
 
 
-def _diagnostics_of(ctrl: Controller) -> object:
-    get = getattr(ctrl, "diagnostics", None)
-    return get() if callable(get) else None
-
-
 def _record(
     buf: dict[str, np.ndarray],
     k: int,
@@ -322,12 +295,8 @@ def _record(
 ) -> None:
     """Write the controller side of sample k (the true state comes from the simulate log)."""
     buf["t_s"][k] = t
-    buf["ref_p_enu"][k] = ref.p_enu
-    buf["ref_v_enu"][k] = ref.v_enu
-    buf["ref_a_enu"][k] = ref.a_enu
-    buf["ref_j_enu"][k] = ref.j_enu
-    buf["ref_yaw_rad"][k] = ref.yaw_rad
-    buf["ref_yaw_rate_rad_s"][k] = ref.yaw_rate_rad_s
+    for name, value in reference_columns(ref).items():
+        buf[name][k] = value
     buf["wind_enu_m_s"][k] = plant.wind_enu
     buf["mass_scale"][k] = plant.vehicle.mass_kg / plant.nominal_vehicle.mass_kg
     if state is not None:
@@ -337,10 +306,7 @@ def _record(
         buf["meas_w_flu"][k] = state.w_flu
         buf["meas_age_position_s"][k] = t - feed.position.t_s
         buf["meas_age_attitude_s"][k] = t - feed.attitude.t_s
-    if sp is not None:
-        buf["cmd_thrust_n"][k] = sp.thrust_n
-        buf["cmd_torque_flu_nm"][k] = sp.torque_flu_nm
-        buf["cmd_q_enu_flu_d"][k] = sp.q_enu_flu_d
-        buf["cmd_w_flu_d"][k] = sp.w_flu_d
-        buf["saturated"][k] = sp.saturated
+    if sp is not None:  # its rotor speeds come from the simulate log (what the plant held)
+        for name, value in setpoint_columns(sp).items():
+            buf[name][k] = value
         buf["active"][k] = True

@@ -40,7 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from mcopter_offboard.offboard.mav import mavlink  # noqa: E402  (sets MAVLINK20 first)
+from mcopter_offboard.offboard.link.mav import mavlink  # noqa: E402  (sets MAVLINK20 first)
 
 HOST = "127.0.0.1"
 #: Longest a reordered datagram is held back waiting for the next one [s].
@@ -566,8 +566,8 @@ def log_metrics(log_dir: Path) -> dict[str, float]:
     """Tracking on the trajectory from the controller log (empty: no readable log)."""
     import numpy as np
 
-    from mcopter_offboard.offboard.flightlog import LogReadError, load_log
-    from mcopter_offboard.offboard.plan import Phase
+    from mcopter_offboard.offboard.log.flightlog import LogReadError, load_log
+    from mcopter_offboard.offboard.phase import Phase
 
     try:
         cols, _ = load_log(log_dir)

@@ -30,6 +30,8 @@ GROUPS: tuple[tuple[str, str, int], ...] = (
     ("mcopter_offboard.model", "model", 2),
     ("mcopter_offboard.control", "control", 3),
     ("mcopter_offboard.trajectory", "trajectory", 4),
+    # 4: the flight-log columns simulate and fly share (logschema.py: reference, setpoint, diag)
+    ("mcopter_offboard.logschema", "logschema", 4),
     # 5: what a law flies: a vehicle over MAVLink (offboard), or the simulator, which knows
     #    nothing of the law's algebra, model or control (it checks them): ONLY_REACHES
     ("mcopter_offboard.offboard", "offboard", 5),

@@ -21,7 +21,7 @@ def test_every_module_has_a_group() -> None:
     assert len(found) > 100
     assert {m for m in found if group_of(m) is None} == set()
     assert group_of("mcopter_sim.mavlink.core") == ("simulator", 5)
-    assert group_of("mcopter_offboard.offboard.flight") == ("offboard", 5)
+    assert group_of("mcopter_offboard.offboard.mission.flight") == ("offboard", 5)
     assert group_of("mcopter_offboard.offboarding") is None  # a prefix, not a look-alike
 
 
@@ -124,3 +124,23 @@ def test_groups_of_one_rank_do_not_reach_each_other(tmp_path: Path) -> None:
         f"mcopter_offboard.offboard.link -> mcopter_sim: {why}",
         f"mcopter_offboard.offboard.link -> mcopter_sim.plant: {why}",
     ]
+
+
+#: the rooms of offboard/ bottom-up (docs/architecture.md): a room imports only itself and
+#: rooms before it
+OFFBOARD_ROOMS = ("errors", "phase", "plan", "link", "vehicle", "output", "log", "mission")
+
+
+def test_offboard_rooms_import_downward_only() -> None:
+    known = modules(ROOT)
+    prefix = "mcopter_offboard.offboard."
+    rank = {room: k for k, room in enumerate(OFFBOARD_ROOMS)}
+    rooms = {m: m[len(prefix) :].split(".")[0] for m in known if m.startswith(prefix)}
+    assert set(rooms.values()) == set(OFFBOARD_ROOMS)
+    upward = [
+        f"{m} -> {t}"
+        for m, room in rooms.items()
+        for t in imported(ROOT, known[m], known)
+        if t in rooms and rank[rooms[t]] > rank[room]
+    ]
+    assert upward == []

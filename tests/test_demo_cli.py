@@ -13,7 +13,7 @@ import pytest
 
 from mcopter_offboard.commands import demo
 from mcopter_offboard.config.mission import load_mission
-from mcopter_offboard.offboard.plan import Phase
+from mcopter_offboard.offboard.phase import Phase
 
 EXE = str(Path(sys.executable).with_name("mcopter-offboard"))
 

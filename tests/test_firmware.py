@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mcopter_offboard.offboard.flightlog import load_log
+from mcopter_offboard.offboard.log.flightlog import load_log
 
 ROOT = Path(__file__).resolve().parents[1]
 FIRMWARE = ROOT.parent / "shared" / "firmware"

@@ -30,8 +30,12 @@ from test_offboard_flight import Rig, mission, traj_time
 from test_offboard_support import free_udp_port
 
 from mcopter_offboard.cli import main as cli_main
-from mcopter_offboard.offboard import errors, flightlog, tlog
-from mcopter_offboard.offboard.flightlog import (
+from mcopter_offboard.offboard import errors
+from mcopter_offboard.offboard.link import tlog
+from mcopter_offboard.offboard.link.mav import mavlink, mavutil
+from mcopter_offboard.offboard.link.tlog import LogHealth, TlogWriter
+from mcopter_offboard.offboard.log import flightlog
+from mcopter_offboard.offboard.log.flightlog import (
     ChunkSpool,
     FlightRecorder,
     LogReadError,
@@ -39,9 +43,7 @@ from mcopter_offboard.offboard.flightlog import (
     load_log,
     read_chunks,
 )
-from mcopter_offboard.offboard.mav import mavlink, mavutil
-from mcopter_offboard.offboard.plan import Phase
-from mcopter_offboard.offboard.tlog import LogHealth, TlogWriter
+from mcopter_offboard.offboard.phase import Phase
 
 ROOT = Path(__file__).resolve().parents[1]
 EXE = str(Path(sys.executable).with_name("mcopter-offboard"))

@@ -179,7 +179,7 @@ def test_log_dir_that_cannot_be_created(tmp_path: Path) -> None:
 
 def test_open_link_with_an_unwritable_log_dir_raises_link_error(tmp_path: Path) -> None:
     from mcopter_offboard.offboard.errors import EXIT_SETUP, LinkError
-    from mcopter_offboard.offboard.session import open_link
+    from mcopter_offboard.offboard.mission.session import open_link
 
     afile = tmp_path / "file"
     afile.write_text("")

@@ -12,8 +12,8 @@ import pytest
 from mcopter_offboard.cli import main
 from mcopter_offboard.commands.identify import set_attitude_lag
 from mcopter_offboard.config import load_vehicle_file
-from mcopter_offboard.offboard.identify import fit_flight_log, fit_lag, simulate_lag, tilt_xy
-from mcopter_offboard.offboard.plan import Phase
+from mcopter_offboard.offboard.log.identify import fit_flight_log, fit_lag, simulate_lag, tilt_xy
+from mcopter_offboard.offboard.phase import Phase
 
 ROOT = Path(__file__).resolve().parents[1]
 

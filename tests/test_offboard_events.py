@@ -10,14 +10,14 @@ from pathlib import Path
 import pytest
 from pymavlink.generator.mavcrc import x25crc
 
-from mcopter_offboard.offboard.events import (
+from mcopter_offboard.offboard.link.mav import mavlink
+from mcopter_offboard.offboard.vehicle.events import (
     ENV_VAR,
     EVENT_MESSAGE_TYPES,
     EventCatalog,
     default_catalog_path,
     describe_event_message,
 )
-from mcopter_offboard.offboard.mav import mavlink
 
 ROOT = Path(__file__).resolve().parents[1]
 PX4_EVENTS = ROOT.parent / "shared/firmware/px4-sih/events/all_events.json"

@@ -23,17 +23,18 @@ from test_offboard_support import (
 
 from mcopter_offboard.config import load_vehicle_file
 from mcopter_offboard.config.mission import MissionConfig
-from mcopter_offboard.offboard import errors, ground
+from mcopter_offboard.offboard import errors
 from mcopter_offboard.offboard.errors import (
     ArmingNotConfirmedError,
     LinkError,
     VehicleRefusedError,
 )
-from mcopter_offboard.offboard.flight import FlightResult, FlyOptions
-from mcopter_offboard.offboard.flightlog import load_log
-from mcopter_offboard.offboard.mav import mavlink
-from mcopter_offboard.offboard.plan import Phase
-from mcopter_offboard.offboard.session import fly_on_link, open_link
+from mcopter_offboard.offboard.link.mav import mavlink
+from mcopter_offboard.offboard.log.flightlog import load_log
+from mcopter_offboard.offboard.mission import ground
+from mcopter_offboard.offboard.mission.flight import FlightResult, FlyOptions
+from mcopter_offboard.offboard.mission.session import fly_on_link, open_link
+from mcopter_offboard.offboard.phase import Phase
 
 ROOT = Path(__file__).resolve().parents[1]
 VEHICLE = load_vehicle_file(ROOT / "configs/paper_quad.yaml")
@@ -308,7 +309,7 @@ def test_second_interrupt_stops_streaming_at_once(tmp_path: Path) -> None:
 
 def _capture_flight(rig: Rig) -> None:
     """Give the rig a way to interrupt the Flight object fly_on_link creates."""
-    import mcopter_offboard.offboard.session as session
+    import mcopter_offboard.offboard.mission.session as session
 
     flights: list = []
     original = session.Flight

@@ -13,15 +13,15 @@ import pytest
 from test_offboard_flight import Rig, _capture_flight, mission, traj_time
 
 from mcopter_offboard.offboard import errors
-from mcopter_offboard.offboard.handshake import SetupInterrupted
-from mcopter_offboard.offboard.plan import Phase
+from mcopter_offboard.offboard.mission.handshake import SetupInterrupted
+from mcopter_offboard.offboard.phase import Phase
 
 
 def _in_phase(rig: Rig, phase: Phase) -> object:
     """The flight is in ``phase`` with setpoints streaming (set-up also reads PRESTREAM)."""
     return lambda: (
         bool(rig.flights)
-        and rig.flights[0].status.phase == phase
+        and rig.flights[0].machine.phase == phase
         and rig.fake.first_setpoint_t is not None
     )
 

@@ -13,7 +13,7 @@ import pytest
 from test_offboard_support import FakeVehicle
 
 from mcopter_offboard.offboard.errors import ConnectionStringError, LinkError
-from mcopter_offboard.offboard.mav import (
+from mcopter_offboard.offboard.link.mav import (
     Link,
     is_signed_frame,
     load_signing_key,
@@ -21,8 +21,8 @@ from mcopter_offboard.offboard.mav import (
     mavutil,
     parse_connection,
 )
-from mcopter_offboard.offboard.session import open_link
-from mcopter_offboard.offboard.tlog import TlogWriter
+from mcopter_offboard.offboard.link.tlog import TlogWriter
+from mcopter_offboard.offboard.mission.session import open_link
 
 KEY = bytes(range(32))
 

@@ -1,8 +1,8 @@
-"""PX4 event metadata from the vehicle (mcopter_offboard/offboard/metadata.py).
+"""PX4 event metadata from the vehicle (mcopter_offboard/offboard/vehicle/metadata.py).
 
 A scripted vehicle thread (:class:`MetaServer`: HEARTBEAT as PX4, MAV_CMD_REQUEST_MESSAGE
 -> COMPONENT_METADATA / COMPONENT_INFORMATION as raw frames, a MAVLink FTP server with PX4's
-reply rules) over real UDP and a real :class:`~mcopter_offboard.offboard.mav.Link`: a small
+reply rules) over real UDP and a real :class:`~mcopter_offboard.offboard.link.mav.Link`: a small
 .xz file in several packets, lost packets and replies, NAKs, left-over sessions, re-bursts,
 the time bounds; the set-up hook with it and with the flight tests' FakeVehicle. Then PX4
 SIH itself (skipped, with the reason, without the firmware or root).
@@ -25,11 +25,11 @@ import pytest
 from test_offboard_flight import VEHICLE, mission
 from test_offboard_support import FakeVehicle, PDController
 
-from mcopter_offboard.offboard import metadata as md
-from mcopter_offboard.offboard.events import EventCatalog
-from mcopter_offboard.offboard.flight import Flight, FlyOptions
-from mcopter_offboard.offboard.mav import Link, mavlink, mavutil, parse_connection
-from mcopter_offboard.offboard.metadata import FtpClient, FtpError, LinkPort, MetadataError
+from mcopter_offboard.offboard.link.mav import Link, mavlink, mavutil, parse_connection
+from mcopter_offboard.offboard.mission.flight import Flight, FlyOptions
+from mcopter_offboard.offboard.vehicle import metadata as md
+from mcopter_offboard.offboard.vehicle.events import EventCatalog
+from mcopter_offboard.offboard.vehicle.metadata import FtpClient, FtpError, LinkPort, MetadataError
 
 ROOT = Path(__file__).resolve().parents[1]
 PX4_DIR = ROOT.parent / "shared" / "firmware" / "px4-sih"
@@ -520,9 +520,9 @@ def _px4_skip_reason() -> str | None:
 
 PROBE = """
 import json, sys, time
-from mcopter_offboard.offboard.autopilot import is_vehicle_heartbeat
-from mcopter_offboard.offboard.mav import Link, parse_connection
-from mcopter_offboard.offboard.metadata import LinkPort, fetch_event_catalog
+from mcopter_offboard.offboard.vehicle.autopilot import is_vehicle_heartbeat
+from mcopter_offboard.offboard.link.mav import Link, parse_connection
+from mcopter_offboard.offboard.vehicle.metadata import LinkPort, fetch_event_catalog
 link = Link(parse_connection("udpin:127.0.0.1:14540"))
 deadline, target = time.monotonic() + 10.0, None
 while target is None and time.monotonic() < deadline:

@@ -25,13 +25,13 @@ from mcopter_offboard.config.mission import MissionConfig, PlausibilityConfig
 from mcopter_offboard.control.interface import Reference, Setpoint, VehicleState
 from mcopter_offboard.offboard import errors
 from mcopter_offboard.offboard.errors import LinkError
-from mcopter_offboard.offboard.flight import FlyOptions
-from mcopter_offboard.offboard.flightlog import load_log
-from mcopter_offboard.offboard.mav import mavlink, mavutil
-from mcopter_offboard.offboard.plan import Phase
-from mcopter_offboard.offboard.safety import SafetyMonitor
-from mcopter_offboard.offboard.session import fly_on_link, open_link
-from mcopter_offboard.offboard.state import StateAssembler
+from mcopter_offboard.offboard.link.mav import mavlink, mavutil
+from mcopter_offboard.offboard.log.flightlog import load_log
+from mcopter_offboard.offboard.mission.flight import FlyOptions
+from mcopter_offboard.offboard.mission.safety import SafetyMonitor
+from mcopter_offboard.offboard.mission.session import fly_on_link, open_link
+from mcopter_offboard.offboard.phase import Phase
+from mcopter_offboard.offboard.vehicle.state import StateAssembler
 
 KEY = bytes(range(32))
 

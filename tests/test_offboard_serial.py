@@ -7,8 +7,8 @@ import time
 
 import pytest
 
-from mcopter_offboard.offboard.mav import mavlink
-from mcopter_offboard.offboard.session import open_link
+from mcopter_offboard.offboard.link.mav import mavlink
+from mcopter_offboard.offboard.mission.session import open_link
 
 pytest.importorskip("serial")
 

@@ -26,10 +26,10 @@ from mcopter_offboard.config.mission import MissionConfig, load_mission
 from mcopter_offboard.control.registry import make_controller
 from mcopter_offboard.offboard import errors
 from mcopter_offboard.offboard.errors import VehicleRefusedError
-from mcopter_offboard.offboard.flight import FlyOptions
-from mcopter_offboard.offboard.mav import mavlink, mavutil
-from mcopter_offboard.offboard.plan import Phase
-from mcopter_offboard.offboard.session import fly_on_link, open_link
+from mcopter_offboard.offboard.link.mav import mavlink, mavutil
+from mcopter_offboard.offboard.mission.flight import FlyOptions
+from mcopter_offboard.offboard.mission.session import fly_on_link, open_link
+from mcopter_offboard.offboard.phase import Phase
 
 ROOT = Path(__file__).resolve().parents[1]
 VEHICLE_PATH = ROOT / "configs/paper_quad.yaml"

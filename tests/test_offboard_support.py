@@ -27,7 +27,7 @@ from scipy.spatial.transform import Rotation
 os.environ["MAVLINK20"] = "1"
 from mcopter_offboard import frames
 from mcopter_offboard.control.interface import Reference, Setpoint, VehicleState
-from mcopter_offboard.offboard.mav import mavlink, mavutil
+from mcopter_offboard.offboard.link.mav import mavlink, mavutil
 
 PX4_OFFBOARD_MODE = 6 << 16
 PX4_POSCTL_MODE = 3 << 16

@@ -16,24 +16,28 @@ from mcopter_offboard.config import ConfigError
 from mcopter_offboard.config.mission import MissionConfig, load_mission
 from mcopter_offboard.control.interface import Setpoint, VehicleState
 from mcopter_offboard.offboard import errors
-from mcopter_offboard.offboard.exchange import Exchange
-from mcopter_offboard.offboard.ground import GroundSequence
-from mcopter_offboard.offboard.mav import mavlink
-from mcopter_offboard.offboard.outputs import (
+from mcopter_offboard.offboard.link.mav import mavlink
+from mcopter_offboard.offboard.link.timesync import Timesync, TimesyncSample
+from mcopter_offboard.offboard.mission.ground import GroundSequence
+from mcopter_offboard.offboard.mission.plan import Plan
+from mcopter_offboard.offboard.mission.safety import (
+    SafetyMonitor,
+    clamp_into_fence,
+    setpoint_is_finite,
+)
+from mcopter_offboard.offboard.output.outputs import (
     MASK_IGNORE_ATTITUDE,
     MASK_IGNORE_RATES,
     AttitudeOutput,
     attitude_error_flu,
     clip_tilt,
 )
-from mcopter_offboard.offboard.plan import Phase, Plan
-from mcopter_offboard.offboard.safety import SafetyMonitor, clamp_into_fence, setpoint_is_finite
-from mcopter_offboard.offboard.setpoints import SetpointStream
-from mcopter_offboard.offboard.state import ODOMETRY, PAIR, StateAssembler, tilt_cos, yaw_of
-from mcopter_offboard.offboard.status import FlightStatus
-from mcopter_offboard.offboard.thrust import HoverThrustEstimator, ThrustModel
-from mcopter_offboard.offboard.timesync import Timesync, TimesyncSample
-from mcopter_offboard.offboard.vehicle import PendingCommand, VehicleView
+from mcopter_offboard.offboard.output.setpoints import SetpointStream
+from mcopter_offboard.offboard.output.thrust import HoverThrustEstimator, ThrustModel
+from mcopter_offboard.offboard.phase import Event, Kind, Phase, PhaseMachine
+from mcopter_offboard.offboard.vehicle.exchange import Exchange
+from mcopter_offboard.offboard.vehicle.state import ODOMETRY, PAIR, StateAssembler, tilt_cos, yaw_of
+from mcopter_offboard.offboard.vehicle.view import PendingCommand, VehicleView
 
 ROOT = Path(__file__).resolve().parents[1]
 MAV = mavlink.MAVLink(None, srcSystem=255, srcComponent=191)
@@ -391,7 +395,7 @@ def test_px4_torque_normalisation_of_the_paper_quad() -> None:
     """Roll/pitch: rotors 2 and 4 share the roll torque, pinv entries 1/(2 d F_max), PX4 scale
     sqrt(2 m^2 / 1) -> one unit = sqrt(2) d F_max = 15.36 N m; yaw: 4 c/b F_max = 0.369 N m."""
     from mcopter_offboard.config import load_vehicle_file
-    from mcopter_offboard.offboard.actuators import px4_torque_per_unit
+    from mcopter_offboard.offboard.output.actuators import px4_torque_per_unit
 
     v = load_vehicle_file(ROOT / "configs/paper_quad.yaml").vehicle
     f_max = v.thrust_coefficient * v.omega_max_rad_s**2
@@ -403,7 +407,7 @@ def test_px4_torque_normalisation_of_the_paper_quad() -> None:
 
 def test_actuator_messages() -> None:
     from mcopter_offboard.config import load_vehicle_file
-    from mcopter_offboard.offboard.actuators import ActuatorOutput
+    from mcopter_offboard.offboard.output.actuators import ActuatorOutput
 
     v = load_vehicle_file(ROOT / "configs/paper_quad.yaml").vehicle
     model = ThrustModel(v.max_thrust_n)
@@ -442,7 +446,7 @@ def test_plan_waits_for_a_scheduled_trajectory_start() -> None:
 def test_lead_attitude_makes_a_p_loop_command_the_wanted_rates() -> None:
     """PX4's attitude loop commands w = P 2 imag(q^-1 q_sp): with the lead setpoint that is
     exactly the wanted rate; big requests are limited to a 60 deg step."""
-    from mcopter_offboard.offboard.outputs import lead_attitude
+    from mcopter_offboard.offboard.output.outputs import lead_attitude
 
     rng = np.random.default_rng(7)
     p_gain = np.array([6.5, 6.5, 2.8])
@@ -475,7 +479,7 @@ def test_attitude_output_with_lead() -> None:
 
 
 def test_flight_recorder_columns() -> None:
-    from mcopter_offboard.offboard.flightlog import FlightRecorder
+    from mcopter_offboard.offboard.log.flightlog import FlightRecorder
 
     rec = FlightRecorder(capacity=2)
     rec.add({"a": 1.0, "v": np.array([1.0, 2.0, 3.0])})
@@ -495,7 +499,7 @@ def test_diagnostics_of_any_numeric_shape_are_logged() -> None:
     """A law's diagnostics dataclass (e.g. motor_sta's z1, z2 as tuples) becomes diag_ columns."""
     from dataclasses import dataclass
 
-    from mcopter_offboard.offboard.flightlog import FlightRecorder
+    from mcopter_offboard.offboard.log.flightlog import FlightRecorder
 
     @dataclass(frozen=True)
     class Diag:
@@ -517,8 +521,8 @@ def test_diagnostics_of_any_numeric_shape_are_logged() -> None:
 
 def test_a_log_that_cannot_be_written_is_reported_not_raised(tmp_path: Path) -> None:
     """A full disk or a log directory gone mid-flight: one line, the flight's own result kept."""
-    from mcopter_offboard.offboard.flight import FlightResult, FlyOptions
-    from mcopter_offboard.offboard.session import _save
+    from mcopter_offboard.offboard.mission.flight import FlightResult, FlyOptions
+    from mcopter_offboard.offboard.mission.session import _save
 
     blocker = tmp_path / "file"
     blocker.write_text("not a directory")
@@ -533,14 +537,20 @@ def test_a_log_that_cannot_be_written_is_reported_not_raised(tmp_path: Path) -> 
 
 # -- flight status and the ground sequence --------------------------------------------------------
 def test_an_unconfirmed_disarm_is_exit_7_unless_the_result_is_already_worse() -> None:
-    status = FlightStatus()
-    status.not_disarmed()
-    assert (status.exit_code, status.outcome) == (errors.EXIT_NOT_DISARMED, "not_disarmed")
-    assert status.message == "the vehicle did not confirm the disarm"
-    status = FlightStatus(exit_code=errors.EXIT_SIGINT, outcome="interrupted", message="SIGINT")
-    status.not_disarmed()
-    assert (status.exit_code, status.outcome) == (errors.EXIT_SIGINT, "interrupted")
-    assert status.message == "SIGINT; the vehicle did not confirm the disarm"
+    machine = PhaseMachine(phase=Phase.DISARM)
+    assert machine.handle(Event(Kind.DISARM_UNCONFIRMED))
+    assert (machine.phase, machine.exit_code, machine.outcome) == (
+        Phase.DONE,
+        errors.EXIT_NOT_DISARMED,
+        "not_disarmed",
+    )
+    assert machine.message == "the vehicle did not confirm the disarm"
+    machine = PhaseMachine(
+        phase=Phase.DISARM, exit_code=errors.EXIT_SIGINT, outcome="interrupted", message="SIGINT"
+    )
+    machine.handle(Event(Kind.DISARM_UNCONFIRMED))
+    assert (machine.exit_code, machine.outcome) == (errors.EXIT_SIGINT, "interrupted")
+    assert machine.message == "SIGINT; the vehicle did not confirm the disarm"
 
 
 class _GroundExchange:
@@ -565,37 +575,43 @@ class _IdleStream:
 
 def test_calling_the_flight_off_armed_streams_idle_until_disarmed() -> None:
     """No blocking wait in the loop: the abort goes through DISARM, its result kept."""
-    status, exchange, stream = FlightStatus(phase=Phase.ARM), _GroundExchange(), _IdleStream()
-    ground = GroundSequence(status, exchange, stream, prestream_s=1.0)
-    ground.abort(errors.EXIT_SETUP, "refused", "vehicle refused to arm")
+    status, exchange, stream = PhaseMachine(phase=Phase.ARM), _GroundExchange(), _IdleStream()
+    ground = GroundSequence(exchange, stream, prestream_s=1.0)
+    assert status.handle(ground.abort(errors.EXIT_SETUP, "refused", "vehicle refused to arm"))
     assert status.phase == Phase.DISARM and exchange.disarms == 1
-    ground.disarm_cycle(time.monotonic())
+    assert ground.disarm_cycle(time.monotonic(), status.phase_since_mono_s) is None
     assert status.phase == Phase.DISARM and stream.idles == 1
     exchange.view.base_mode = 0
-    ground.disarm_cycle(time.monotonic())
+    status.handle(ground.disarm_cycle(time.monotonic(), status.phase_since_mono_s))
     assert status.phase == Phase.DONE
     assert (status.exit_code, status.outcome, status.message) == (
         errors.EXIT_SETUP,
         "refused",
         "vehicle refused to arm",
     )
-    disarmed = FlightStatus(phase=Phase.ARM)
+    disarmed = PhaseMachine(phase=Phase.ARM)
     exchange.view.base_mode = 0
-    GroundSequence(disarmed, exchange, stream, prestream_s=1.0).abort(2, "stale", "stale")
+    disarmed.handle(GroundSequence(exchange, stream, prestream_s=1.0).abort(2, "stale", "stale"))
     assert disarmed.phase == Phase.STOPPED and exchange.disarms == 1
 
 
 def test_flight_status_results_and_notes() -> None:
-    status = FlightStatus()
-    status.fault_landed("fault_tilt", "tilt: held, then landed")
-    status.fault_landed("fault_rate", "rate: held, then landed")  # the first fault's result
+    status = PhaseMachine(phase=Phase.TRAJECTORY)
+    for kind in ("tilt", "rate"):  # the first fault's result is kept
+        text = f"{kind}: held, then landed"
+        status.handle(Event(Kind.FAULT, code=4, outcome=f"fault_{kind}", text=text, fault=kind))
     assert (status.exit_code, status.outcome, status.message) == (
         errors.EXIT_FAULT_LANDED,
         "fault_tilt",
         "tilt: held, then landed",
     )
-    status.handed_to_autopilot("state stayed stale")
-    status.note("the vehicle had not disarmed when we stopped waiting")
+    assert status.faults == ["tilt", "rate"] and status.phase == Phase.TRAJECTORY
+    status.handle(Event(Kind.AUTOPILOT_LANDS, text="state stayed stale"))
+    assert status.phase == Phase.AUTOPILOT_LAND
+    status.handle(
+        Event(Kind.AUTOPILOT_WAIT_OVER, text="the vehicle had not disarmed when we stopped waiting")
+    )
+    assert status.phase == Phase.DONE
     assert (status.exit_code, status.outcome) == (errors.EXIT_AUTOPILOT_LAND, "autopilot_land")
     assert status.message == (
         "state stayed stale: landing handed to the autopilot; "
@@ -608,3 +624,18 @@ def test_setpoint_stream_tells_its_output_mode() -> None:
     hover = HoverThrustEstimator(model, 4.9, 9.81)
     stream = SetpointStream(None, _encoder("rates"), hover, 0.0)
     assert (stream.mode, stream.stabilised) == ("rates", True)
+
+
+def test_mode_numbers_from_pymavlink_are_the_autopilots_published_ones() -> None:
+    """PX4 px4_custom_mode.h: main OFFBOARD 6, AUTO 4, AUTO sub modes RTL 5, LAND 6;
+    ArduPilot Copter mode.h: GUIDED_NOGPS 20, LAND 9, RTL 6 (the tables come from
+    pymavlink's mavutil.px4_map and mode_mapping_acm)."""
+    from mcopter_offboard.offboard.vehicle import autopilot as ap
+
+    assert (ap.PX4_OFFBOARD, ap.PX4_AUTO, ap.PX4_AUTO_RTL, ap.PX4_AUTO_LAND) == (6, 4, 5, 6)
+    assert (ap.ARDUPILOT_GUIDED_NOGPS, ap.ARDUPILOT_LAND, ap.ARDUPILOT_RTL) == (20, 9, 6)
+    assert ap.PX4.mode_name(6 << 16) == "OFFBOARD"
+    assert ap.PX4.mode_name((4 << 16) | (6 << 24)) == "AUTO.LAND"
+    assert ap.PX4.is_landing((4 << 16) | (5 << 24)) and not ap.PX4.is_landing(4 << 16)
+    assert ap.ARDUPILOT.mode_name(20) == "GUIDED_NOGPS" and ap.ARDUPILOT.is_landing(9)
+    assert ap.ARDUPILOT.offboard_mode_params == (1.0, 20.0, 0.0)

@@ -211,8 +211,8 @@ def fly_once(
     from ..config import load_scenario
     from ..control.registry import make_controller
     from ..offboard.errors import OffboardError
-    from ..offboard.flight import FlyOptions
-    from ..offboard.session import fly_on_link, open_link
+    from ..offboard.mission.flight import FlyOptions
+    from ..offboard.mission.session import fly_on_link, open_link
     from .plot import harness_log, write_report
 
     link = open_link("udpin:127.0.0.1:0", signing_key=None, log_dir=log_dir)
@@ -260,7 +260,7 @@ def fly_once(
 
 def _late_start(columns: dict, start_s: float) -> str | None:
     """Why the metrics are not the scenario's if the trajectory began after ``start_s``."""
-    from ..offboard.plan import Phase
+    from ..offboard.phase import Phase
 
     t_v, phase = columns.get("t_vehicle_s"), columns.get("phase")
     if t_v is None or phase is None or not (phase == Phase.TRAJECTORY).any():

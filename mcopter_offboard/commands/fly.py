@@ -12,7 +12,7 @@ from pathlib import Path
 
 from ..cli import nonempty_path
 
-#: the setpoint forms (mcopter_offboard.offboard.outputs); kept here so that building the
+#: the setpoint forms (mcopter_offboard.offboard.output.outputs); kept here so that building the
 #: parser imports nothing heavy
 OUTPUTS = ("attitude", "rates", "thrust_torque", "rotors")
 
@@ -87,9 +87,9 @@ def run(args: argparse.Namespace) -> int:
     from ..config import load_vehicle_file
     from ..config.mission import load_mission
     from ..offboard import errors
-    from ..offboard.flight import FlyOptions
-    from ..offboard.mav import load_signing_key, parse_connection
-    from ..offboard.session import fly
+    from ..offboard.link.mav import load_signing_key, parse_connection
+    from ..offboard.mission.flight import FlyOptions
+    from ..offboard.mission.session import fly
 
     try:
         parse_connection(args.connect)
@@ -148,7 +148,7 @@ def _make_log_dir(path: Path) -> None:
 def _event_catalog(path: Path | None) -> object:
     """PX4's event metadata from ``--px4-events`` or $MCOPTER_PX4_EVENTS (empty: neither)."""
     from ..offboard.errors import OffboardError
-    from ..offboard.events import EventCatalog, default_catalog_path
+    from ..offboard.vehicle.events import EventCatalog, default_catalog_path
 
     path = path or default_catalog_path()
     if path is None:

@@ -6,7 +6,7 @@ identify.yaml``: lateral steps that swing the tilt both ways) or any mission, th
     mcopter-offboard identify LOG_DIR [--write VEHICLE.yaml]
 
 fits ``tau y' + y = u(t - d)`` between the tilt commanded and the tilt measured
-(:mod:`mcopter_offboard.offboard.identify`) and prints ``tau``, ``d`` and the fit; with
+(:mod:`mcopter_offboard.offboard.log.identify`) and prints ``tau``, ``d`` and the fit; with
 ``--write`` it sets ``autopilot.attitude_time_constant_s`` = ``tau + d`` in the vehicle
 file (the rest of the file, comments included, unchanged).
 """
@@ -36,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from ..config import ConfigError, load_vehicle_file
-    from ..offboard.identify import fit_flight_log
+    from ..offboard.log.identify import fit_flight_log
 
     npz = args.log_dir / "flight.npz"
     try:

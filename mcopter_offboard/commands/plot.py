@@ -54,7 +54,7 @@ def _error(where: object, text: object) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..offboard.flightlog import load_log
+    from ..offboard.log.flightlog import load_log
 
     out = args.out or args.log_dir
     if args.out is not None and args.out.exists() and not args.out.is_dir():
@@ -155,10 +155,13 @@ def _window(columns: dict[str, np.ndarray], meta: dict) -> np.ndarray:
 
 
 def harness_log(columns: dict[str, np.ndarray], meta: dict, scenario: object | None) -> object:
-    """The trajectory window of a flight log as a harness ``FlightLog``."""
+    """The trajectory window of a flight log as a harness ``FlightLog``: the reference,
+    setpoint and diagnostics columns by their shared names (:mod:`..logschema`); the state
+    the vehicle reported as both truth and measurement (over MAVLink nothing else is known)."""
     from ..harness import FlightLog
+    from ..logschema import DIAG_PREFIX, REFERENCE_COLUMNS, SETPOINT_COLUMNS
 
-    if "t_traj_s" not in columns or "sp_thrust_n" not in columns:
+    if "t_traj_s" not in columns or "cmd_thrust_n" not in columns:
         raise ValueError("no controlled flight in this log (it ended before take-off)")
     ok = _window(columns, meta)
     if not ok.any():
@@ -168,10 +171,13 @@ def harness_log(columns: dict[str, np.ndarray], meta: dict, scenario: object | N
         return np.asarray(columns[name][ok], dtype=float)
 
     n = int(ok.sum())
-    t_vehicle = col("t_vehicle_s")
-    dist, wind, mass = _scenario_columns(scenario, t_vehicle)
+    dist, wind, mass = _scenario_columns(scenario, col("t_vehicle_s"))
     ages = col("state_age_s")
-    diagnostics = {k[5:]: col(k) for k in columns if k.startswith("diag_")}
+    shared = {name: col(name) for name in SETPOINT_COLUMNS}
+    for name, (shape, _, _) in REFERENCE_COLUMNS.items():  # older logs: no jerk, heading rate
+        shared[name] = col(name) if name in columns else np.zeros((n, 3) if "3" in shape else n)
+    shared["saturated"] = shared["saturated"] > 0.5
+    state = {name: col(name) for name in ("p_enu", "v_enu", "q_enu_flu", "w_flu")}
     return FlightLog(
         controller=str(meta.get("controller", "?")),
         scenario=str(meta.get("scenario") or meta.get("mission", "?")),
@@ -182,36 +188,17 @@ def harness_log(columns: dict[str, np.ndarray], meta: dict, scenario: object | N
         crashed=False,
         landed=meta.get("outcome") == "landed",
         t_s=col("t_traj_s"),
-        true_p_enu=col("p_enu"),
-        true_v_enu=col("v_enu"),
-        true_q_enu_flu=col("q_enu_flu"),
-        true_w_flu=col("w_flu"),
-        true_omega_rad_s=col("sp_rotor_speeds_rad_s"),
-        meas_p_enu=col("p_enu"),
-        meas_v_enu=col("v_enu"),
-        meas_q_enu_flu=col("q_enu_flu"),
-        meas_w_flu=col("w_flu"),
+        **{f"true_{name}": v for name, v in state.items()},
+        **{f"meas_{name}": v for name, v in state.items()},
+        true_omega_rad_s=shared["cmd_rotor_speeds_rad_s"],
         meas_age_position_s=ages,
         meas_age_attitude_s=ages,
-        ref_p_enu=col("ref_p_enu"),
-        ref_v_enu=col("ref_v_enu"),
-        ref_a_enu=col("ref_a_enu"),
-        ref_j_enu=col("ref_j_enu") if "ref_j_enu" in columns else np.zeros((n, 3)),
-        ref_yaw_rad=col("ref_yaw_rad"),
-        ref_yaw_rate_rad_s=(
-            col("ref_yaw_rate_rad_s") if "ref_yaw_rate_rad_s" in columns else np.zeros(n)
-        ),
-        cmd_rotor_speeds_rad_s=col("sp_rotor_speeds_rad_s"),
-        cmd_thrust_n=col("sp_thrust_n"),
-        cmd_torque_flu_nm=col("sp_torque_flu_nm"),
-        cmd_q_enu_flu_d=col("sp_q_enu_flu_d"),
-        cmd_w_flu_d=col("sp_w_flu_d"),
-        saturated=col("sp_saturated") > 0.5,
+        **shared,
         active=np.ones(n, dtype=bool),
         dist_accel_enu_m_s2=dist,
         wind_enu_m_s=wind,
         mass_scale=mass,
-        diagnostics=diagnostics,
+        diagnostics={k[len(DIAG_PREFIX) :]: col(k) for k in columns if k.startswith(DIAG_PREFIX)},
     )
 
 

@@ -72,6 +72,10 @@ class Controller(Protocol):
     def update(self, state: VehicleState, ref: Reference) -> Setpoint:
         """One control step at ``state.t_s``; raises ValueError on a non-finite state."""
 
+    def diagnostics(self) -> object | None:
+        """The internals of the last step (a dataclass / mapping of numbers), None before
+        the first; both logs flatten it into ``diag_*`` columns (:mod:`..logschema`)."""
+
 
 @dataclass(frozen=True, slots=True)
 class BatchVehicleState:

@@ -21,15 +21,14 @@ from __future__ import annotations
 
 import time
 
-from . import errors
-from .exchange import Exchange
-from .mav import mavlink
-from .plan import Phase
+from .. import errors
+from ..link.mav import mavlink
+from ..output.setpoints import SetpointStream
+from ..phase import Event, Kind, Phase
+from ..vehicle.exchange import Exchange
+from ..vehicle.state import StateSample
+from ..vehicle.view import ACCEPTED, PENDING, PendingCommand
 from .safety import Fault
-from .setpoints import SetpointStream
-from .state import StateSample
-from .status import FlightStatus
-from .vehicle import ACCEPTED, PENDING, PendingCommand
 
 GROUND_STALE_ABORT_S = 3.0
 #: the level prefixes of decoded PX4 EVENTs that name a failing check
@@ -50,12 +49,10 @@ class GroundSequence:
 
     def __init__(
         self,
-        status: FlightStatus,
         exchange: Exchange,
         stream: SetpointStream,
         prestream_s: float,
     ) -> None:
-        self.status = status
         self.exchange = exchange
         self.view = exchange.view
         self.stream = stream
@@ -67,66 +64,66 @@ class GroundSequence:
         self._refusal: tuple[str, int, float] | None = None
         self._texts_at_command = 0
 
-    def step(self, stale: Fault | None, latest: StateSample) -> bool:
-        """One ground cycle on the latest state; True once arming is accepted (take off)."""
+    def step(
+        self, stale: Fault | None, latest: StateSample, phase: Phase, since_mono_s: float
+    ) -> Event | None:
+        """One ground cycle on the latest state in ``phase`` (entered at ``since_mono_s``):
+        what happened (``ARMED``: arming accepted, take off), if anything."""
         self.stream.idle()
         if stale is not None:
             now = time.monotonic()
             if self._stale_since is None:
                 self._stale_since = now
             elif now - self._stale_since > GROUND_STALE_ABORT_S:
-                self.abort(errors.EXIT_SETUP, "stale", f"before take-off: {stale}")
-            return False
+                return self.abort(errors.EXIT_SETUP, "stale", f"before take-off: {stale}")
+            return None
         self._stale_since = None
         if self._refusal is not None:
-            self._refusal_step()
-            return False
-        phase = self.status.phase
+            return self._refusal_step()
         if phase == Phase.PRESTREAM:
-            self._prestream_step(latest.stamp_s)
-        elif phase == Phase.MODE:
-            self._mode_step()
-        elif phase == Phase.ARM:
+            return self._prestream_step(latest.stamp_s, since_mono_s)
+        if phase == Phase.MODE:
+            return self._mode_step()
+        if phase == Phase.ARM:
             return self._arm_step()
-        return False
+        return None
 
-    def abort(self, code: int, outcome: str, text: str) -> None:
+    def abort(self, code: int, outcome: str, text: str) -> Event:
         """Call the flight off before take-off with this result: stop, or if armed, disarm
         first (DISARM: idle setpoints until confirmed, as after touchdown)."""
         if not self.view.armed:
-            self.status.stop(code, outcome, text)
-            return
-        self.status.set_stop_code(code, outcome, text)
+            return Event(Kind.ABORTED, code=code, outcome=outcome, text=text)
         self._disarm()
+        return Event(Kind.ABORTED_ARMED, code=code, outcome=outcome, text=text)
 
-    def start_disarm(self) -> None:
+    def start_disarm(self) -> Event:
         """Touchdown: disarm, streaming idle setpoints until the vehicle confirms it."""
         self._disarm()
         self.stream.idle()
+        return Event(Kind.TOUCHDOWN)
 
     def _disarm(self) -> None:
         self._pending = None
-        self.status.set_phase(Phase.DISARM)
         now = time.monotonic()
         if self._may_ask_disarm(None, now):
             self._pending = self.exchange.disarm(now)
 
-    def disarm_cycle(self, now: float) -> None:
-        """One DISARM cycle: idle setpoint; the disarm asked once the land detector says
-        landed, again at most every ``DISARM_RETRY_S``; done once confirmed (ACK or
-        HEARTBEAT) or after ``DISARM_TIMEOUT_S``."""
+    def disarm_cycle(self, now: float, since_mono_s: float) -> Event | None:
+        """One DISARM cycle (entered at ``since_mono_s``): idle setpoint; the disarm asked
+        once the land detector says landed, again at most every ``DISARM_RETRY_S``; done
+        once confirmed (ACK or HEARTBEAT) or after ``DISARM_TIMEOUT_S``."""
         self.stream.idle()
-        status, pc = self.status, self._pending
+        pc = self._pending
         accepted = pc is not None and pc.status == ACCEPTED
         if not self.view.armed or (accepted and now - pc.sent_mono_s > DISARM_CONFIRM_S):
-            status.set_phase(Phase.DONE)
-        elif accepted:
-            return
-        elif now - status.phase_since_mono_s > DISARM_TIMEOUT_S:
-            status.not_disarmed()
-            status.set_phase(Phase.DONE)
-        elif self._may_ask_disarm(pc, now):
+            return Event(Kind.DISARMED)
+        if accepted:
+            return None
+        if now - since_mono_s > DISARM_TIMEOUT_S:
+            return Event(Kind.DISARM_UNCONFIRMED)
+        if self._may_ask_disarm(pc, now):
             self._pending = self.exchange.disarm(now)
+        return None
 
     def _may_ask_disarm(self, pc: PendingCommand | None, now: float) -> bool:
         """No disarm in flight, the land detector agrees (or reports nothing), and the
@@ -138,64 +135,60 @@ class GroundSequence:
             return True
         return pc.done and now - pc.sent_mono_s >= DISARM_RETRY_S
 
-    def _prestream_step(self, t_v: float) -> None:
+    def _prestream_step(self, t_v: float, since_mono_s: float) -> Event | None:
         if self._prestream_t0 is None:
             self._prestream_t0 = t_v
-        wall = time.monotonic() - self.status.phase_since_mono_s
+        wall = time.monotonic() - since_mono_s
         if wall > self.prestream_s + 10.0:
-            self.abort(
+            return self.abort(
                 errors.EXIT_SETUP, "clock", "the vehicle clock does not advance while streaming"
             )
-            return
         if t_v - self._prestream_t0 < self.prestream_s:
-            return
+            return None
         if self.view.in_offboard:
-            self._start_arming()
-            return
+            return self._start_arming()
         params = self.view.personality.offboard_mode_params
         self._texts_at_command = self.view.text_count
         self._pending = self.exchange.commander.send(
             mavlink.MAV_CMD_DO_SET_MODE, *params, now_mono_s=time.monotonic()
         )
-        self.status.set_phase(Phase.MODE)
+        return Event(Kind.MODE_REQUESTED)
 
-    def _mode_step(self) -> None:
+    def _mode_step(self) -> Event | None:
         pc = self._pending
         if pc.status == PENDING:
-            return
+            return None
         name = self.view.personality.offboard_mode_name
         if pc.status != ACCEPTED:
-            self._refused(f"vehicle refused {name}: {pc.describe()}")
-        else:  # the next HEARTBEAT must confirm it (Reactions._watch_vehicle_mode)
-            self._start_arming()
+            return self._refused(f"vehicle refused {name}: {pc.describe()}")
+        return self._start_arming()  # the next HEARTBEAT must confirm it (Reactions)
 
-    def _start_arming(self) -> None:
+    def _start_arming(self) -> Event:
         self._texts_at_command = self.view.text_count
         self._pending = self.exchange.commander.send(
             mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1.0, 0.0, now_mono_s=time.monotonic()
         )
-        self.status.set_phase(Phase.ARM)
+        return Event(Kind.ARM_REQUESTED)
 
-    def _arm_step(self) -> bool:
+    def _arm_step(self) -> Event | None:
         pc = self._pending
         if pc.status == PENDING:
-            return False
+            return None
         if pc.status != ACCEPTED:
-            self._refused(f"vehicle refused to arm: {pc.describe()}")
-            return False
-        return True
+            return self._refused(f"vehicle refused to arm: {pc.describe()}")
+        return Event(Kind.ARMED)
 
-    def _refused(self, text: str) -> None:
+    def _refused(self, text: str) -> Event | None:
         """A refusal: its reason (STATUSTEXT, or PX4's EVENT, which may follow the ACK) is
         awaited up to ``REFUSAL_REASON_WAIT_S``, then the flight is called off with it."""
         self._refusal = (text, self._texts_at_command, time.monotonic())
-        self._refusal_step()
+        return self._refusal_step()
 
-    def _refusal_step(self) -> None:
+    def _refusal_step(self) -> Event | None:
         text, counted, since = self._refusal
         new = self.view.text_count - counted
         if new <= 0 and time.monotonic() - since < REFUSAL_REASON_WAIT_S:
-            return
+            return None
         texts = list(self.view.texts)
         fresh = texts[-min(new, len(texts)) :] if new > 0 else []
         # PX4 reports the failing checks before the denial itself (error level and worse)
@@ -203,4 +196,4 @@ class GroundSequence:
         reasons = checks[-3:] + fresh[-3:]
         self._refusal = None
         why = f" ({'; '.join(reasons)})" if reasons else ""
-        self.abort(errors.EXIT_SETUP, "refused", text + why)
+        return self.abort(errors.EXIT_SETUP, "refused", text + why)

@@ -8,7 +8,7 @@ tilt axis (roll and pitch, rad), is a dead time ``d`` then a first-order lag ``t
     tau y'(t) + y(t) = u(t - d)
 
 with ``u`` the commanded tilt (the attitude sent, ``out_q_enu_flu``; for the rates output,
-which sends no attitude, the law's desired attitude ``sp_q_enu_flu_d``) and ``y`` the
+which sends no attitude, the law's desired attitude ``cmd_q_enu_flu_d``) and ``y`` the
 measured tilt (``q_enu_flu``), both resampled on a uniform grid of ``dt``. :func:`fit_lag`
 searches ``(tau, d)`` on a grid by least squares on both axes at once, the simulated
 response started from the measured value; the effective lag is ``tau + d``.
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .plan import Phase
+from ..phase import Phase
 
 #: the grid searched [s]
 TAUS_S = np.arange(0.0, 0.8001, 0.01)
@@ -115,6 +115,6 @@ def fit_flight_log(columns: dict[str, np.ndarray]) -> LagFit:
     rows = (columns["trigger"] == 0) & np.isin(phase, [Phase.SETTLE, Phase.TRAJECTORY, Phase.HOLD])
     sent = columns["out_q_enu_flu"][rows]
     if not np.isfinite(sent).all():
-        sent = columns["sp_q_enu_flu_d"][rows]
+        sent = columns["cmd_q_enu_flu_d"][rows]
     t = columns["t_vehicle_s"][rows]
     return fit_lag(t, tilt_xy(sent), tilt_xy(columns["q_enu_flu"][rows]))

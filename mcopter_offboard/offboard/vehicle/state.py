@@ -31,11 +31,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import frames
-from ..config.mission import PlausibilityConfig
-from ..control.interface import VehicleState
-from ..control.reference import yaw_of as yaw_of  # the heading of q_enu_flu, re-exported
-from .mav import mavlink
+from ... import frames
+from ...config.mission import PlausibilityConfig
+from ...control.interface import VehicleState
+from ...control.reference import yaw_of as yaw_of  # the heading of q_enu_flu, re-exported
+from ..link.mav import mavlink
 
 ODOMETRY = "ODOMETRY"
 PAIR = "ATTITUDE_QUATERNION+LOCAL_POSITION_NED"

@@ -13,7 +13,7 @@ Output modes (``--output``):
   FLU) and K the autopilot's own attitude P gains (PX4 MC_*_P, ArduPilot ATC_ANG_*_P, read
   from the vehicle) unless ``offboard.attitude_gain`` sets them: the same attitude response
   as the attitude form, so one outer-loop design serves both. Clipped to the rate limit.
-- ``thrust_torque`` and ``rotors``: see :mod:`~mcopter_offboard.offboard.actuators`.
+- ``thrust_torque`` and ``rotors``: see :mod:`~mcopter_offboard.offboard.output.actuators`.
 
 The thrust sent by ``attitude`` and ``rates`` is the law's own collective thrust (not what
 the rotor allocation leaves of it), normalised by the thrust model; with
@@ -31,9 +31,9 @@ from typing import Protocol
 
 import numpy as np
 
-from .. import frames
-from ..control.interface import Setpoint
-from .state import level_attitude, tilt_cos
+from ... import frames
+from ...control.interface import Setpoint
+from ..vehicle.state import level_attitude, tilt_cos
 from .thrust import ThrustModel
 
 #: SET_ATTITUDE_TARGET type_mask bits.

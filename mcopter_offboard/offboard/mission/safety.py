@@ -21,7 +21,7 @@ Flight-quality monitors (each with its own exit code, :data:`~.errors.FAULT_EXIT
 - ``plausibility.max_rejected`` implausible state samples in a row (:mod:`.state`) ->
   ``implausible``.
 
-The monitor only reports a :class:`Fault`; :mod:`~mcopter_offboard.offboard.flight`
+The monitor only reports a :class:`Fault`; :mod:`~mcopter_offboard.offboard.mission.flight`
 decides what to do (hold, land, hand over to the autopilot).
 """
 
@@ -32,9 +32,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config.mission import GeofenceConfig, SafetyConfig
-from ..control.interface import Setpoint, VehicleState
-from .state import tilt_cos
+from ...config.mission import GeofenceConfig, SafetyConfig
+from ...control.interface import Setpoint, VehicleState
+from ..vehicle.state import tilt_cos
 
 
 @dataclass(frozen=True, slots=True)

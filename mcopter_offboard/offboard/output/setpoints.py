@@ -18,8 +18,8 @@ import time
 
 import numpy as np
 
-from ..control.interface import Setpoint
-from .mav import Link
+from ...control.interface import Setpoint
+from ..link.mav import Link
 from .outputs import Output, SentOutput
 from .thrust import HoverThrustEstimator
 

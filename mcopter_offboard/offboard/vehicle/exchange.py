@@ -26,10 +26,10 @@ from __future__ import annotations
 import statistics
 from collections import deque
 
-from .mav import Link, mavlink
+from ..link.mav import Link, mavlink
+from ..link.timesync import Timesync
 from .state import StateAssembler, StateSample
-from .timesync import Timesync
-from .vehicle import Commander, PendingCommand, VehicleView, is_target, update_view
+from .view import Commander, PendingCommand, VehicleView, is_target, update_view
 
 HEARTBEAT_PERIOD_S = 1.0
 TIMESYNC_PERIOD_S = 0.5

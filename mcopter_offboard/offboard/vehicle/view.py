@@ -13,9 +13,9 @@ import struct
 from collections import deque
 from dataclasses import dataclass, field
 
+from ..link.mav import mavlink
 from .autopilot import Personality, is_vehicle_heartbeat
 from .events import EVENT_MESSAGE_TYPES, EventCatalog, describe_event_message, message_source
-from .mav import mavlink
 
 PENDING, ACCEPTED, REJECTED, TIMED_OUT = "pending", "accepted", "rejected", "timed out"
 

@@ -29,8 +29,8 @@ from pymavlink import mavutil
 if mavutil.mavlink.WIRE_PROTOCOL_VERSION != "2.0":  # imported before us, as MAVLink 1
     mavutil.set_dialect("ardupilotmega")
 
-from .. import signing
-from .errors import ConnectionStringError, LinkError
+from ... import signing
+from ..errors import ConnectionStringError, LinkError
 from .tlog import TlogWriter
 
 #: The pymavlink dialect module in use (ardupilotmega: common plus ArduPilot's messages).

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import gc
+import math
 import signal
 import statistics
 import sys
@@ -36,35 +37,44 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import VehicleFile
-from ..config.mission import MissionConfig
-from ..control.interface import Controller
-from . import errors
-from .control_step import ControlStep
-from .cyclelog import (
+from ...config import VehicleFile
+from ...config.mission import MissionConfig
+from ...control.interface import Controller
+from ...logschema import reference_columns, setpoint_columns
+from .. import errors
+from ..errors import ArmingNotConfirmedError
+from ..link.mav import Link
+from ..link.timesync import Timesync
+from ..log.cyclelog import (
     Timing,
-    controller_diagnostics,
-    reference_columns,
     sent_columns,
-    setpoint_columns,
     state_columns,
 )
-from .errors import ArmingNotConfirmedError
-from .events import EventCatalog
-from .exchange import Exchange
-from .flightlog import FlightRecorder
+from ..log.flightlog import FlightRecorder
+from ..output.setpoints import SetpointStream
+from ..output.thrust import HoverThrustEstimator, ThrustModel
+from ..phase import (
+    AIRBORNE,
+    AIRBORNE_NOT_LANDING,
+    GROUND,
+    STREAMING,
+    TERMINAL,
+    Event,
+    Events,
+    Kind,
+    Phase,
+    PhaseMachine,
+)
+from ..vehicle.events import EventCatalog
+from ..vehicle.exchange import Exchange
+from ..vehicle.state import StateAssembler, StateSample, yaw_of
+from ..vehicle.view import Commander, VehicleView
+from .control_step import ControlStep
 from .ground import GroundSequence
 from .handshake import Handshake
-from .mav import Link
-from .plan import AIRBORNE, AIRBORNE_NOT_LANDING, GROUND, STREAMING, TERMINAL, Phase, Plan
+from .plan import Plan
 from .reactions import Reactions
 from .safety import SafetyMonitor
-from .setpoints import SetpointStream
-from .state import StateAssembler, StateSample, yaw_of
-from .status import FlightStatus
-from .thrust import HoverThrustEstimator, ThrustModel
-from .timesync import Timesync
-from .vehicle import Commander, VehicleView
 
 INTERRUPT_HOLD_S = 1.0
 #: state sample intervals whose median sets the watchdog's period
@@ -156,7 +166,8 @@ class Flight:
             interrupts=self._interrupts,
         )
         self.t_start_mono = time.monotonic()
-        self.status = FlightStatus()
+        #: the one owner of the phase and the result (the rooms report events to it)
+        self.machine = PhaseMachine()
         self.plan: Plan | None = None
         self.thrust_model: ThrustModel | None = None
         #: arming accepted -> the motors produce thrust [s] (ArduPilot's arming delay)
@@ -187,7 +198,7 @@ class Flight:
             self.handshake.restore_streams()
             self.handshake.restore_params()
             restore()
-        return self._result()
+        return self.result()
 
     def request_interrupt(self, signum: int = signal.SIGINT) -> None:
         """What SIGINT / SIGTERM do (also callable from another thread in tests)."""
@@ -237,12 +248,9 @@ class Flight:
     def _build_phases(self) -> None:
         """The phase handlers (they need what set-up found)."""
         echo = self.options.echo
-        self.ground = GroundSequence(self.status, self.exchange, self.stream, self.cfg.prestream_s)
-        self.reactions = Reactions(
-            self.status, self.exchange, self.stream, self.mission, self.controller, echo
-        )
+        self.ground = GroundSequence(self.exchange, self.stream, self.cfg.prestream_s)
+        self.reactions = Reactions(self.exchange, self.stream, self.mission, self.controller, echo)
         self.control = ControlStep(
-            status=self.status,
             mission=self.mission,
             controller=self.controller,
             safety=self.safety,
@@ -258,25 +266,25 @@ class Flight:
         )
 
     def _stream(self) -> None:
-        status = self.status
-        status.phase = Phase.PRESTREAM
-        status.phase_since_mono_s = next_deadline = time.monotonic()
-        while status.phase not in TERMINAL:
+        machine = self.machine
+        next_deadline = time.monotonic()
+        machine.start_streaming(next_deadline)
+        while machine.phase not in TERMINAL:
             now = time.monotonic()
             wake = min(next_deadline, self.exchange.next_heartbeat_mono_s)
             samples = self.exchange.pump(max(0.0, wake - now))
             now = time.monotonic()
             self.exchange.periodic(now)
-            self.reactions.watch_link(now)
+            self._report(self.reactions.watch_link(now, machine.phase))
             self._handle_interrupts()
-            if status.phase in TERMINAL:
+            if machine.phase in TERMINAL:
                 break
             sample = self._select_sample(samples)
             if sample is not None:
                 self._cycle(now, sample)
                 next_deadline = time.monotonic() + self.cfg.deadline_factor * self.period_s
             elif now >= next_deadline:
-                if status.phase in STREAMING and self.timing.state_cycles > 0:
+                if machine.phase in STREAMING and self.timing.state_cycles > 0:
                     self.timing.missed_deadlines += 1
                 self._cycle(now, None)
                 next_deadline = time.monotonic() + self.period_s
@@ -310,21 +318,26 @@ class Flight:
         age = self.timesync.sample_age_s(now, latest.oldest_rx_mono_s, latest.stamp_s)
         row: dict[str, object] = {"state_age_s": age, "trigger": 0 if sample else 1}
         self.stream.yaw_rad = yaw_of(latest.state.q_enu_flu)
-        phase = self.status.phase
+        phase, since = self.machine.phase, self.machine.phase_since_mono_s
         stale = self.safety.check_age(age) if phase in STREAMING else None
+        events = Events(phase)
         if phase in GROUND:
-            if self.ground.step(stale, latest):
+            event = self.ground.step(stale, latest, phase, since)
+            if self._report(event) and event.kind is Kind.ARMED:
                 self._take_off(latest)
         elif phase == Phase.DISARM:
-            self.ground.disarm_cycle(now)
+            self._report(self.ground.disarm_cycle(now, since))
         elif phase == Phase.BLIND_HOLD:
-            if self.reactions.blind_cycle(now, stale, sample, self.plan):
+            fresh = self.reactions.blind_cycle(now, stale, sample, self.plan, events)
+            self.machine.apply(events)
+            if fresh:
                 self._control_step(sample, {})
         elif phase == Phase.AUTOPILOT_LAND:
-            self.reactions.autopilot_land_cycle(now)
+            self._report(self.reactions.autopilot_land_cycle(now))
         elif phase in AIRBORNE:
             if stale is not None:
-                self.reactions.enter_blind_hold(now, stale)
+                self.reactions.enter_blind_hold(now, stale, events)
+                self.machine.apply(events)
             elif sample is None:
                 self.stream.resend()
             else:
@@ -349,20 +362,25 @@ class Flight:
             f"armed in {self.view.personality.offboard_mode_name}: taking off from "
             f"({', '.join(f'{c:.2f}' for c in latest.state.p_enu)}) m"
         )
-        self.status.set_phase(Phase.TAKEOFF)
 
     def _control_step(self, sample: StateSample, row: dict) -> None:
         """The control step on ``sample``; what it sent goes into the log ``row``."""
-        result = self.control.run(sample, self.plan)
+        events = Events(self.machine.phase)
+        result = self.control.run(sample, self.plan, events)
+        self.machine.apply(events)
         if result.touchdown:
-            self.ground.start_disarm()
+            self._report(self.ground.start_disarm())
         sent = result.sent
         if sent is None:
             return
         row.update(reference_columns(sent.ref))
         row.update(setpoint_columns(sent.sp))
         row["out_thrust_n"] = sent.thrust_n
-        self.recorder.add_diagnostics(controller_diagnostics(self.controller), row)
+        try:  # the log's extra: a law whose diagnostics() fails still flies
+            diag = self.controller.diagnostics()
+        except Exception:
+            diag = None
+        self.recorder.add_diagnostics(diag, row)
         self._progress(sample.state.t_s)
 
     # -- interrupts -------------------------------------------------------------------------------
@@ -374,26 +392,31 @@ class Flight:
         signum = self._interrupts[-1]
         code = errors.EXIT_SIGTERM if signum == signal.SIGTERM else errors.EXIT_SIGINT
         name = signal.Signals(signum).name
-        status = self.status
+        phase = self.machine.phase
         if n >= 2:
-            status.stop(
-                code,
-                "stopped",
-                f"second {name}: setpoint streaming stopped at once, "
-                "the autopilot's offboard-loss failsafe is in charge",
+            self._report(
+                Event(
+                    Kind.STOP,
+                    code=code,
+                    outcome="stopped",
+                    text=f"second {name}: setpoint streaming stopped at once, "
+                    "the autopilot's offboard-loss failsafe is in charge",
+                )
             )
             return
-        if status.phase in GROUND:
-            self.ground.abort(code, "interrupted", f"{name} before take-off")
-        elif status.phase in AIRBORNE_NOT_LANDING:
+        if phase in GROUND:
+            self._report(self.ground.abort(code, "interrupted", f"{name} before take-off"))
+        elif phase in AIRBORNE_NOT_LANDING:
             st = self.states.latest.state
             self.reactions.hold_then_land(self.plan, st, INTERRUPT_HOLD_S, Phase.LAND)
-            status.set_stop_code(code, "interrupted", f"{name}: landed and disarmed")
+            text = f"{name}: landed and disarmed"
+            self._report(Event(Kind.INTERRUPTED, code=code, outcome="interrupted", text=text))
             self.options.echo(f"{name}: landing here ({name} again stops streaming at once)")
         else:
-            status.set_stop_code(code, "interrupted", f"{name} while {status.phase.name}")
+            text = f"{name} while {phase.name}"
+            self._report(Event(Kind.INTERRUPTED, code=code, outcome="interrupted", text=text))
             self.options.echo(
-                f"{name} while {status.phase.name}: it goes on to the ground and the disarm "
+                f"{name} while {phase.name}: it goes on to the ground and the disarm "
                 f"({name} again stops streaming at once)"
             )
 
@@ -417,7 +440,7 @@ class Flight:
         if self.options.progress is not None and self.plan is not None:
             t0 = self.plan.segments[0].t0_s
             frac = (t_v - t0) / max(self.plan.nominal_end_s - t0, 1e-9)
-            self.options.progress(min(max(frac, 0.0), 1.0), self.status.phase.name)
+            self.options.progress(min(max(frac, 0.0), 1.0), self.machine.phase.name)
 
     def _record(
         self, now: float, latest: StateSample, sample: StateSample | None, row: dict
@@ -425,8 +448,10 @@ class Flight:
         sent_mono = self.stream.sent_mono_s
         sent = self.stream.last_sent
         self.timing.cycles += 1
-        phase = self.status.phase
-        row.update(state_columns(now, latest, phase, self.plan, self.hover, self.timesync))
+        phase = self.machine.phase
+        plan = self.plan
+        starts = (plan.start_s, plan.trajectory_t0_s) if plan else (math.nan, math.nan)
+        row.update(state_columns(now, latest, phase, starts, self.hover, self.timesync))
         if sent_mono >= now and sent is not None:
             row.update(sent_columns(sent, sent_mono - now))
             if sample is not None:
@@ -435,8 +460,13 @@ class Flight:
                 self.timing.add_state_cycle(latency, sent_mono - now)
         self.recorder.add(row)
 
-    def _result(self) -> FlightResult:
-        status = self.status
+    def _report(self, event: Event | None) -> bool:
+        """``event`` (if any) to the phase machine; True if its table took it."""
+        return event is not None and self.machine.handle(event)
+
+    def result(self) -> FlightResult:
+        """The result and the log so far (``meta.json``'s fields)."""
+        status = self.machine
         columns = self.recorder.arrays()
         meta = {
             "vehicle": self.vehicle.name,

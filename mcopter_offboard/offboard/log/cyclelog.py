@@ -1,7 +1,9 @@
 """What one control cycle adds to the flight log, and the loop's timing statistics.
 
-The columns are documented in :mod:`~mcopter_offboard.offboard.flightlog` (frames ENU /
-FLU, SI units); each function here returns the entries of one group of them.
+The columns are documented in :mod:`~mcopter_offboard.offboard.log.flightlog` (frames ENU /
+FLU, SI units); each function here returns the entries of one group of them. The reference,
+the law's setpoint and its diagnostics are the columns ``simulate`` writes too
+(:mod:`mcopter_offboard.logschema`).
 """
 
 from __future__ import annotations
@@ -11,12 +13,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..control.interface import Reference, Setpoint
-from .outputs import SentOutput
-from .plan import Phase, Plan
-from .state import StateSample
-from .thrust import HoverThrustEstimator
-from .timesync import Timesync
+from ..link.timesync import Timesync
+from ..output.outputs import SentOutput
+from ..output.thrust import HoverThrustEstimator
+from ..phase import Phase
+from ..vehicle.state import StateSample
 
 
 @dataclass
@@ -61,17 +62,20 @@ def state_columns(
     now: float,
     latest: StateSample,
     phase: Phase,
-    plan: Plan | None,
+    starts_s: tuple[float, float],
     hover: HoverThrustEstimator,
     timesync: Timesync,
 ) -> dict[str, object]:
-    """Times, phase, the state used, the hover-thrust estimate and the clock offset."""
+    """Times, phase, the state used, the hover-thrust estimate and the clock offset;
+    ``starts_s``: vehicle times when the take-off and the trajectory start [s] (NaN before
+    there is a plan)."""
     st = latest.state
+    takeoff_s, trajectory_s = starts_s
     return {
         "t_mono_s": now,
         "t_vehicle_s": latest.stamp_s,
-        "t_mission_s": st.t_s - plan.segments[0].t0_s if plan else math.nan,
-        "t_traj_s": plan.trajectory_time(st.t_s) if plan else math.nan,
+        "t_mission_s": st.t_s - takeoff_s,
+        "t_traj_s": st.t_s - trajectory_s,
         "phase": int(phase),
         "p_enu": st.p_enu,
         "v_enu": st.v_enu,
@@ -93,38 +97,3 @@ def sent_columns(sent: SentOutput, compute_s: float) -> dict[str, object]:
         "out_controls": sent.controls,
         "compute_s": compute_s,
     }
-
-
-def reference_columns(ref: Reference) -> dict[str, object]:
-    """The reference the law tracked (world ENU [m, m/s, m/s^2, m/s^3], heading [rad])."""
-    return {
-        "ref_p_enu": ref.p_enu,
-        "ref_v_enu": ref.v_enu,
-        "ref_a_enu": ref.a_enu,
-        "ref_j_enu": ref.j_enu,
-        "ref_yaw_rad": ref.yaw_rad,
-        "ref_yaw_rate_rad_s": ref.yaw_rate_rad_s,
-    }
-
-
-def setpoint_columns(sp: Setpoint) -> dict[str, object]:
-    """The law's setpoint, before safety clipping (thrust [N], torque FLU [N m], ...)."""
-    return {
-        "sp_thrust_n": sp.thrust_n,
-        "sp_torque_flu_nm": sp.torque_flu_nm,
-        "sp_q_enu_flu_d": sp.q_enu_flu_d,
-        "sp_w_flu_d": sp.w_flu_d,
-        "sp_rotor_speeds_rad_s": sp.rotor_speeds_rad_s,
-        "sp_saturated": float(sp.saturated),
-    }
-
-
-def controller_diagnostics(controller: object) -> object:
-    """The controller's ``diagnostics()``, or None if it has none or it fails."""
-    fn = getattr(controller, "diagnostics", None)
-    if not callable(fn):
-        return None
-    try:
-        return fn()
-    except Exception:
-        return None

@@ -19,37 +19,26 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .mav import mavlink
+from ..link.mav import mavlink, mavutil
 
-PX4_MAIN_MODES = {
-    1: "MANUAL",
-    2: "ALTCTL",
-    3: "POSCTL",
-    4: "AUTO",
-    5: "ACRO",
-    6: "OFFBOARD",
-    7: "STABILIZED",
-    8: "RATTITUDE",
+#: PX4's main modes and AUTO's sub modes by number, from pymavlink's ``mavutil.px4_map``
+#: (name -> (base mode, main mode, sub mode); PX4 px4_custom_mode.h)
+PX4_AUTO = mavutil.PX4_CUSTOM_MAIN_MODE_AUTO
+PX4_MAIN_MODES = {main: name for name, (_, main, _) in mavutil.px4_map.items() if main != PX4_AUTO}
+PX4_MAIN_MODES[PX4_AUTO] = "AUTO"
+PX4_AUTO_SUB_MODES = {
+    sub: name for name, (_, main, sub) in mavutil.px4_map.items() if main == PX4_AUTO
 }
-PX4_AUTO_SUB_MODES = {2: "TAKEOFF", 3: "LOITER", 4: "MISSION", 5: "RTL", 6: "LAND"}
-PX4_OFFBOARD = 6
-PX4_AUTO_RTL = 5
-PX4_AUTO_LAND = 6
-ARDUPILOT_COPTER_MODES = {
-    0: "STABILIZE",
-    2: "ALT_HOLD",
-    3: "AUTO",
-    4: "GUIDED",
-    5: "LOITER",
-    6: "RTL",
-    9: "LAND",
-    16: "POSHOLD",
-    17: "BRAKE",
-    20: "GUIDED_NOGPS",
-}
-ARDUPILOT_GUIDED_NOGPS = 20
-ARDUPILOT_LAND = 9
-ARDUPILOT_RTL = 6
+PX4_OFFBOARD = mavutil.PX4_CUSTOM_MAIN_MODE_OFFBOARD
+PX4_AUTO_RTL = mavutil.PX4_CUSTOM_SUB_MODE_AUTO_RTL
+PX4_AUTO_LAND = mavutil.PX4_CUSTOM_SUB_MODE_AUTO_LAND
+#: ArduPilot Copter's modes by number, pymavlink's ``mavutil.mode_mapping_acm`` (Copter
+#: mode.h)
+ARDUPILOT_COPTER_MODES = dict(mavutil.mode_mapping_acm)
+_ARDUPILOT_NUMBER = {name: number for number, name in ARDUPILOT_COPTER_MODES.items()}
+ARDUPILOT_GUIDED_NOGPS = _ARDUPILOT_NUMBER["GUIDED_NOGPS"]
+ARDUPILOT_LAND = _ARDUPILOT_NUMBER["LAND"]
+ARDUPILOT_RTL = _ARDUPILOT_NUMBER["RTL"]
 #: GUID_OPTIONS bit 3: SET_ATTITUDE_TARGET ``thrust`` is thrust, not a climb rate.
 GUID_OPTIONS_THRUST_BIT = 8
 
@@ -87,7 +76,7 @@ class Personality:
         """Whether a HEARTBEAT ``custom_mode`` is the autopilot's own landing (or return)."""
         if self.autopilot_id == mavlink.MAV_AUTOPILOT_PX4:
             main, sub = (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
-            return main == 4 and sub in (PX4_AUTO_RTL, PX4_AUTO_LAND)
+            return main == PX4_AUTO and sub in (PX4_AUTO_RTL, PX4_AUTO_LAND)
         return custom_mode in (ARDUPILOT_LAND, ARDUPILOT_RTL)
 
     def mode_name(self, custom_mode: int) -> str:
@@ -96,7 +85,7 @@ class Personality:
             main = (custom_mode >> 16) & 0xFF
             sub = (custom_mode >> 24) & 0xFF
             name = PX4_MAIN_MODES.get(main, f"MAIN{main}")
-            if main == 4:
+            if main == PX4_AUTO:
                 name += "." + PX4_AUTO_SUB_MODES.get(sub, f"SUB{sub}")
             return name
         return ARDUPILOT_COPTER_MODES.get(custom_mode, f"MODE{custom_mode}")

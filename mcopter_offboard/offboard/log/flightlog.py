@@ -9,7 +9,7 @@ t_mono_s                   (n,)    companion monotonic time of the cycle [s]
 t_vehicle_s                (n,)    vehicle clock of the state used [s]
 t_mission_s                (n,)    vehicle time since take-off started [s] (NaN before)
 t_traj_s                   (n,)    vehicle time since the trajectory started [s] (NaN before)
-phase                      (n,)    int, :class:`~mcopter_offboard.offboard.plan.Phase`
+phase                      (n,)    int, :class:`~mcopter_offboard.offboard.mission.plan.Phase`
 trigger                    (n,)    int, 0 = fresh state, 1 = deadline watchdog
 state_age_s                (n,)    age of the state sample used [s]
 p_enu, v_enu               (n,3)   measured position [m], velocity [m/s]
@@ -20,12 +20,12 @@ ref_a_enu                  (n,3)   reference acceleration [m/s^2]
 ref_j_enu                  (n,3)   reference jerk [m/s^3]
 ref_yaw_rad                (n,)    reference heading [rad]
 ref_yaw_rate_rad_s         (n,)    reference heading rate [rad/s]
-sp_thrust_n                (n,)    controller's collective thrust, before clipping [N]
-sp_torque_flu_nm           (n,3)   controller's body torque [N m]
-sp_q_enu_flu_d             (n,4)   controller's desired attitude
-sp_w_flu_d                 (n,3)   controller's body-rate feedforward [rad/s]
-sp_rotor_speeds_rad_s      (n,r)   controller's rotor speeds [rad/s]
-sp_saturated               (n,)    1 if the allocation clipped
+cmd_thrust_n               (n,)    controller's collective thrust, before clipping [N]
+cmd_torque_flu_nm          (n,3)   controller's body torque [N m]
+cmd_q_enu_flu_d            (n,4)   controller's desired attitude
+cmd_w_flu_d                (n,3)   controller's body-rate feedforward [rad/s]
+cmd_rotor_speeds_rad_s     (n,r)   controller's rotor speeds [rad/s]
+saturated                  (n,)    1 if the allocation clipped
 out_thrust_n               (n,)    thrust sent, safety-clipped and hover-corrected [N]
 out_thrust_norm            (n,)    normalised thrust sent [0, 1] (NaN for rotors output)
 out_q_enu_flu              (n,4)   attitude sent (after tilt clipping)
@@ -37,8 +37,13 @@ latency_s                  (n,)    state received -> setpoint sent [s] (NaN if n
 compute_s                  (n,)    cycle start -> setpoint sent [s]
 timesync_offset_s          (n,)    vehicle clock - companion clock [s] (NaN unknown)
 timesync_synced            (n,)    1 when the clocks run at the same rate
-diag_<field>               (n,..)  the controller's ``diagnostics()`` fields, if it has any
+diag_<name>                (n,..)  the controller's ``diagnostics()``, flattened
 =========================  ======  ========================================================
+
+The ``ref_*``, ``cmd_*``, ``saturated`` and ``diag_*`` columns are the shared schema of
+:mod:`mcopter_offboard.logschema` (``simulate`` writes them under the same names). Logs
+written before it named the setpoint ``sp_*`` (``sp_saturated``): :func:`load_log` reads them
+under the new names (:data:`RENAMED`).
 
 ``meta.json`` next to it holds the run's description (vehicle, mission, controller, output,
 rate, autopilot, outcome, exit code, timing summary, link counters, log write failures).
@@ -61,7 +66,6 @@ is NaN in the rows before it.
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import json
 import os
 import struct
@@ -73,8 +77,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import tlog
-from .tlog import LogHealth
+from ...logschema import DIAG_PREFIX, diagnostic_leaves
+from ..link import tlog
+from ..link.tlog import LogHealth
 
 NPZ_NAME = "flight.npz"
 META_NAME = "meta.json"
@@ -88,6 +93,17 @@ _CHUNK_HEAD = struct.Struct("<4sIQI")
 _CHUNK_TAG = b"CHNK"
 #: a chunk header or payload beyond this is corruption, not data [bytes]
 _CHUNK_LIMIT = 1 << 31
+
+
+#: the setpoint's column names in logs written before the shared schema -> today's
+RENAMED = {
+    "sp_thrust_n": "cmd_thrust_n",
+    "sp_torque_flu_nm": "cmd_torque_flu_nm",
+    "sp_q_enu_flu_d": "cmd_q_enu_flu_d",
+    "sp_w_flu_d": "cmd_w_flu_d",
+    "sp_rotor_speeds_rad_s": "cmd_rotor_speeds_rad_s",
+    "sp_saturated": "saturated",
+}
 
 
 class LogReadError(ValueError):
@@ -173,17 +189,10 @@ class FlightRecorder:
             self._columns[key] = bigger
 
     def add_diagnostics(self, diag: object, row: dict[str, object]) -> None:
-        """Flatten a dataclass of diagnostics into ``diag_<field>`` entries of ``row``."""
-        if diag is None or not dataclasses.is_dataclass(diag):
-            return
-        for f in dataclasses.fields(diag):
-            value = getattr(diag, f.name)
-            if isinstance(value, bool | int | float | np.ndarray | np.floating):
-                row[f"diag_{f.name}"] = value
-            elif isinstance(value, tuple | list) and all(
-                isinstance(v, int | float | np.floating) for v in value
-            ):
-                row[f"diag_{f.name}"] = np.asarray(value, dtype=float)
+        """A controller's ``diagnostics()`` into ``diag_<name>`` entries of ``row``
+        (:func:`~mcopter_offboard.logschema.diagnostic_leaves`)."""
+        for name, leaf in diagnostic_leaves(diag):
+            row[DIAG_PREFIX + name] = leaf
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The columns, trimmed to the rows recorded (copies)."""
@@ -418,7 +427,7 @@ def load_log(directory: str | Path) -> tuple[dict[str, np.ndarray], dict]:
     problem = ""
     if npz.exists():
         try:
-            return _load_npz(npz), meta
+            return _renamed(_load_npz(npz)), meta
         except LogReadError as exc:
             problem = str(exc)
             if not chunks.exists():
@@ -432,7 +441,12 @@ def load_log(directory: str | Path) -> tuple[dict[str, np.ndarray], dict]:
     if not info["rows"]:
         raise LogReadError(f"{CHUNKS_NAME} holds no complete chunk of rows{_also(problem)}")
     meta["log_partial"] = {"source": CHUNKS_NAME, **info, "npz_problem": problem}
-    return columns, meta
+    return _renamed(columns), meta
+
+
+def _renamed(columns: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The columns under the shared schema's names (a log written before it: :data:`RENAMED`)."""
+    return {RENAMED.get(name, name): col for name, col in columns.items()}
 
 
 def _also(problem: str) -> str:

@@ -24,16 +24,16 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from ..config.mission import MissionConfig
-from ..control.interface import Controller, Reference, Setpoint, VehicleState
-from .plan import AIRBORNE, LANDING, NOMINAL, Phase, Plan
+from ...config.mission import MissionConfig
+from ...control.interface import Controller, Reference, Setpoint, VehicleState
+from ..output.setpoints import SetpointStream
+from ..output.thrust import HoverThrustEstimator
+from ..phase import AIRBORNE, LANDING, NOMINAL, Event, Events, Kind, Phase
+from ..vehicle.state import StateSample, tilt_cos
+from ..vehicle.view import VehicleView
+from .plan import Plan
 from .reactions import Reactions
 from .safety import Fault, SafetyMonitor, setpoint_is_finite
-from .setpoints import SetpointStream
-from .state import StateSample, tilt_cos
-from .status import FlightStatus
-from .thrust import HoverThrustEstimator
-from .vehicle import VehicleView
 
 #: height above the take-off point from which the hover-thrust estimator learns [m]
 HOVER_LEARN_HEIGHT_M = 0.15
@@ -74,7 +74,6 @@ class ControlStep:
     def __init__(
         self,
         *,
-        status: FlightStatus,
         mission: MissionConfig,
         controller: Controller,
         safety: SafetyMonitor,
@@ -88,7 +87,6 @@ class ControlStep:
     ) -> None:
         """``feedforward_lead_s``: the reference's acceleration is taken this far ahead
         (the autopilot's attitude lag, for the outputs it stabilises) [s]."""
-        self.status = status
         self.mission = mission
         self.controller = controller
         self.safety = safety
@@ -104,53 +102,58 @@ class ControlStep:
         self._lifted_off = False
         self._high_since: float | None = None
 
-    def run(self, sample: StateSample, plan: Plan) -> StepResult:
-        """One step on ``sample``: what was sent, and whether the vehicle touched down."""
+    def run(self, sample: StateSample, plan: Plan, events: Events) -> StepResult:
+        """One step on ``sample``: what was sent, and whether the vehicle touched down; what
+        happened on the way (the plan's phase, faults, a hand-over) goes into ``events``."""
         st = sample.state
         if st.t_s < plan.start_s:  # the motors are not producing thrust yet (arming delay)
             self.stream.idle()
             return NOTHING_SENT
-        phase, ref = plan.reference(st.t_s, self.feedforward_lead_s)
-        self.status.set_phase(phase)
-        if self.status.phase in LANDING:
-            ended = self._landing_end(st, plan)
+        ref = self._reference(st, plan, events)
+        if events.phase in LANDING:
+            ended = self._landing_end(st, plan, events)
             if ended is not None:
                 return ended
         fault = self.safety.check_state(st)
         if fault is None:
             self.reactions.within_limits()
-        elif self.reactions.react(fault, st, plan):
-            phase, ref = plan.reference(st.t_s, self.feedforward_lead_s)
-            self.status.set_phase(phase)
-        if self.status.phase not in AIRBORNE:
+        elif self.reactions.react(fault, st, plan, events):
+            ref = self._reference(st, plan, events)
+        if events.phase not in AIRBORNE:
             return NOTHING_SENT
         if not self._lifted_off:
             self._lifted_off = self._lift_off(st, plan)
-        monitor = self._monitor(sample, ref, plan)
-        if monitor is not None and self.reactions.monitor_fired(monitor, st, plan):
-            phase, ref = plan.reference(st.t_s, self.feedforward_lead_s)
-            self.status.set_phase(phase)
-        used = self._run_controller(st, ref, plan)
+        monitor = self._monitor(sample, ref, plan, events.phase)
+        if monitor is not None and self.reactions.monitor_fired(monitor, st, plan, events):
+            ref = self._reference(st, plan, events)
+        used = self._run_controller(st, ref, plan, events)
         if used is None:
             return NOTHING_SENT
         sp, ref = used
         demand = sp.demanded_thrust_n if self.stream.stabilised else sp.thrust_n
         thrust, thrust_fault = self.safety.limit_thrust(demand, st.t_s)
         if thrust_fault is not None:
-            self.reactions.react(thrust_fault, st, plan)
+            self.reactions.react(thrust_fault, st, plan, events)
         self._hover_update(st, plan)
         cmd = self.hover.corrected_thrust_n(thrust) if self.hover_correction else thrust
         self._last_thrust_n = thrust
         self.stream.setpoint(sp, cmd, st.q_enu_flu)
         return StepResult(Commanded(ref, sp, cmd))
 
-    def _monitor(self, sample: StateSample, ref: Reference, plan: Plan) -> Fault | None:
+    def _reference(self, st: VehicleState, plan: Plan, events: Events) -> Reference:
+        """The plan's reference at the state's vehicle time; its phase reported (``PLAN``)."""
+        phase, ref = plan.reference(st.t_s, self.feedforward_lead_s)
+        events.add(Event(Kind.PLAN, to=phase))
+        return ref
+
+    def _monitor(
+        self, sample: StateSample, ref: Reference, plan: Plan, phase: Phase
+    ) -> Fault | None:
         """The flight-quality monitors (:mod:`.safety`): an implausible state accepted as the
         new reference, tracking error, ground proximity, link latency."""
         st = sample.state
         if sample.reanchored:
             return Fault("implausible", sample.reanchored)
-        phase = self.status.phase
         fault = None
         if phase in NOMINAL and self._lifted_off:
             fault = self.safety.check_tracking(st, ref.p_enu)
@@ -164,7 +167,7 @@ class ControlStep:
         return fault
 
     def _run_controller(
-        self, st: VehicleState, ref: Reference, plan: Plan
+        self, st: VehicleState, ref: Reference, plan: Plan, events: Events
     ) -> tuple[Setpoint, Reference] | None:
         """The law's setpoint and the reference it tracked; on an exception or NaN: reset,
         hold/land (a new reference), and try once more."""
@@ -177,12 +180,11 @@ class ControlStep:
             except Exception as exc:  # a controller fault is a safety event, not a crash
                 problem = f"{type(exc).__name__}: {exc}"
             fault = Fault("controller", problem)
-            if attempt == 1 or not self.reactions.react(fault, st, plan):
-                self.reactions.autopilot_land(f"controller fault after reset: {problem}")
+            if attempt == 1 or not self.reactions.react(fault, st, plan, events):
+                self.reactions.autopilot_land(f"controller fault after reset: {problem}", events)
                 return None
             self.controller.reset()
-            phase, ref = plan.reference(st.t_s, self.feedforward_lead_s)
-            self.status.set_phase(phase)
+            ref = self._reference(st, plan, events)
         return None
 
     def _lift_off(self, st: VehicleState, plan: Plan) -> bool:
@@ -201,7 +203,7 @@ class ControlStep:
             st.t_s, float(st.v_enu[2]), self._last_thrust_n, tilt_cos(st.q_enu_flu), airborne
         )
 
-    def _landing_end(self, st: VehicleState, plan: Plan) -> StepResult | None:
+    def _landing_end(self, st: VehicleState, plan: Plan, events: Events) -> StepResult | None:
         """TOUCHDOWN for long enough, NOTHING_SENT if never detected in time (the autopilot
         lands), else None (the landing goes on)."""
         land = self.mission.land
@@ -214,7 +216,8 @@ class ControlStep:
         elif st.t_s - self._high_since > NOT_DESCENDING_GRACE_S:
             self.reactions.autopilot_land(
                 f"not descending: {above:.2f} m above the descent reference (limit "
-                f"{land.max_height_error_m:g} m) for {st.t_s - self._high_since:.1f} s"
+                f"{land.max_height_error_m:g} m) for {st.t_s - self._high_since:.1f} s",
+                events,
             )
             return NOTHING_SENT
         down = height < land.touchdown_height_m and abs(st.v_enu[2]) < land.touchdown_speed_m_s
@@ -225,7 +228,7 @@ class ControlStep:
             self._touchdown_since = None
         if self._touchdown_since is None or st.t_s - self._touchdown_since < land.touchdown_s:
             if plan.segment_at(st.t_s).t0_s + land.timeout_s < st.t_s:
-                self.reactions.autopilot_land("touchdown not detected in time")
+                self.reactions.autopilot_land("touchdown not detected in time", events)
                 return NOTHING_SENT
             return None
         self.echo(f"touchdown at height {height:.3f} m: disarming")

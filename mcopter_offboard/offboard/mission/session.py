@@ -12,14 +12,14 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from ..config import VehicleFile
-from ..config.mission import MissionConfig
-from ..control.interface import Controller
-from .errors import LinkError, OffboardError
+from ...config import VehicleFile
+from ...config.mission import MissionConfig
+from ...control.interface import Controller
+from ..errors import LinkError, OffboardError
+from ..link.mav import Link, parse_connection
+from ..link.tlog import LogHealth, TlogWriter, describe_error
+from ..log.flightlog import CHUNKS_NAME, NPZ_NAME, ChunkSpool, save_log, write_meta
 from .flight import Flight, FlightResult, FlyOptions
-from .flightlog import CHUNKS_NAME, NPZ_NAME, ChunkSpool, save_log, write_meta
-from .mav import Link, parse_connection
-from .tlog import LogHealth, TlogWriter, describe_error
 
 TLOG_NAME = "mavlink.tlog"
 
@@ -56,7 +56,7 @@ class LiveLog:
         self.health = self.tlog.health if self.tlog is not None else LogHealth()
         self.health.echo = flight.options.echo
         self.spool = ChunkSpool(self.dir / CHUNKS_NAME, self.health)
-        self._base = flight._result().meta  # nothing recorded yet: cheap
+        self._base = flight.result().meta  # nothing recorded yet: cheap
         self._phase: object = None
         flight.recorder.spool_to(self.spool, on_chunk=self.tick)
         self.write_meta()
@@ -65,13 +65,13 @@ class LiveLog:
         """After each chunk: the tlog to the kernel, meta.json when the phase changed."""
         if self.tlog is not None:
             self.tlog.flush_if_due()
-        if self.flight.status.phase != self._phase:
+        if self.flight.machine.phase != self._phase:
             self.write_meta()
 
     def write_meta(self) -> None:
         """``meta.json`` as known so far, ``"outcome": "in_flight"`` (never raises)."""
         flight = self.flight
-        self._phase = phase = flight.status.phase
+        self._phase = phase = flight.machine.phase
         plan, view = flight.plan, flight.view
         meta = dict(self._base)
         meta.update(
@@ -162,7 +162,7 @@ def _logged_result(flight: Flight, result: FlightResult | None) -> FlightResult:
     far under ``result``'s exit code, outcome and message (a set-up failure), if any."""
     if result is not None and result.columns:
         return result
-    final = flight._result()
+    final = flight.result()
     if result is None:
         return final
     outcome = {

@@ -20,17 +20,23 @@ import signal
 import time
 from collections.abc import Callable
 
-from ..config import AutopilotInterfaceConfig, VehicleConfig
-from ..config.mission import MissionConfig
-from . import errors
-from .autopilot import ARDUPILOT, GUID_OPTIONS_THRUST_BIT, PX4, identify, is_vehicle_heartbeat
-from .errors import LinkError, VehicleRefusedError, no_heartbeat_message
-from .exchange import Exchange
-from .mav import mavlink
-from .metadata import LinkPort, MetadataError, fetch_event_catalog
-from .outputs import AttitudeOutput, Output
-from .thrust import ThrustModel
-from .vehicle import ACCEPTED, PendingCommand, param_wire, update_view
+from ...config import AutopilotInterfaceConfig, VehicleConfig
+from ...config.mission import MissionConfig
+from .. import errors
+from ..errors import LinkError, VehicleRefusedError, no_heartbeat_message
+from ..link.mav import mavlink
+from ..output.outputs import AttitudeOutput, Output
+from ..output.thrust import ThrustModel
+from ..vehicle.autopilot import (
+    ARDUPILOT,
+    GUID_OPTIONS_THRUST_BIT,
+    PX4,
+    identify,
+    is_vehicle_heartbeat,
+)
+from ..vehicle.exchange import Exchange
+from ..vehicle.metadata import LinkPort, MetadataError, fetch_event_catalog
+from ..vehicle.view import ACCEPTED, PendingCommand, param_wire, update_view
 
 FIRST_STATE_TIMEOUT_S = 5.0
 #: ArduCopter keeps its motors at minimum this long after arming (ARMING_DELAY_SEC) [s]
@@ -284,7 +290,7 @@ class Handshake:
                 autopilot_p=autopilot_p if mode == "attitude" else None,
                 angle_boost_compensation=self.angle_boost(),
             )
-        from .actuators import ActuatorOutput
+        from ..output.actuators import ActuatorOutput
 
         return ActuatorOutput(mode, self.link.mav, target, self.vehicle, thrust_model)
 

@@ -19,11 +19,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import frames
-from ..config import VehicleConfig
-from ..control.interface import Setpoint
+from ... import frames
+from ...config import VehicleConfig
+from ...control.interface import Setpoint
+from ..vehicle.state import level_attitude
 from .outputs import SentOutput
-from .state import level_attitude
 from .thrust import ThrustModel
 
 GROUP_CONTROLS, GROUP_ROTORS = 0, 1

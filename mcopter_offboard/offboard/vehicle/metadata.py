@@ -76,8 +76,8 @@ from typing import Any, Protocol
 
 from pymavlink.generator.mavcrc import x25crc
 
+from ..link.mav import Link, mavlink
 from .events import EventCatalog, message_source
-from .mav import Link, mavlink
 
 #: Bound of the whole fetch (request, two downloads, decompression) [s]
 FETCH_TIMEOUT_S = 5.0

@@ -1,6 +1,6 @@
 """What the flight does about a fault, a stale state, a lost link or a mode change.
 
-The checks are :mod:`~mcopter_offboard.offboard.safety`'s; the reactions (docs/offboard.md,
+The checks are :mod:`~mcopter_offboard.offboard.mission.safety`'s; the reactions (docs/offboard.md,
 "Safety"):
 
 - a fault during take-off, settle or trajectory: hold ``safety.hold_s`` where the vehicle
@@ -28,18 +28,18 @@ import math
 import time
 from collections.abc import Callable
 
-from ..config.mission import MissionConfig
-from ..control.interface import Controller, VehicleState
-from . import errors
-from .autopilot import ARDUPILOT_LAND, PX4
-from .exchange import Exchange
-from .mav import mavlink
-from .plan import IN_FLIGHT, LANDING, NOMINAL, TERMINAL, Phase, Plan
+from ...config.mission import MissionConfig
+from ...control.interface import Controller, VehicleState
+from .. import errors
+from ..link.mav import mavlink
+from ..output.setpoints import SetpointStream
+from ..phase import IN_FLIGHT, LANDING, NOMINAL, TERMINAL, Event, Events, Kind, Phase
+from ..vehicle.autopilot import ARDUPILOT_LAND, PX4
+from ..vehicle.exchange import Exchange
+from ..vehicle.state import StateSample
+from ..vehicle.view import PendingCommand
+from .plan import Plan
 from .safety import Fault, clamp_into_fence
-from .setpoints import SetpointStream
-from .state import StateSample
-from .status import FlightStatus
-from .vehicle import PendingCommand
 
 FENCE_MARGIN_M = 0.2
 LIMIT_GRACE_S = 0.5
@@ -54,18 +54,17 @@ GEOFENCE_GRACE_S = 2.0
 
 
 class Reactions:
-    """The safety reactions of one flight; they change its plan and status."""
+    """The safety reactions of one flight: they change its plan, and report what happened
+    as events (:class:`~..phase.Events`) for the flight's phase machine."""
 
     def __init__(
         self,
-        status: FlightStatus,
         exchange: Exchange,
         stream: SetpointStream,
         mission: MissionConfig,
         controller: Controller,
         echo: Callable[[str], None],
     ) -> None:
-        self.status = status
         self.exchange = exchange
         self.view = exchange.view
         self.stream = stream
@@ -93,39 +92,34 @@ class Reactions:
         self._limit_since = None
         self._fence_since = None
 
-    def react(self, fault: Fault, st: VehicleState, plan: Plan) -> bool:
+    def react(self, fault: Fault, st: VehicleState, plan: Plan, events: Events) -> bool:
         """Turn a fault into a hold-then-land; True if the plan changed (re-evaluate)."""
-        status = self.status
-        if status.phase in NOMINAL:
-            self._note_fault(fault)
+        phase = events.phase
+        if phase in NOMINAL:
             self.hold_then_land(plan, st, self.mission.safety.hold_s, Phase.FAULT_LAND)
-            status.fault_landed(
-                f"fault_{fault.kind}",
-                f"{fault}: held, then landed",
-                errors.fault_exit_code(fault.kind),
-            )
+            events.add(self._fault_event(Kind.FAULT, fault, phase, f"{fault}: held, then landed"))
             self._limit_since = None
             return True
         if fault.kind == "controller":
-            self._note_fault(fault)
+            events.add(Event(Kind.NOTED, fault=self._noted(fault, phase)))
             return True  # caller resets and retries once, then hands over
         if fault.kind == "geofence":
             if self._fence_since is None:
                 self._fence_since = st.t_s
             if st.t_s - self._fence_since > GEOFENCE_GRACE_S:
-                self._note_fault(fault)
+                events.add(Event(Kind.NOTED, fault=self._noted(fault, phase)))
                 self.autopilot_land(
-                    f"{fault} for {st.t_s - self._fence_since:.1f} s while {status.phase.name}"
+                    f"{fault} for {st.t_s - self._fence_since:.1f} s while {phase.name}", events
                 )
             return False
         if fault.kind in ("tilt", "rate"):
             if self._limit_since is None:
                 self._limit_since = st.t_s
             if st.t_s - self._limit_since > LIMIT_GRACE_S:
-                self.autopilot_land(f"{fault} persists while holding/landing")
+                self.autopilot_land(f"{fault} persists while holding/landing", events)
         return False
 
-    def monitor_fired(self, fault: Fault, st: VehicleState, plan: Plan) -> bool:
+    def monitor_fired(self, fault: Fault, st: VehicleState, plan: Plan, events: Events) -> bool:
         """A flight-quality monitor (tracking, ground, latency, implausible) fired: on the
         mission as planned, hold then land (:meth:`react`); already holding or landing, the
         landing goes on, the fault is noted and its code kept (unless the result is already
@@ -133,14 +127,10 @@ class Reactions:
         if fault.kind in self._monitors_fired:
             return False
         self._monitors_fired.add(fault.kind)
-        if self.status.phase in NOMINAL:
-            return self.react(fault, st, plan)
-        self._note_fault(fault)
-        self.status.fault_landed(
-            f"fault_{fault.kind}",
-            f"{fault} while {self.status.phase.name}",
-            errors.fault_exit_code(fault.kind),
-        )
+        phase = events.phase
+        if phase in NOMINAL:
+            return self.react(fault, st, plan, events)
+        events.add(self._fault_event(Kind.MONITOR, fault, phase, f"{fault} while {phase.name}"))
         return False
 
     def hold_then_land(self, plan: Plan, st: VehicleState, hold_s: float, landing: Phase) -> None:
@@ -148,24 +138,42 @@ class Reactions:
         point = clamp_into_fence(st.p_enu, self.mission.safety.geofence, FENCE_MARGIN_M)
         plan.hold_then_land(st.t_s, point, hold_s, landing)
 
-    def _note_fault(self, fault: Fault) -> None:
-        text = f"{self.status.phase.name}: {fault}"
-        self.status.faults.append(text)
+    def _fault_event(self, kind: Kind, fault: Fault, phase: Phase, text: str) -> Event:
+        """A fault's own result (its exit code, ``fault_<kind>``, ``text``), noted."""
+        return Event(
+            kind,
+            code=errors.fault_exit_code(fault.kind),
+            outcome=f"fault_{fault.kind}",
+            text=text,
+            fault=self._noted(fault, phase),
+        )
+
+    def _noted(self, fault: Fault, phase: Phase) -> str:
+        """The fault as the flight's list of faults holds it (echoed)."""
+        text = f"{phase.name}: {fault}"
         self.echo(f"safety: {text}")
+        return text
 
     # -- stale state ------------------------------------------------------------------------
-    def enter_blind_hold(self, now: float, stale: Fault) -> None:
+    def enter_blind_hold(self, now: float, stale: Fault, events: Events) -> None:
         """State went stale in flight: level hold open loop (or the autopilot lands)."""
-        self._note_fault(stale)
+        events.add(Event(Kind.NOTED, fault=self._noted(stale, events.phase)))
         if not self.stream.stabilised:
-            self.autopilot_land(f"{stale} (no open-loop hold with {self.stream.mode} output)")
+            self.autopilot_land(
+                f"{stale} (no open-loop hold with {self.stream.mode} output)", events
+            )
             return
         self._blind_since_mono = now
-        self.status.set_phase(Phase.BLIND_HOLD)
+        events.add(Event(Kind.STALE))
         self.stream.level_hold()
 
     def blind_cycle(
-        self, now: float, stale: Fault | None, sample: StateSample | None, plan: Plan
+        self,
+        now: float,
+        stale: Fault | None,
+        sample: StateSample | None,
+        plan: Plan,
+        events: Events,
     ) -> bool:
         """One BLIND_HOLD cycle; True if the state is fresh again and a hold-then-land is
         planned (the caller then runs the control step on ``sample``)."""
@@ -174,26 +182,29 @@ class Reactions:
             self.echo("state is fresh again: holding, then landing")
             self.controller.reset()
             self.hold_then_land(plan, st, self.mission.safety.hold_s, Phase.FAULT_LAND)
-            self.status.set_stop_code(
-                errors.EXIT_FAULT_LANDED, "fault_stale", "state went stale: held, then landed"
+            events.add(
+                Event(
+                    Kind.FRESH,
+                    code=errors.EXIT_FAULT_LANDED,
+                    outcome="fault_stale",
+                    text="state went stale: held, then landed",
+                )
             )
-            self.status.set_phase(Phase.HOLD)
             return True
         if now - self._blind_since_mono > BLIND_HOLD_S:
-            self.autopilot_land("state stayed stale")
+            self.autopilot_land("state stayed stale", events)
             return False
         self.stream.level_hold()
         return False
 
     # -- the autopilot lands ----------------------------------------------------------------
-    def autopilot_land(self, reason: str) -> None:
+    def autopilot_land(self, reason: str, events: Events) -> None:
         """Stop streaming and ask the autopilot to land with its own estimator."""
         self.echo(f"safety: {reason}: handing the landing to the autopilot")
         now = time.monotonic()
         self._send_land(now)
-        self.status.handed_to_autopilot(reason)
         self._land_deadline_mono = now + self.mission.land.timeout_s
-        self.status.set_phase(Phase.AUTOPILOT_LAND)
+        events.add(Event(Kind.AUTOPILOT_LANDS, text=reason))
 
     def _send_land(self, now: float) -> None:
         commander = self.exchange.commander
@@ -210,17 +221,17 @@ class Reactions:
                 now_mono_s=now,
             )
 
-    def autopilot_land_cycle(self, now: float) -> None:
+    def autopilot_land_cycle(self, now: float) -> Event | None:
         """Confirm the autopilot's landing (ACK and a HEARTBEAT in its landing mode; else
         ask again every ``LAND_RETRY_S``), then wait for its disarm up to ``land.timeout_s``."""
         view = self.view
         if not view.armed:
-            self.status.set_phase(Phase.DONE)
-            return
+            return Event(Kind.AUTOPILOT_DONE)
         if now > self._land_deadline_mono:
-            self.status.note("the vehicle had not disarmed when we stopped waiting")
-            self.status.set_phase(Phase.DONE)
-            return
+            return Event(
+                Kind.AUTOPILOT_WAIT_OVER,
+                text="the vehicle had not disarmed when we stopped waiting",
+            )
         landing = view.personality.is_landing(view.custom_mode)
         if landing and not self._land_confirmed:
             self._land_confirmed = True
@@ -228,34 +239,34 @@ class Reactions:
         pc = self._land_command
         if not landing and pc is not None and pc.done and now - pc.sent_mono_s >= LAND_RETRY_S:
             self._send_land(now)
+        return None
 
     # -- link and vehicle -------------------------------------------------------------------
-    def watch_link(self, now: float) -> None:
+    def watch_link(self, now: float, phase: Phase) -> Event | None:
         """Stop streaming on a silent or closed link; in flight, watch mode and arming."""
-        status = self.status
-        if status.phase in TERMINAL:
-            return
+        if phase in TERMINAL:
+            return None
         link = self.exchange.link
         silent = now - self.view.last_message_mono_s
         if link.closed_by_peer or silent > self.mission.safety.link_timeout_s:
             why = "connection closed" if link.closed_by_peer else f"nothing for {silent:.1f} s"
-            status.stop(
-                errors.EXIT_LINK_LOST,
-                "link_lost",
-                f"link lost ({why}) in phase {status.phase.name}: setpoint streaming stopped, "
+            return Event(
+                Kind.LINK_LOST,
+                code=errors.EXIT_LINK_LOST,
+                outcome="link_lost",
+                text=f"link lost ({why}) in phase {phase.name}: setpoint streaming stopped, "
                 "the autopilot's own failsafe is in charge",
             )
-            return
-        self._watch_vehicle_mode()
+        return self._watch_vehicle_mode(phase)
 
-    def _watch_vehicle_mode(self) -> None:
+    def _watch_vehicle_mode(self, phase: Phase) -> Event | None:
         """In flight, a mode change or a disarm not made by us ends offboard control.
 
         Mode switch and arming proceed on their COMMAND_ACK; the first HEARTBEAT after the
         arming ACK must then show the offboard mode and armed, as every later one."""
-        status, view = self.status, self.view
-        if status.phase not in IN_FLIGHT:
-            return
+        view = self.view
+        if phase not in IN_FLIGHT:
+            return None
         if view.heartbeats <= self._heartbeats_at_arming:
             # on both clocks: a lockstep vehicle's 1 Hz HEARTBEAT follows its own clock,
             # which a lossy link slows down against the wall
@@ -263,21 +274,20 @@ class Reactions:
             vehicle_wait = latest.stamp_s - self._armed_vehicle_s if latest else math.inf
             wall_wait = time.monotonic() - view.last_heartbeat_mono_s
             if min(wall_wait, vehicle_wait) > NO_HEARTBEAT_AFTER_ARMING_S:
-                status.stop(errors.EXIT_MODE_CHANGED, "no_heartbeat", "no HEARTBEAT since arming")
-            return
+                return _offboard_lost("no_heartbeat", "no HEARTBEAT since arming")
+            return None
         if not view.armed:
-            if status.phase in LANDING:
-                status.set_phase(Phase.DONE)  # the autopilot's landing detector disarmed
-                return
-            status.stop(
-                errors.EXIT_MODE_CHANGED,
-                "disarmed",
-                "vehicle disarmed in flight: streaming stopped",
-            )
-        elif not view.in_offboard:
-            status.stop(
-                errors.EXIT_MODE_CHANGED,
+            if phase in LANDING:
+                return Event(Kind.LANDING_DISARMED)  # the autopilot's landing detector
+            return _offboard_lost("disarmed", "vehicle disarmed in flight: streaming stopped")
+        if not view.in_offboard:
+            return _offboard_lost(
                 "mode_changed",
                 f"vehicle left {view.personality.offboard_mode_name} for "
                 f"{view.mode_name} (pilot or autopilot): streaming stopped",
             )
+        return None
+
+
+def _offboard_lost(outcome: str, text: str) -> Event:
+    return Event(Kind.OFFBOARD_LOST, code=errors.EXIT_MODE_CHANGED, outcome=outcome, text=text)
