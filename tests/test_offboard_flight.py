@@ -60,6 +60,9 @@ def mission(**over: object) -> MissionConfig:
             "link_timeout_s": 0.6,
             "hold_s": 0.5,
             "max_state_age_s": 0.3,  # the fake shares our process (GIL): no false stale
+            # nor a false latency fault when the machine is loaded (round trips between two
+            # threads of one process); the latency tests set the 30 ms default themselves
+            "max_link_latency_s": 0.25,
             **INSTANT_ATTITUDE,
         },
         "offboard": {"heartbeat_timeout_s": 3.0},

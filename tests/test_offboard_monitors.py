@@ -77,6 +77,12 @@ def mission(**over: object) -> MissionConfig:
     return MissionConfig.model_validate(m.model_dump() | {"safety": safety})
 
 
+def latency_mission(**over: object) -> MissionConfig:
+    """:func:`mission` with the default 30 ms latency limit (the others fly 0.25 s)."""
+    safety = mission().safety.model_dump() | {"max_link_latency_s": 0.03}
+    return mission(safety=safety, **over)
+
+
 def offset_rig(tmp_path: Path) -> Rig:
     rig = Rig(tmp_path)
     rig.controller = OffsetController()
@@ -98,7 +104,7 @@ def assert_fault_landed(rig: Rig, code: int, kind: str) -> tuple[dict, dict]:
 def test_defaults_of_the_new_limits() -> None:
     s = mission().safety
     assert (s.max_tracking_error_m, s.tracking_error_s, s.min_height_m) == (1.0, 0.5, 0.2)
-    assert s.max_link_latency_s == 0.03
+    assert type(s).model_fields["max_link_latency_s"].default == 0.03  # these tests: 0.25
     p = s.plausibility
     assert (p.max_time_jump_s, p.max_speed_m_s, p.position_margin_m) == (1.0, 20.0, 0.5)
     assert (p.max_rotation_rate_rad_s, p.attitude_margin_deg, p.max_rejected) == (10.0, 15.0, 5)
@@ -110,15 +116,15 @@ def test_defaults_of_the_new_limits() -> None:
 
 
 def test_nominal_flight_stays_inside_every_monitor(tmp_path: Path) -> None:
-    """The nominal hover flight: exit 0, nothing rejected, the latency estimate well below
-    its limit (so the defaults do not trip the loopback flights)."""
+    """The nominal hover flight: exit 0, nothing rejected, a latency estimate made (its size
+    depends on the machine's load: two threads of one process; the latency tests below)."""
     rig = Rig(tmp_path)
     r = rig.fly(mission(trajectory_duration_s=6.0))  # long enough for 3 TIMESYNC round trips
     assert (r.exit_code, r.outcome) == (errors.EXIT_OK, "landed"), r.message
     _, meta = load_log(rig.log_dir)
     assert meta["faults"] == [] and meta["states_rejected"] == 0
     assert meta["states_implausible"] == 0
-    assert 0.0 < meta["link_latency_max_s"] < 0.5 * 0.03
+    assert 0.0 < meta["link_latency_max_s"] < mission().safety.max_link_latency_s
     assert meta["link"]["foreign_frames"] == 0
 
 
@@ -172,7 +178,7 @@ def test_link_latency_beyond_the_limit_holds_and_lands_exit_10(tmp_path: Path) -
     TIMESYNC round trips (lockstep: ages are receipt ages) show it, hold, land."""
     rig = Rig(tmp_path)
     rig.when("delay", traj_time(rig, 0.2), lambda: setattr(rig.fake.knobs, "delay_s", 0.06))
-    rig.fly(mission(trajectory_duration_s=6.0))
+    rig.fly(latency_mission(trajectory_duration_s=6.0))
     _, meta = assert_fault_landed(rig, errors.EXIT_LATENCY, "latency")
     assert "link latency" in meta["faults"][0] and "> 30 ms" in meta["faults"][0]
     assert 0.05 < meta["link_latency_max_s"] < 0.2
@@ -185,7 +191,7 @@ def test_a_monitor_firing_while_landing_keeps_its_code(tmp_path: Path) -> None:
     rig = Rig(tmp_path)
     landing = lambda: rig.fake.armed and rig.fake.t > 0.1 and rig.fake.v[2] < -0.3  # noqa: E731
     rig.when("delay", landing, lambda: setattr(rig.fake.knobs, "delay_s", 0.06))
-    m = mission(land={"descent_speed_m_s": 0.25})
+    m = latency_mission(land={"descent_speed_m_s": 0.25})
     r = rig.fly(m)
     assert (r.exit_code, r.outcome) == (errors.EXIT_LATENCY, "fault_latency"), r.message
     assert r.message.endswith("while LAND")
@@ -328,7 +334,7 @@ def test_plausibility_gate_reanchors_after_max_rejected() -> None:
 
 
 def test_monitor_checks_numbers() -> None:
-    safety = mission().safety
+    safety = latency_mission().safety
     mon = SafetyMonitor(safety, 100.0)
     st = lambda t, x: VehicleState(  # noqa: E731
         t_s=t, p_enu=np.array([x, 0.0, 1.0]), v_enu=np.zeros(3),
