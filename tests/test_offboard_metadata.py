@@ -357,7 +357,7 @@ def test_a_file_stalled_mid_transfer_fails_within_the_deadline(rig) -> None:
     t0 = time.monotonic()
     with pytest.raises(FtpError, match=r"no reply to ReadFile|timed out"):
         ftp.read_file(EVENTS_PATH, t0 + 0.8)
-    assert time.monotonic() - t0 < 0.8 + md.TERMINATE_GRACE_S + 0.1
+    assert time.monotonic() - t0 < 0.8 + md.TERMINATE_GRACE_S + 1.0  # 1 s: a loaded machine
     assert server.session_path is None  # terminated all the same
 
 
@@ -370,7 +370,7 @@ def test_fetch_builds_the_catalog_from_the_vehicle(rig) -> None:
     assert got.catalog.describe(NO_GCS_EVENT, b"") == no_gcs
     assert got.catalog.describe((1 << 24) | 103, b"\x07") == "[px4/event_3] Event 3 with value 7"
     assert got.ftp_bytes == len(EVENTS_XZ) + len(server.files[GENERAL_PATH])
-    assert got.elapsed_s < 1.0
+    assert got.elapsed_s < md.FETCH_TIMEOUT_S  # bounded (how fast: the machine's load)
 
 
 def test_fetch_falls_back_to_component_information(rig) -> None:

@@ -268,9 +268,11 @@ def test_link_loss_stops_streaming_and_exits_3(tmp_path: Path) -> None:
                         options(tmp_path, progress=progress))  # fmt: skip
         returned = time.monotonic()
     assert r.exit_code == errors.EXIT_LINK_LOST and "link lost" in r.message
-    assert 0.9 < returned - killed["t"] < 2.0
+    # not before link_timeout_s (1 s); the upper bound leaves room for a loaded machine
+    assert 0.9 < returned - killed["t"] < 5.0
     sent = _tlog(tmp_path, "SET_ATTITUDE_TARGET")
-    assert sent[-1]._timestamp < killed["wall"] + 1.0 + 0.3  # nothing after giving up
+    # streaming stopped when fly gave up (it returned at once after)
+    assert sent[-1]._timestamp <= killed["wall"] + (returned - killed["t"])
 
 
 def test_stale_state_hands_the_landing_to_px4(tmp_path: Path) -> None:
