@@ -88,7 +88,7 @@ def run_flight(
     if kind == "anchor":
         row.update(_anchor_row(out))
     else:
-        row.update(_fly_row(log, workdir, setup))
+        row.update(fly_row(log, workdir, setup))
     return row
 
 
@@ -103,7 +103,7 @@ def rescore(out: Path) -> dict[tuple[str, str], list[dict]]:
             new = (
                 _anchor_row(workdir.with_name(f"{n}.json"))
                 if kind == "anchor"
-                else _fly_row(workdir.with_name(f"{n}_log"), workdir, SETUP[autopilot])
+                else fly_row(workdir.with_name(f"{n}_log"), workdir, SETUP[autopilot])
             )
             rows.setdefault((autopilot, kind), []).append({**old, **new})
     return rows
@@ -125,7 +125,9 @@ def _anchor_row(path: Path) -> dict:
     }
 
 
-def _fly_row(log: Path, workdir: Path, setup: dict) -> dict:
+def fly_row(log: Path, workdir: Path, setup: dict | None) -> dict:
+    """The metrics of one ``fly`` flight from its log (see the module docstring); with
+    ``setup`` also against the firmware's truth log in ``workdir``."""
     if not (log / "meta.json").exists():
         return {"outcome": "no log"}
     meta = json.loads((log / "meta.json").read_text())
@@ -145,6 +147,8 @@ def _fly_row(log: Path, workdir: Path, setup: dict) -> dict:
     tilt = np.degrees(np.arccos(np.clip(1 - 2 * (q[:, 1] ** 2 + q[:, 2] ** 2), -1, 1)))
     row["tilt_deg"] = float(np.nanmax(tilt[airborne])) if airborne.any() else None
     row.update(_times(c, t))
+    if setup is None:
+        return row
     try:
         tt, p_true, _ = setup["truth"](workdir)
         ref_rows = (phase == Phase.TRAJECTORY) & (c["trigger"] == 0)
@@ -181,7 +185,8 @@ def _rms(err: np.ndarray) -> float | None:
     return float(np.sqrt(np.mean(err**2))) if err.size else None
 
 
-def _cell(values: list, scale: float = 1.0, fmt: str = "{:.0f}") -> str:
+def cell(values: list, scale: float = 1.0, fmt: str = "{:.0f}") -> str:
+    """``median / worst`` of the finite values, scaled and formatted; ``-`` if none."""
     v = [x * scale for x in values if isinstance(x, int | float) and math.isfinite(x)]
     if not v:
         return "-"
@@ -201,14 +206,14 @@ def table(rows: dict[tuple[str, str], list[dict]], command: str, heading: str) -
         landed = sum(1 for r in runs if r.get("outcome") == "landed")
         lines.append(
             f"| {autopilot} | {who} | {landed} of {len(runs)} "
-            f"| {_cell([r.get('rmse_m') for r in runs], 1e3)} "
-            f"| {_cell([r.get('max_m') for r in runs], 1e3)} "
-            f"| {_cell([r.get('truth_rmse_m') for r in runs], 1e3)} "
-            f"| {_cell([r.get('truth_max_m') for r in runs], 1e3)} "
-            f"| {_cell([r.get('tilt_deg') for r in runs], fmt='{:.1f}')} "
-            f"| {_cell([r.get('airborne_s') for r in runs], fmt='{:.2f}')} "
-            f"| {_cell([r.get('disarm_s') for r in runs], fmt='{:.2f}')} "
-            f"| {_cell([r.get('rate_hz') for r in runs])} |"
+            f"| {cell([r.get('rmse_m') for r in runs], 1e3)} "
+            f"| {cell([r.get('max_m') for r in runs], 1e3)} "
+            f"| {cell([r.get('truth_rmse_m') for r in runs], 1e3)} "
+            f"| {cell([r.get('truth_max_m') for r in runs], 1e3)} "
+            f"| {cell([r.get('tilt_deg') for r in runs], fmt='{:.1f}')} "
+            f"| {cell([r.get('airborne_s') for r in runs], fmt='{:.2f}')} "
+            f"| {cell([r.get('disarm_s') for r in runs], fmt='{:.2f}')} "
+            f"| {cell([r.get('rate_hz') for r in runs])} |"
         )
     return "\n".join(lines) + "\n"
 

@@ -133,6 +133,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scenario", metavar="FILE", help="scenario YAML (disturbances, sensors...)")
     p.add_argument("--personality", choices=("px4", "ardupilot"), default="px4")
     p.add_argument(
+        "--firmware",
+        action="store_true",
+        help="behave as the real firmware does (estimator rate, land detector, EVENTs, "
+        "arming delay, thrust curves...: docs/mavlink_sim.md)",
+    )
+    p.add_argument(
         "--lockstep",
         action="store_true",
         help="simulated time advances one control period per setpoint received",
@@ -289,6 +295,7 @@ def main(argv: list[str] | None = None) -> int:
             params=params,
             allow_sysids=allow,
             signing_key=key,
+            firmware=args.firmware,
         )
         ctrl_hz, phys_hz = core.params.get("SIM_CTRL_HZ"), 1.0 / core.dt_s
         if args.lockstep and not whole_multiple(phys_hz, ctrl_hz):

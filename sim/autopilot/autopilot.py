@@ -38,6 +38,15 @@ from mcopter_offboard.config import VehicleConfig
 from . import quat
 from .allocation import Allocation
 from .attitude_control import AttitudeGains, rate_setpoint
+from .firmware import (
+    AP_LOW_THROTTLE_FRACTION,
+    PX4_LOW_THROTTLE_FRACTION,
+    LandDetector,
+    angle_boost,
+    inverse_thrust_curve,
+    spool_fraction,
+    thrust_curve,
+)
 from .modes import (
     AP_GUIDED,
     AP_GUIDED_NOGPS,
@@ -72,6 +81,10 @@ ENTRY_MAX_AGE_S = 0.5
 TIME_TOL_S = 1e-9
 #: GUID_OPTIONS bit 3: SET_ATTITUDE_TARGET thrust is thrust, not a climb rate.
 GUID_OPTIONS_THRUST = 8
+#: PX4 navigation_mode_t OFFBOARD, and the health report of a missing offboard signal
+#: (event check_modes_offboard_signal: navigation_mode_group_t OFFBOARD bit, component 0).
+PX4_NAV_MODE_OFFBOARD = 7
+OFFBOARD_SIGNAL_EVENT = ("check_modes_offboard_signal", (16384, 0))
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,10 +107,13 @@ class Result:
 
 @dataclass(frozen=True, slots=True)
 class Event:
-    """A STATUSTEXT the vehicle announces (severity MAV_SEVERITY_*)."""
+    """A STATUSTEXT the vehicle announces (severity MAV_SEVERITY_*); ``px4_event`` names
+    the PX4 event (:mod:`mcopter_sim.mavlink.events`) that carries it, with its arguments."""
 
     severity: int
     text: str
+    px4_event: str = ""
+    args: tuple[int, ...] = ()
 
 
 class Autopilot:
@@ -113,8 +129,13 @@ class Autopilot:
         initial: Estimate,
         rate_loop_hz: float = 500.0,
         position_loop_hz: float = 100.0,
+        firmware: bool = False,
     ) -> None:
         self.vehicle = vehicle
+        #: the real firmware's behaviours of :mod:`.firmware` (``mcopter-sim --firmware``)
+        self.firmware = firmware
+        self.land_detector = LandDetector(personality)
+        self._gcs_heartbeat_t: float | None = None
         self.personality = personality
         self.params = params
         self.dt_s = float(dt_s)
@@ -275,13 +296,13 @@ class Autopilot:
     def t_last_seen(self) -> float:
         return self._k * self.dt_s
 
-    def _say(self, severity: int, text: str) -> None:
-        self.events.append(Event(severity, text))
+    def _say(self, severity: int, text: str, event: str = "", args: tuple[int, ...] = ()) -> None:
+        self.events.append(Event(severity, text, event, args))
 
     # -- commands --------------------------------------------------------------------
-    def _refuse(self, text: str) -> Result:
+    def _refuse(self, text: str, event: str = "", args: tuple[int, ...] = ()) -> Result:
         code = TEMPORARILY_REJECTED if self.is_px4 else FAILED
-        self._say(SEV_CRITICAL, text)
+        self._say(SEV_CRITICAL, text, event, args)
         return Result(code, text)
 
     def arm(self, t: float, force: bool = False) -> Result:
@@ -298,7 +319,11 @@ class Autopilot:
                 and self.behaviour is Behaviour.EXTERNAL
                 and not self.offboard_signal_ok(t)
             ):
-                return self._refuse("Arming denied: no offboard signal")
+                # the health report's reason, then commander's refusal (Commander.cpp arm())
+                self._say(SEV_CRITICAL, "No offboard signal", *OFFBOARD_SIGNAL_EVENT)
+                return self._refuse(
+                    "Arming denied: no offboard signal", "commander_arm_denied_resolve_failures"
+                )
         self.armed = True
         self.armed_t = t
         self.took_off = not self.landed
@@ -313,7 +338,9 @@ class Autopilot:
         if not self.armed:
             return Result(ACCEPTED)
         if not force and not self.landed:
-            return self._refuse("Disarming denied: not landed")
+            return self._refuse(
+                "Disarming denied: not landed", "commander_disarm_denied_not_landed"
+            )
         self.armed = False
         self._reset_loops()
         self._say(SEV_INFO, f"Disarmed by {reason}")
@@ -326,7 +353,11 @@ class Autopilot:
             and mode.behaviour is Behaviour.EXTERNAL
             and not self.offboard_signal_ok(t, for_entry=True)
         ):
-            return self._refuse("Switching to OFFBOARD is currently not available")
+            return self._refuse(
+                "Switching to OFFBOARD is currently not available",
+                "commander_modeswitch_not_avail",
+                (0, PX4_NAV_MODE_OFFBOARD),
+            )
         self._enter(mode, t)
         return Result(ACCEPTED)
 
@@ -373,6 +404,12 @@ class Autopilot:
             return False
         if not self.is_px4 and isinstance(sp, ActuatorSetpoint | RotorSetpoint):
             return False
+        if (
+            self.firmware
+            and self.mode is ARDUPILOT_MODES[AP_GUIDED_NOGPS]
+            and not isinstance(sp, AttitudeSetpoint)
+        ):
+            return False  # mode_guided_nogps.cpp: angle control only
         self.setpoint = sp
         self.setpoint_t = t
         if isinstance(sp, AttitudeSetpoint) or (
@@ -380,6 +417,10 @@ class Autopilot:
         ):
             self._guided_t = t
         return True
+
+    def gcs_heartbeat(self, t: float) -> None:
+        """A HEARTBEAT of the GCS system (ArduPilot MAV_GCS_SYSID) at time ``t``."""
+        self._gcs_heartbeat_t = t
 
     def guided_reinit(self, t: float) -> None:
         """ArduPilot's ``mode_guided.init(true)`` on an invalid target: hold position."""
@@ -434,11 +475,44 @@ class Autopilot:
         if self.behaviour is Behaviour.EXTERNAL and isinstance(sp, RotorSetpoint):
             self.omega = list(sp.omega)
             return self.omega
+        spool = self._spool(t)
+        if spool == 0.0:  # ArduCopter's arming delay: motors shut down
+            self._idle()
+            self.omega = [0.0] * self.n
+            return self.omega
         if self._k % self._k_rate == 0:
             self._control(t)
+        if spool < 1.0:
+            return [w * math.sqrt(spool) for w in self.omega]
         return self.omega
 
+    def _spool(self, t: float) -> float:
+        """ArduPilot firmware: the motors' share of their output (arming delay, spool-up)."""
+        if not self.firmware or self.is_px4:
+            return 1.0
+        return spool_fraction(t - self.armed_t, self._p("MOT_SPOOL_TIME", 0.5))
+
+    def _detected_landed(self, t: float, on_ground: bool) -> bool:
+        """Firmware: the land detector's verdict (:class:`.firmware.LandDetector`)."""
+        hover = self.hover_thrust
+        if self.is_px4:
+            lo = self._p("MPC_THR_MIN", 0.05)
+            low = self.thrust_sp < lo + PX4_LOW_THROTTLE_FRACTION * (hover - lo)
+        else:
+            low = self.thrust_sp <= AP_LOW_THROTTLE_FRACTION * hover
+        self.land_detector.update(
+            t,
+            on_ground=on_ground,
+            low_thrust=low or not self.armed,
+            v_enu=self.est.v,
+            w_flu=self.est.w,
+            trigger_s=self._p("LNDMC_TRIG_TIME", 1.0),
+        )
+        return self.land_detector.landed
+
     def _track_ground(self, t: float, landed: bool, crashed: bool) -> None:
+        if self.firmware:
+            landed = self._detected_landed(t, landed)
         if crashed and not self.crashed:
             self.crashed = True
             self._say(SEV_CRITICAL, "Crash detected: motors stopped")
@@ -475,8 +549,27 @@ class Autopilot:
             if math.hypot(dx, dy) < 0.5:
                 self._rtl_landing = True
                 self._land_xy = (self.home[0], self.home[1])
+        if self.firmware and not self.is_px4:
+            self._gcs_failsafe(t)
         if self.armed:
             self._auto_disarm(t)
+
+    def _gcs_failsafe(self, t: float) -> None:
+        """ArduCopter events.cpp failsafe_gcs_check: FS_GCS_ENABLE, FS_GCS_TIMEOUT."""
+        action = int(self._p("FS_GCS_ENABLE", 0))
+        last = self._gcs_heartbeat_t
+        if not action or not self.armed or last is None or self.failsafe == "gcs":
+            return
+        if t - last < self._p("FS_GCS_TIMEOUT", 5.0):
+            return
+        self._say(SEV_CRITICAL, "GCS Failsafe")
+        if self.landed:
+            self.disarm(force=True, reason="GCS failsafe")
+        elif action == 1:
+            self._enter(rtl_mode(self.personality), t)
+        else:
+            self._enter(land_mode(self.personality), t)
+        self.failsafe = "gcs"
 
     def _offboard_loss_action(self, t: float, action: int) -> None:
         if action == 3:
@@ -614,6 +707,8 @@ class Autopilot:
             thrust = min(cmd.thrust_vector[2] / cos_tilt, 1.0)
         else:
             thrust = sp.thrust if sp.thrust is not None else 0.0
+            if self.firmware and not self.is_px4 and self._p("ATC_ANGLE_BOOST", 0):
+                thrust = angle_boost(thrust, quat.dcm_z(self.est.q)[2])
         if sp.q is None:
             self.q_sp = self.est.q
             self._rates(sp.rates or (0.0, 0.0, 0.0), thrust, dt)
@@ -640,7 +735,17 @@ class Autopilot:
         self.thrust_sp = u
         t_rotor, saturated = self.alloc.allocate(torque, u)
         self.saturated = saturated
+        if self.firmware:
+            t_rotor = [self.motor_force_fraction(x) for x in t_rotor]
         self.omega = self.alloc.rotor_speeds(t_rotor).tolist()
+
+    def motor_force_fraction(self, t_rotor: float) -> float:
+        """Firmware: the force fraction a rotor gives for allocated thrust ``t_rotor``: the
+        firmware's inversion of its curve (THR_MDL_FAC / MOT_THST_EXPO) through the
+        simulated motor's own curve SIM_THR_CURVE (linear when the two agree)."""
+        name = "THR_MDL_FAC" if self.is_px4 else "MOT_THST_EXPO"
+        command = inverse_thrust_curve(t_rotor, self._p(name, 0.0))
+        return thrust_curve(command, self._p("SIM_THR_CURVE", 0.0))
 
     def _idle(self) -> None:
         """Armed on the ground: motors at idle, loops reset."""

@@ -182,3 +182,20 @@ def ardupilot_specs(hover_thrust: float) -> list[ParamSpec]:
         _i("DISARM_DELAY", 10, 0, 127, "auto-disarm after landing [s] (0 off)"),
         _i("SYSID_THISMAV", 1, 1, 1, "MAVLink system id (fixed)"),
     ]
+
+
+def firmware_specs(px4: bool) -> list[ParamSpec]:
+    """The parameters of ``mcopter-sim --firmware`` (:mod:`.firmware`), with the firmware's
+    defaults; SIM_THR_CURVE is the simulated motor's own thrust curve (SIH: linear;
+    ArduCopter SITL: propExpo 0.65)."""
+    curve = _f("SIM_THR_CURVE", 0.0 if px4 else 0.65, -1.0, 1.0, "motor curve (force of u)")
+    if px4:
+        return [curve, _f("LNDMC_TRIG_TIME", 1.0, 0.1, 10.0, "land detector trigger time [s]")]
+    return [
+        curve,
+        _i("ATC_ANGLE_BOOST", 1, 0, 1, "GUIDED_NOGPS thrust divided by cos(tilt)"),
+        _f("MOT_SPOOL_TIME", 0.5, 0.05, 2.0, "spool-up time after the arming delay [s]"),
+        _i("FS_GCS_ENABLE", 0, 0, 7, "GCS failsafe action (0 off, 1 RTL, 5 LAND, ...)"),
+        _f("FS_GCS_TIMEOUT", 5.0, 2.0, 120.0, "GCS failsafe timeout [s]"),
+        _i("MAV_GCS_SYSID", 255, 1, 255, "system id of the GCS"),
+    ]

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 from ..autopilot.autopilot import ACCEPTED, DENIED, FAILED, TEMPORARILY_REJECTED, UNSUPPORTED
 from ..autopilot.modes import Personality, ardupilot_mode, px4_mode
 from .dialect import mavlink
+from .streams import NAME_OF
 
 if TYPE_CHECKING:
     from .core import VehicleCore
@@ -117,6 +118,8 @@ def set_message_interval(core: VehicleCore, cmd: Command) -> int:
         return DENIED
     if interval_us > 0 and interval_us * 1e-6 < core.dt_s * (1.0 - 1e-9):
         return DENIED
+    if NAME_OF.get(msg_id) in core.unstreamed:
+        return DENIED  # ArduCopter: no ap_message for it (GCS_Common.cpp)
     ok = core.streams.set_interval(msg_id, interval_us, core.t_s)
     return ACCEPTED if ok else FAILED
 

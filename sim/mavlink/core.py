@@ -36,6 +36,7 @@ Who is obeyed, and how much work inbound traffic may cause (docs/mavlink_sim.md,
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections import deque
@@ -45,15 +46,23 @@ from dataclasses import dataclass, field
 from mcopter_offboard.config import ScenarioConfig, VehicleConfig
 from mcopter_offboard.config.scenario import whole_multiple  # lockstep: advance() rounds
 
-from ..autopilot.autopilot import ACCEPTED, FAILED, Autopilot, Estimate
+from ..autopilot.autopilot import ACCEPTED, FAILED, Autopilot, Estimate, Event
+from ..autopilot.firmware import ESTIMATE_ERRORS, EstimateError, estimator_period_s
 from ..autopilot.modes import Personality
-from ..autopilot.params import ParamSpec, ParamStore, ardupilot_specs, px4_specs
+from ..autopilot.params import (
+    ParamSpec,
+    ParamStore,
+    ardupilot_specs,
+    firmware_specs,
+    px4_specs,
+)
 from ..plant import Plant
 from ..sensors import KINDS, Measurement, SensorModel
 from . import commands, decode
 from .dialect import COMPONENT_ID, SYSTEM_ID, decoder, encoder, mavlink, reset_parser
+from .events import px4_event
 from .params_proto import decode_value, param_value
-from .streams import ID_OF, NAME_OF, StreamScheduler
+from .streams import DEFAULT_RATES_HZ, ID_OF, NAME_OF, StreamScheduler
 from .telemetry import GeoOrigin, Telemetry
 
 M = mavlink
@@ -78,6 +87,10 @@ SOURCE_BURST_BYTES = 65_536.0
 MAX_SOURCES = 64
 #: Setpoints per (system, component) remembered to recognise re-sends and duplicates.
 DUPLICATE_WINDOW = 8
+#: The sensor kinds whose samples the estimator publishes (``--firmware``: at its rate).
+ESTIMATED = ("position", "attitude")
+#: ArduCopter streams no ODOMETRY (GCS_Common.cpp has no ap_message for it: --firmware).
+ARDUPILOT_UNSTREAMED = frozenset({"ODOMETRY"})
 
 
 @dataclass
@@ -158,8 +171,11 @@ class VehicleCore:
         params: dict[str, float] | None = None,
         allow_sysids: Iterable[int] | None = None,
         signing_key: bytes | None = None,
+        firmware: bool = False,
     ) -> None:
         self.vehicle = vehicle
+        #: the real firmware's behaviours (sim/autopilot/firmware.py, docs/mavlink_sim.md)
+        self.firmware = firmware
         self.scenario = scenario
         self.personality = Personality(personality)
         self.origin = origin or GeoOrigin()
@@ -183,13 +199,21 @@ class VehicleCore:
             initial=self._estimate(),
             rate_loop_hz=rate_loop_hz,
             position_loop_hz=position_loop_hz,
+            firmware=firmware,
         )
         hover = "MPC_THR_HOVER" if self.personality is Personality.PX4 else "MOT_THST_HOVER"
         self.params.force(hover, self.autopilot.true_hover_thrust())
         for name, value in (params or {}).items():
             if not self.params.set(name, value):
                 raise ValueError(f"parameter {name} = {value!r}: unknown, read-only or invalid")
-        self.streams = StreamScheduler(self.plant.dt_s)
+        self.unstreamed: frozenset[str] = frozenset()
+        if firmware and self.personality is Personality.ARDUPILOT:
+            self.unstreamed = ARDUPILOT_UNSTREAMED
+        self.streams = StreamScheduler(
+            self.plant.dt_s,
+            {k: v for k, v in DEFAULT_RATES_HZ.items() if k not in self.unstreamed},
+        )
+        self._init_estimator(seed)
         self.mav, self._sink = encoder(signing_key)
         self.signing = signing_key is not None
         #: systems obeyed (None: the first that talks to us, once it has)
@@ -220,7 +244,32 @@ class VehicleCore:
             "PARAM_SET": self._on_param_set,
             "TIMESYNC": self._on_timesync,
             "PING": self._on_ping,
+            "HEARTBEAT": self._on_heartbeat,
         }
+
+    def _init_estimator(self, seed: int) -> None:
+        """``--firmware``: the estimator publishes every ``estimator_period_s`` (held
+        samples, with its velocity error); the state streams send only what it updated."""
+        self.gcs_seen = False
+        self._event_seq = 0
+        self._est_every = 0
+        if not self.firmware:
+            return
+        self._est_every = max(1, round(estimator_period_s(self.personality) / self.dt_s))
+        self._est_error = EstimateError(ESTIMATE_ERRORS[self.personality], seed)
+        self._est_seq = 0
+        self._stream_seq: dict[str, int] = {}
+        self._held: dict[str, Measurement] = {}
+        self._publish_estimate()
+
+    def _publish_estimate(self) -> None:
+        pos = self._measure("position")
+        v_err = self._est_error.at(pos.t_s)
+        self._held = {
+            "position": dataclasses.replace(pos, v_enu=pos.v_enu + v_err),
+            "attitude": self._measure("attitude"),
+        }
+        self._est_seq += 1
 
     # -- construction helpers --------------------------------------------------------
     def _init_sensors(self, scenario: ScenarioConfig | None, seed: int) -> None:
@@ -257,7 +306,10 @@ class VehicleCore:
 
     def _make_params(self, control_rate_hz: float) -> ParamStore:
         v = self.vehicle
-        specs = (px4_specs if self.personality is Personality.PX4 else ardupilot_specs)(0.5)
+        px4 = self.personality is Personality.PX4
+        specs = (px4_specs if px4 else ardupilot_specs)(0.5)
+        if self.firmware:
+            specs += firmware_specs(px4)
         c = self.counters
         from ..autopilot.allocation import Allocation
 
@@ -332,7 +384,14 @@ class VehicleCore:
         )
 
     def measurement(self, kind: str) -> Measurement:
-        """The newest ``kind`` sample the vehicle has (lazy exact kinds sampled now)."""
+        """The newest ``kind`` sample the vehicle reports (``--firmware``: position and
+        attitude as the estimator last published them)."""
+        if self._est_every and kind in ESTIMATED:
+            return self._held[kind]
+        return self._measure(kind)
+
+    def _measure(self, kind: str) -> Measurement:
+        """The newest ``kind`` sample of the sensors (lazy exact kinds sampled now)."""
         lazy = self._lazy.get(kind)
         k = self.plant.step_index
         if lazy is not None and self._latest_k.get(kind) != k:
@@ -356,7 +415,11 @@ class VehicleCore:
         if self._eager:
             self._poll_eager()
         t = plant.t_s
+        if self._est_every and plant.step_index % self._est_every == 0:
+            self._publish_estimate()
         for name in self.streams.due(t):
+            if name in STATE_STREAMS and not self._estimate_updated(name):
+                continue
             msg = self.telemetry.build(name)
             if msg is not None:
                 self.send(msg)
@@ -364,8 +427,31 @@ class VehicleCore:
                     self._last_state[name] = msg
         if ap.events:
             for event in ap.events:
-                self.say(event.severity, event.text)
+                self._announce(event)
             ap.events.clear()
+
+    def _estimate_updated(self, name: str) -> bool:
+        """``--firmware``: whether the estimator published since stream ``name`` last sent
+        (PX4's streams send a uORB topic only when it updated: ODOMETRY.hpp)."""
+        if not self._est_every:
+            return True
+        if self._stream_seq.get(name) == self._est_seq:
+            return False
+        self._stream_seq[name] = self._est_seq
+        return True
+
+    def _announce(self, event: Event) -> None:
+        """An autopilot announcement: PX4 ``--firmware`` sends its EVENT (id 410) and a
+        STATUSTEXT only once a GCS heartbeat was heard (STATUSTEXT.hpp); otherwise the
+        STATUSTEXT."""
+        if self.firmware and self.personality is Personality.PX4:
+            if event.px4_event:
+                self.send(px4_event(event.px4_event, event.args, round(self.t_s * 1e3),
+                                    self._event_seq))  # fmt: skip
+                self._event_seq += 1
+            if not self.gcs_seen:
+                return
+        self.say(event.severity, event.text)
 
     def advance(self, duration_s: float) -> None:
         """Whole physics steps covering ``duration_s`` (rounded to the step)."""
@@ -392,7 +478,7 @@ class VehicleCore:
             self.send(self._autopilot_version())
             return True
         name = NAME_OF.get(msg_id)
-        if name is None:
+        if name is None or name in self.unstreamed:
             return False
         msg = self.telemetry.build(name)
         if msg is None:
@@ -500,6 +586,8 @@ class VehicleCore:
         if (msg.get_srcSystem(), msg.get_srcComponent()) == (SYSTEM_ID, COMPONENT_ID):
             c.own += 1
             return 0
+        if kind == "HEARTBEAT" and msg.type == M.MAV_TYPE_GCS:
+            self.gcs_seen = True  # where STATUSTEXT goes, whoever is obeyed
         if not self._obeyed(msg.get_srcSystem()):
             return 0
         self.accepted = True
@@ -694,6 +782,13 @@ class VehicleCore:
         if value is None or not self.params.set(name, value):
             self._count("range", "a refused PARAM_SET")
         self._send_param(name)
+        return 0
+
+    def _on_heartbeat(self, msg: mavlink.MAVLink_message) -> int:
+        """ArduPilot ``--firmware``: the GCS failsafe's heartbeat (MAV_GCS_SYSID)."""
+        gcs = self.firmware and "MAV_GCS_SYSID" in self.params
+        if gcs and msg.get_srcSystem() == self.params.get("MAV_GCS_SYSID"):
+            self.autopilot.gcs_heartbeat(self.t_s)
         return 0
 
     # -- time ------------------------------------------------------------------------

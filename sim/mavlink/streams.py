@@ -79,7 +79,7 @@ class StreamScheduler:
     def interval_us(self, msg_id: int) -> int:
         """MESSAGE_INTERVAL semantics: -1 stopped, 0 unknown id, else the interval [us]."""
         name = NAME_OF.get(msg_id)
-        if name is None:
+        if name not in self._streams:
             return 0
         interval = self._streams[name].interval_s
         return min(round(interval * 1e6), 2**31 - 1) if interval > 0 else -1
@@ -91,7 +91,7 @@ class StreamScheduler:
     def set_interval(self, msg_id: int, interval_us: float, now_s: float) -> bool:
         """SET_MESSAGE_INTERVAL; False if the id is not a stream or cannot change."""
         name = NAME_OF.get(msg_id)
-        if name is None or name in FIXED or not math.isfinite(interval_us):
+        if name not in self.defaults or name in FIXED or not math.isfinite(interval_us):
             return False
         if interval_us < 0:
             interval = 0.0
