@@ -53,6 +53,8 @@ RATIO = 1.5
 SIM_FLIGHT_LIMIT_S = 300.0
 #: what the firmware's launcher is given, given to the simulator too
 SIM_PARAMS = {"px4": [], "ardupilot": ["--param", "GUID_OPTIONS=8"]}
+#: the firmware's own physics / loop rate: SIH's 250 Hz lockstep, ArduCopter's 400 Hz loop
+PHYSICS_HZ = {"px4": 250, "ardupilot": 400}
 
 
 def sim_flight(autopilot: str, kind: str, mission: Path, seed: int, log: Path) -> dict:
@@ -62,7 +64,8 @@ def sim_flight(autopilot: str, kind: str, mission: Path, seed: int, log: Path) -
     exe = Path(sys.executable)
     sim = [str(exe.with_name("mcopter-sim")), "--mavlink", f"udpout:127.0.0.1:{port}"]
     sim += ["--config", config, "--personality", autopilot, "--firmware", "--quiet"]
-    sim += ["--seed", str(seed), *SIM_PARAMS[autopilot]]
+    sim += ["--seed", str(seed), "--physics-rate", str(PHYSICS_HZ[autopilot])]
+    sim += SIM_PARAMS[autopilot]
     fly = [str(exe.with_name("mcopter-offboard")), "fly", "--connect", f"udpin:127.0.0.1:{port}"]
     fly += ["--config", config, "--mission", str(mission), "--output", kind, "--arm"]
     fly += ["--log", str(log)]

@@ -85,18 +85,20 @@ AP_LOW_THROTTLE_FRACTION = 0.125
 
 @dataclass(frozen=True, slots=True)
 class EstimateErrorSpec:
-    """Gauss-Markov velocity error of the estimator: 1-sigma per axis ENU [m/s], time
-    constant [s]; the position estimate stays GPS-anchored (no error)."""
+    """Velocity error of the estimator: a Gauss-Markov process (1-sigma per axis ENU [m/s],
+    time constant ``tau_s``) through a first-order lag of ``smooth_s`` (a filter's error is
+    smooth, not white at its output rate); the position estimate stays GPS-anchored."""
 
     sigma_m_s: tuple[float, float, float]
     tau_s: float
+    smooth_s: float = 0.5
 
 
 #: PX4 SIH / EKF2: 0.25 m/s horizontally over 3 s (docs/firmware.md: 0.2-0.6 m/s for
 #: seconds); ArduCopter SITL / EKF3 tracks its ideal sensors to a few cm/s.
 ESTIMATE_ERRORS = {
-    Personality.PX4: EstimateErrorSpec((0.25, 0.25, 0.05), 3.0),
-    Personality.ARDUPILOT: EstimateErrorSpec((0.02, 0.02, 0.01), 3.0),
+    Personality.PX4: EstimateErrorSpec((0.25, 0.25, 0.05), 3.0, 0.5),
+    Personality.ARDUPILOT: EstimateErrorSpec((0.02, 0.02, 0.01), 3.0, 0.5),
 }
 
 
@@ -108,23 +110,28 @@ def estimator_period_s(personality: Personality) -> float:
 
 
 class EstimateError:
-    """Seeded first-order Gauss-Markov velocity error, advanced once per estimator update."""
+    """Seeded smoothed Gauss-Markov velocity error, advanced once per estimator update; the
+    process is scaled so that the smoothed output keeps ``sigma_m_s``."""
 
     def __init__(self, spec: EstimateErrorSpec, seed: int) -> None:
         self.spec = spec
         self._rng = np.random.default_rng([seed, 0x45_4B_46])  # "EKF": its own stream
         self._t_s = 0.0
+        self._markov = np.zeros(3)
         self.v_err_enu = np.zeros(3)
+        # var of a first-order lag (smooth_s) of a Gauss-Markov (tau_s): tau / (tau + smooth)
+        gain = math.sqrt((spec.tau_s + spec.smooth_s) / spec.tau_s)
+        self._sigma = gain * np.asarray(spec.sigma_m_s, dtype=float)
 
     def at(self, t_s: float) -> np.ndarray:
-        """The velocity error ENU [m/s] at time ``t_s`` (advanced exactly over the gap)."""
+        """The velocity error ENU [m/s] at time ``t_s`` (advanced over the gap)."""
         dt = t_s - self._t_s
         if dt > 0.0:
             a = math.exp(-dt / self.spec.tau_s)
-            sigma = np.asarray(self.spec.sigma_m_s)
-            self.v_err_enu = a * self.v_err_enu + sigma * math.sqrt(1.0 - a * a) * (
-                self._rng.standard_normal(3)
-            )
+            noise = self._rng.standard_normal(3)
+            self._markov = a * self._markov + self._sigma * math.sqrt(1.0 - a * a) * noise
+            b = math.exp(-dt / self.spec.smooth_s) if self.spec.smooth_s > 0.0 else 0.0
+            self.v_err_enu = b * self.v_err_enu + (1.0 - b) * self._markov
             self._t_s = t_s
         return self.v_err_enu
 
