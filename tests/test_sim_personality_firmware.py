@@ -8,6 +8,7 @@ import itertools
 import math
 import os
 
+import numpy as np
 import pytest
 
 os.environ["MAVLINK20"] = "1"
@@ -16,7 +17,13 @@ from test_sim_mavlink_core import Link, of, scenario  # the core tests' client
 
 from mcopter_offboard.config import load_vehicle_file
 from mcopter_offboard.offboard.events import EventCatalog, describe_event_message
-from mcopter_sim.autopilot.firmware import inverse_thrust_curve, thrust_curve
+from mcopter_sim.autopilot.firmware import (
+    ESTIMATE_ERRORS,
+    EstimateError,
+    inverse_thrust_curve,
+    thrust_curve,
+)
+from mcopter_sim.autopilot.modes import Personality
 from mcopter_sim.mavlink import VehicleCore
 from mcopter_sim.mavlink.dialect import mavlink as M
 
@@ -275,3 +282,15 @@ def test_ardupilot_gcs_failsafe_lands_after_fs_gcs_timeout(sitl):
     assert link.core.autopilot.mode.custom_mode == 20
     link.run(0.2, lambda: link.attitude(thrust=0.39))
     assert link.core.autopilot.mode.custom_mode == 9
+
+
+def test_estimator_velocity_error_statistics():
+    """PX4 SIH's EKF2 velocity error: 0.25 m/s horizontally (docs/firmware.md: 0.2-0.6 m/s
+    for seconds), smooth (derivative about 0.2 m/s^2 RMS at 125 Hz), same seed same series."""
+    spec = ESTIMATE_ERRORS[Personality.PX4]
+    err = EstimateError(spec, 3)
+    x = np.array([err.at(k * 0.008).copy() for k in range(1, 100_000)])[2000:]
+    assert x.std(axis=0) == pytest.approx([0.25, 0.25, 0.05], rel=0.15)
+    assert np.diff(x[:, 0]).std() / 0.008 < 0.3
+    again = EstimateError(spec, 3)
+    assert np.array_equal(again.at(0.008), EstimateError(spec, 3).at(0.008))

@@ -11,7 +11,11 @@ MC_AIRMODE = 0), computed here in body FLU from the vehicle config:
   ``sqrt(|col|^2 / (nonzero / 2))`` (the larger of the two), yaw is scaled by its column's
   maximum, thrust by the mean of the non-zero entries. One unit of normalised torque is
   therefore ``1 / scale`` N m (:attr:`Allocation.torque_per_unit_nm`); for the paper's
-  "+" quad 15.34 N m roll/pitch and 0.369 N m yaw.
+  "+" quad sqrt(2) d F_max = 15.3613 N m roll/pitch and 4 (c / b) F_max = 0.36936 N m yaw.
+  This is the simulator's own copy of PX4's normalisation (fly's is
+  mcopter_offboard/offboard/actuators.py ``px4_torque_per_unit``), kept apart on purpose
+  so that each checks the other; tests/test_sim_personality_facts.py pins both to PX4's
+  closed form.
 - Per-rotor normalised thrust ``t = mix_n [tau_n; thrust_n]`` with sequential
   desaturation: thrust may only be reduced to unsaturate, then roll, then pitch; yaw is
   added last with a 15 % headroom above full thrust and reduced first. ``t`` is clipped

@@ -4,6 +4,9 @@ PX4 ``custom_mode``: main mode in bits 16-23, sub mode in bits 24-31 (``px4_cust
 union of src/modules/commander/px4_custom_mode.h); OFFBOARD = 6 << 16 = 393216,
 POSCTL = 3 << 16 = 196608, AUTO.LOITER = (4 << 16) | (3 << 24) = 50593792.
 ArduPilot Copter ``custom_mode``: the mode number (GUIDED 4, GUIDED_NOGPS 20, LAND 9 ...).
+The numbers are pymavlink's (``mavutil.PX4_CUSTOM_MAIN_MODE_*`` / ``PX4_CUSTOM_SUB_MODE_*``,
+``mavutil.mode_mapping_acm``); tests/test_sim_personality_facts.py pins them and fly's
+own table (mcopter_offboard/offboard/autopilot.py) to the same values.
 
 Each supported mode maps to a :class:`Behaviour` of the simulated autopilot. Without an RC
 transmitter the simulator treats PX4 POSCTL and ArduPilot ALT_HOLD / LOITER / POSHOLD /
@@ -15,6 +18,8 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
+
+from pymavlink import mavutil
 
 
 class Personality(enum.StrEnum):
@@ -48,8 +53,13 @@ def px4_custom_mode(main: int, sub: int = 0) -> int:
     return ((main & 0xFF) << 16) | ((sub & 0xFF) << 24)
 
 
-PX4_MAIN_POSCTL, PX4_MAIN_AUTO, PX4_MAIN_OFFBOARD = 3, 4, 6
-PX4_SUB_TAKEOFF, PX4_SUB_LOITER, PX4_SUB_RTL, PX4_SUB_LAND = 2, 3, 5, 6
+PX4_MAIN_POSCTL = mavutil.PX4_CUSTOM_MAIN_MODE_POSCTL
+PX4_MAIN_AUTO = mavutil.PX4_CUSTOM_MAIN_MODE_AUTO
+PX4_MAIN_OFFBOARD = mavutil.PX4_CUSTOM_MAIN_MODE_OFFBOARD
+PX4_SUB_TAKEOFF = mavutil.PX4_CUSTOM_SUB_MODE_AUTO_TAKEOFF
+PX4_SUB_LOITER = mavutil.PX4_CUSTOM_SUB_MODE_AUTO_LOITER
+PX4_SUB_RTL = mavutil.PX4_CUSTOM_SUB_MODE_AUTO_RTL
+PX4_SUB_LAND = mavutil.PX4_CUSTOM_SUB_MODE_AUTO_LAND
 
 PX4_MODES: dict[tuple[int, int], Mode] = {
     (main, sub): Mode(name, px4_custom_mode(main, sub), behaviour, armable)
@@ -69,8 +79,10 @@ PX4_RTL = PX4_MODES[(PX4_MAIN_AUTO, PX4_SUB_RTL)]
 PX4_LAND = PX4_MODES[(PX4_MAIN_AUTO, PX4_SUB_LAND)]
 PX4_OFFBOARD = PX4_MODES[(PX4_MAIN_OFFBOARD, 0)]
 
-AP_STABILIZE, AP_ALT_HOLD, AP_GUIDED, AP_LOITER, AP_RTL = 0, 2, 4, 5, 6
-AP_LAND, AP_POSHOLD, AP_BRAKE, AP_GUIDED_NOGPS = 9, 16, 17, 20
+_ACM = {name: number for number, name in mavutil.mode_mapping_acm.items()}
+AP_STABILIZE, AP_ALT_HOLD, AP_GUIDED = _ACM["STABILIZE"], _ACM["ALT_HOLD"], _ACM["GUIDED"]
+AP_LOITER, AP_RTL, AP_LAND = _ACM["LOITER"], _ACM["RTL"], _ACM["LAND"]
+AP_POSHOLD, AP_BRAKE, AP_GUIDED_NOGPS = _ACM["POSHOLD"], _ACM["BRAKE"], _ACM["GUIDED_NOGPS"]
 
 ARDUPILOT_MODES: dict[int, Mode] = {
     mode.custom_mode: mode
