@@ -9,6 +9,12 @@ vehicle is disarmed or ``--watch`` seconds have passed. Prints one JSON line on 
 ``fly_exit`` (None: killed), ``fly_stderr``, ``armed_at_end``, ``disarmed_after_kill_s``
 (from the kill or interrupt to the first disarmed HEARTBEAT), ``max_height_m`` (of
 LOCAL_POSITION_NED above its first sample, ENU up). Every wait is bounded in time.
+
+``firmware_driver.py --probe CONN`` instead asks the vehicle, as an onboard client, what
+``mcopter-sim --firmware`` must answer alike (tests/test_firmware.py runs it against both):
+SET_MESSAGE_INTERVAL ODOMETRY 4 ms -> the ACK's result and the ODOMETRY rate over 2 s of
+vehicle time (stamps); PX4 only: DO_SET_MODE OFFBOARD without setpoints, then an arm ->
+each ACK's result, the EVENT ids and the STATUSTEXTs of the second after. One JSON line.
 """
 
 from __future__ import annotations
@@ -26,11 +32,72 @@ os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil
 
 LIFTOFF_TEXT = "lift-off at"
+M = mavutil.mavlink
+PROBE_TIMEOUT_S = 10.0
 #: after fly ends, the monitor waits this long for a HEARTBEAT that shows the end state [s]
 CONFIRM_S = 5.0
 
 
+def _pump(mav, seconds: float, heartbeat_every_s: float = 1.0) -> list:
+    """Everything the vehicle (system 1) sends for ``seconds``, our HEARTBEAT at 1 Hz."""
+    got, end, beat = [], time.monotonic() + seconds, 0.0
+    while (now := time.monotonic()) < end:
+        if now >= beat:
+            mav.mav.heartbeat_send(M.MAV_TYPE_ONBOARD_CONTROLLER, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            beat = now + heartbeat_every_s
+        msg = mav.recv_match(blocking=True, timeout=0.05)
+        if msg is not None and msg.get_type() != "BAD_DATA":
+            got.append(msg)
+    return got
+
+
+def _ack(msgs: list, command: int) -> int | None:
+    acks = [m for m in msgs if m.get_type() == "COMMAND_ACK" and m.command == command]
+    return acks[0].result if acks else None
+
+
+def probe(connect: str) -> dict:
+    """The answers of ``--probe`` (see the module docstring)."""
+    mav = mavutil.mavlink_connection(connect, source_system=255, source_component=191)
+    first = _pump(mav, 0.0)
+    t_end = time.monotonic() + PROBE_TIMEOUT_S
+    while not any(m.get_type() == "HEARTBEAT" and m.get_srcSystem() == 1 for m in first):
+        if time.monotonic() > t_end:
+            return {"error": "no HEARTBEAT"}
+        first = _pump(mav, 0.5)
+    px4 = next(m for m in first if m.get_type() == "HEARTBEAT").autopilot == M.MAV_AUTOPILOT_PX4
+    mav.mav.command_long_send(1, 1, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                              M.MAVLINK_MSG_ID_ODOMETRY, 4000, 0, 0, 0, 0, 0)  # fmt: skip
+    msgs = _pump(mav, 3.0)
+    odo = [m.time_usec * 1e-6 for m in msgs if m.get_type() == "ODOMETRY"]
+    odo = [t for t in odo if t >= odo[-1] - 2.0] if odo else []
+    out: dict = {
+        "px4": px4,
+        "odometry_interval_result": _ack(msgs, M.MAV_CMD_SET_MESSAGE_INTERVAL),
+        "odometry_hz": (len(odo) - 1) / (odo[-1] - odo[0]) if len(odo) > 2 else 0.0,
+    }
+    if px4:
+        custom = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        for name, command, params in (
+            ("offboard", M.MAV_CMD_DO_SET_MODE, (custom, 6)),
+            ("arm", M.MAV_CMD_COMPONENT_ARM_DISARM, (1, 0)),
+        ):
+            mav.mav.command_long_send(1, 1, command, 0, *params, 0, 0, 0, 0, 0)
+            msgs = _pump(mav, 1.0)
+            out[f"{name}_result"] = _ack(msgs, command)
+            out[f"{name}_events"] = [
+                int.from_bytes(bytes(m.get_msgbuf())[10:14], "little")
+                for m in msgs
+                if m.get_type() in ("UNKNOWN_410", "EVENT")
+            ]
+            out[f"{name}_statustexts"] = [m.text for m in msgs if m.get_type() == "STATUSTEXT"]
+    return out
+
+
 def main() -> int:
+    if sys.argv[1:2] == ["--probe"]:
+        print(json.dumps(probe(sys.argv[2])), flush=True)
+        return 0
     ap = argparse.ArgumentParser()
     ap.add_argument("--monitor", required=True, help="passive pymavlink connection")
     ap.add_argument("--signal", choices=("none", "SIGINT", "SIGKILL"), default="none")

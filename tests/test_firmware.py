@@ -165,3 +165,66 @@ def test_sigkill_mid_flight_the_failsafe_lands(tmp_path: Path, autopilot: str) -
     assert r["signalled"]
     assert r["disarmed_after_signal_s"] is not None, "still armed 60 s after the kill"
     assert r["disarmed_after_signal_s"] <= 60.0 and r["armed_at_end"] is False
+
+
+def _probe_firmware(tmp_path: Path, autopilot: str) -> dict:
+    """``firmware_driver.py --probe`` inside the firmware's launcher."""
+    if autopilot == "px4":
+        launcher = [str(PX4_RUN), "--workdir", str(tmp_path / "px4"), "--quiet"]
+        connect = "udpin:127.0.0.1:14540"
+    else:
+        launcher = [str(AP_RUN), "--workdir", str(tmp_path / "ap"), "--quiet"]
+        connect = "tcp:127.0.0.1:5760"
+    done = subprocess.run(
+        [*launcher, "--", sys.executable, DRIVER, "--probe", connect],
+        capture_output=True, text=True, timeout=240.0, check=False,
+    )  # fmt: skip
+    lines = [ln for ln in done.stdout.splitlines() if ln.startswith("{")]
+    assert lines, f"launcher exit {done.returncode}: {done.stderr[-2000:]}"
+    return json.loads(lines[-1])
+
+
+def _probe_sim(autopilot: str) -> dict:
+    """The same probe against ``mcopter-sim --firmware`` with the autopilot's vehicle file."""
+    from mcopter_sim.mavlink.harness import free_udp_port
+
+    port = free_udp_port()
+    config = "px4_sih_quadx" if autopilot == "px4" else "arducopter_sitl_quad"
+    sim = [str(Path(sys.executable).with_name("mcopter-sim")), "--firmware", "--quiet"]
+    sim += ["--mavlink", f"udpout:127.0.0.1:{port}", "--personality", autopilot]
+    sim += ["--config", str(ROOT / "configs" / f"{config}.yaml"), "--duration", "60"]
+    proc = subprocess.Popen(sim, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        done = subprocess.run(
+            [sys.executable, DRIVER, "--probe", f"udpin:127.0.0.1:{port}"],
+            capture_output=True, text=True, timeout=60.0, check=False,
+        )  # fmt: skip
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
+    return json.loads(done.stdout.splitlines()[-1])
+
+
+@px4
+def test_px4_and_mcopter_sim_firmware_answer_the_probe_alike(tmp_path: Path) -> None:
+    """An onboard client asks for ODOMETRY every 4 ms: ACCEPTED, 125 Hz (EKF2's rate) from
+    SIH and from mcopter-sim --firmware; OFFBOARD without setpoints: ACCEPTED (disarmed),
+    then the arm TEMPORARILY_REJECTED with the EVENT commander_arm_denied_resolve_failures
+    (1 << 24 | 133277) and no STATUSTEXT."""
+    fw, sim = _probe_firmware(tmp_path, "px4"), _probe_sim("px4")
+    for r in (fw, sim):
+        assert r["odometry_interval_result"] == 0, r
+        assert r["odometry_hz"] == pytest.approx(125.0, abs=4.0), r
+        assert r["offboard_result"] == 0, r
+        assert r["arm_result"] == 1, r
+        assert r["arm_events"] == [(1 << 24) | 133277], r
+        assert r["offboard_statustexts"] == r["arm_statustexts"] == [], r
+
+
+@ardupilot
+def test_arducopter_and_mcopter_sim_firmware_refuse_odometry_alike(tmp_path: Path) -> None:
+    """ArduCopter has no ODOMETRY stream: the request is refused and none comes, from the
+    SITL and from mcopter-sim --firmware alike."""
+    fw, sim = _probe_firmware(tmp_path, "ardupilot"), _probe_sim("ardupilot")
+    assert fw["odometry_hz"] == sim["odometry_hz"] == 0.0, (fw, sim)
+    assert fw["odometry_interval_result"] == sim["odometry_interval_result"] != 0, (fw, sim)

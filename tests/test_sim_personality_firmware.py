@@ -87,28 +87,34 @@ def test_px4_state_streams_carry_the_estimators_125_hz(sih):
 
 
 def test_px4_refusals_are_events_and_statustext_only_to_a_gcs(sih):
-    """OFFBOARD asked without setpoints: TEMPORARILY_REJECTED and the EVENT
-    commander_modeswitch_not_avail (id 1<<24 | 10503063, navigation mode 7 = Offboard), no
-    STATUSTEXT until a MAV_TYPE_GCS heartbeat was heard (STATUSTEXT.hpp)."""
+    """Disarmed, OFFBOARD without setpoints is ACCEPTED (as SIH does) and no failsafe acts;
+    the arm is TEMPORARILY_REJECTED with the EVENT commander_arm_denied_resolve_failures
+    (id 1<<24 | 133277) only, no STATUSTEXT until a MAV_TYPE_GCS heartbeat was heard
+    (STATUSTEXT.hpp)."""
     link = px4(sih)
     link.run(0.1)
-    msgs = link.command(SET_MODE, *PX4_OFFBOARD) + link.run(0.002)  # sent with the step
+    assert link.ack(SET_MODE, *PX4_OFFBOARD)[0].result == M.MAV_RESULT_ACCEPTED
+    link.run(2.0)
+    assert link.core.autopilot.mode.name == "OFFBOARD"
+    msgs = link.command(ARM, 1) + link.run(0.002)  # the EVENT goes out with the step
     assert of(msgs, "COMMAND_ACK")[0].result == M.MAV_RESULT_TEMPORARILY_REJECTED
-    assert events(msgs) == [(1 << 24) | 10503063]
-    assert bytes(of(msgs, "UNKNOWN_410")[0].get_msgbuf())[23:28] == bytes([0, 0, 0, 0, 7])
+    assert events(msgs) == [(1 << 24) | 133277]
     assert of(msgs, "STATUSTEXT") == []
     if os.path.exists(EVENTS_JSON):  # decoded with PX4's own metadata
         text = describe_event_message(of(msgs, "UNKNOWN_410")[0], EventCatalog.load(EVENTS_JSON))
         assert text == (
-            "critical: [px4/commander_modeswitch_not_avail] "
-            "Switching to mode 'Offboard' is currently not possible"
+            "critical: [px4/commander_arm_denied_resolve_failures] "
+            "Arming denied: Resolve system health failures first"
         )
     link.send(link.tx.heartbeat_encode(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0))
-    msgs = link.command(SET_MODE, *PX4_OFFBOARD) + link.run(0.002)  # sent with the step
-    assert [m.text for m in of(msgs, "STATUSTEXT")] == [
-        "Switching to OFFBOARD is currently not available"
-    ]
+    msgs = link.command(ARM, 1) + link.run(0.002)
+    assert [m.text for m in of(msgs, "STATUSTEXT")] == ["Arming denied: no offboard signal"]
     assert len(events(msgs)) == 1
+    # armed, a lost stream is the offboard failsafe as before
+    link.run(0.1, lambda: link.attitude(thrust=0.0))
+    assert link.ack(ARM, 1)[0].result == M.MAV_RESULT_ACCEPTED
+    link.run(1.1)
+    assert link.core.autopilot.mode.name == "AUTO.LOITER"
 
 
 def _px4_land(link: Link, hover: float) -> float:

@@ -81,10 +81,8 @@ ENTRY_MAX_AGE_S = 0.5
 TIME_TOL_S = 1e-9
 #: GUID_OPTIONS bit 3: SET_ATTITUDE_TARGET thrust is thrust, not a climb rate.
 GUID_OPTIONS_THRUST = 8
-#: PX4 navigation_mode_t OFFBOARD, and the health report of a missing offboard signal
-#: (event check_modes_offboard_signal: navigation_mode_group_t OFFBOARD bit, component 0).
+#: PX4 navigation_mode_t OFFBOARD (event commander_modeswitch_not_avail's argument).
 PX4_NAV_MODE_OFFBOARD = 7
-OFFBOARD_SIGNAL_EVENT = ("check_modes_offboard_signal", (16384, 0))
 
 
 @dataclass(frozen=True, slots=True)
@@ -319,8 +317,7 @@ class Autopilot:
                 and self.behaviour is Behaviour.EXTERNAL
                 and not self.offboard_signal_ok(t)
             ):
-                # the health report's reason, then commander's refusal (Commander.cpp arm())
-                self._say(SEV_CRITICAL, "No offboard signal", *OFFBOARD_SIGNAL_EVENT)
+                # commander's refusal (Commander.cpp arm()); SIH sends only this EVENT
                 return self._refuse(
                     "Arming denied: no offboard signal", "commander_arm_denied_resolve_failures"
                 )
@@ -352,6 +349,7 @@ class Autopilot:
             self.is_px4
             and mode.behaviour is Behaviour.EXTERNAL
             and not self.offboard_signal_ok(t, for_entry=True)
+            and (self.armed or not self.firmware)  # SIH: disarmed, OFFBOARD is ACCEPTED
         ):
             return self._refuse(
                 "Switching to OFFBOARD is currently not available",
@@ -533,7 +531,8 @@ class Autopilot:
     def _commander(self, t: float) -> None:
         p = self._p
         if self.is_px4:
-            if self.behaviour is Behaviour.EXTERNAL and not self.offboard_signal_ok(t):
+            lost = self.behaviour is Behaviour.EXTERNAL and not self.offboard_signal_ok(t)
+            if lost and (self.armed or not self.firmware):  # SIH: no failsafe disarmed
                 self._enter(hold_mode(self.personality), t)
                 self.failsafe = "offboard"
                 self._failsafe_t = t

@@ -36,15 +36,10 @@ PX4_EVENTS: dict[str, tuple[int, str, int]] = {
     "commander_disarm_denied_not_landed": (_px4(9091509), "", CRITICAL),
     # Commander.cpp arm(): "Arming denied: Resolve system health failures first"
     "commander_arm_denied_resolve_failures": (_px4(133277), "", CRITICAL),
-    # HealthAndArmingChecks/checks/offboardCheck.cpp: "No offboard signal" (modes, index)
-    "check_modes_offboard_signal": (_px4(3087815), "<IB", CRITICAL),
     # Commander.cpp handle_command (mode change): "Switching to mode '{2}' is currently
     # not possible" (arg0 uint32, arg1 navigation_mode_t)
     "commander_modeswitch_not_avail": (_px4(10503063), "<IB", CRITICAL),
 }
-#: navigation_mode_group_t bit of OFFBOARD and navigation_mode_t value of OFFBOARD.
-MODE_GROUP_OFFBOARD = 16384
-NAV_MODE_OFFBOARD = 7
 
 
 class EventMessage(mavlink.MAVLink_message):
