@@ -109,12 +109,12 @@ def firmware_rows(args: argparse.Namespace, autopilot: str, mission: Path) -> di
 
 def sim_rows(args: argparse.Namespace, autopilot: str, mission: Path) -> dict[str, list]:
     """The simulator's flights of one (autopilot, mission), seeds 0 .. runs - 1 (with
-    ``--rescore``: those left in ``OUT/sim``)."""
+    ``--rescore``, and for outputs not in ``--outputs``: those left in ``OUT/sim``)."""
     out: dict[str, list] = {}
     for kind in OUTPUTS[autopilot]:
         for n in range(args.runs):
             log = args.out / "sim" / autopilot / mission.stem / kind / f"{n}_log"
-            if args.rescore:
+            if args.rescore or kind not in args.outputs.split(","):
                 saved = log.with_suffix(".json")
                 old = json.loads(saved.read_text()) if saved.exists() else {}
                 out.setdefault(kind, []).append({**old, **firmware_fleet.fly_row(log, log, None)})
@@ -186,6 +186,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--autopilots", default="px4,ardupilot")
     ap.add_argument("--missions", default="paper_square,fast_circle")
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "firmware-vs-sim")
+    ap.add_argument(
+        "--outputs", default="attitude,rates,thrust_torque",
+        help="the outputs the simulator flies now (the others: scored from OUT's logs)",
+    )  # fmt: skip
     ap.add_argument(
         "--firmware-from", type=Path, metavar="DIR",
         help="read the firmware's flights from DIR/<autopilot>/<mission>/fleet.json",

@@ -400,8 +400,8 @@ class Autopilot:
         """A decoded setpoint at time ``t``; False if this personality/mode ignores it."""
         if not self.accepts_setpoints():
             return False
-        if not self.is_px4 and isinstance(sp, ActuatorSetpoint | RotorSetpoint):
-            return False
+        if (not self.is_px4 or self.firmware) and isinstance(sp, ActuatorSetpoint | RotorSetpoint):
+            return False  # PX4 >= 1.14 ignores SET_ACTUATOR_CONTROL_TARGET (firmware README)
         if (
             self.firmware
             and self.mode is ARDUPILOT_MODES[AP_GUIDED_NOGPS]

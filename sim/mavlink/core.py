@@ -91,6 +91,14 @@ DUPLICATE_WINDOW = 8
 ESTIMATED = ("position", "attitude")
 #: ArduCopter streams no ODOMETRY (GCS_Common.cpp has no ap_message for it: --firmware).
 ARDUPILOT_UNSTREAMED = frozenset({"ODOMETRY"})
+#: ``--firmware`` AUTOPILOT_VERSION (flight_sw_version, flight_custom_version) of the builds
+#: in ../shared/firmware: PX4 1.17.0 dev at 752ecd3d (17891328, as SIH reports; fly then
+#: refuses SET_ACTUATOR_CONTROL_TARGET, which PX4 >= 1.14 ignores), ArduCopter 4.8.0-dev
+#: at 64a9c787.
+FIRMWARE_VERSIONS = {
+    True: ((1 << 24) | (17 << 16), bytes.fromhex("752ecd3d1baddf7f")),
+    False: ((4 << 24) | (8 << 16), bytes.fromhex("64a9c7877bcfd358")),
+}
 
 
 @dataclass
@@ -493,19 +501,23 @@ class VehicleCore:
             | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
             | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
         )
-        if self.personality is Personality.PX4:
+        px4 = self.personality is Personality.PX4
+        if px4:
             caps |= M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
             version = (1 << 24) | (14 << 16) | (0 << 8) | M.FIRMWARE_VERSION_TYPE_OFFICIAL
         else:
             caps |= M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
             version = (4 << 24) | (5 << 16) | (0 << 8) | M.FIRMWARE_VERSION_TYPE_OFFICIAL
+        custom = b"mcopter\x00"
+        if self.firmware:  # the builds in ../shared/firmware: version and git hash
+            version, custom = FIRMWARE_VERSIONS[px4]
         return self.mav.autopilot_version_encode(
             caps,
             version,
             0,
             0,
             0,
-            list(b"mcopter\x00"),
+            list(custom),
             [0] * 8,
             [0] * 8,
             0,
