@@ -52,9 +52,14 @@ OUTPUTS = {"px4": ("attitude", "rates", "thrust_torque"), "ardupilot": ("attitud
 RATIO = 1.5
 SIM_FLIGHT_LIMIT_S = 300.0
 #: what the firmware's launcher is given, given to the simulator too
-SIM_PARAMS = {"px4": [], "ardupilot": ["--param", "GUID_OPTIONS=8"]}
+SIM_PARAMS = {
+    "px4": ["--param", "SIM_MOT_TAU=0.05"],  # SIH_T_TAU: SIH lags the force (px4_sih.yaml)
+    "ardupilot": ["--param", "GUID_OPTIONS=8"],
+}
 #: the firmware's own physics / loop rate: SIH's 250 Hz lockstep, ArduCopter's 400 Hz loop
 PHYSICS_HZ = {"px4": 250, "ardupilot": 400}
+#: what the firmware's simulator adds to the vehicle file (SIH: its linear drag)
+SCENARIO = {"px4": ["--scenario", "configs/scenarios/px4_sih.yaml"], "ardupilot": []}
 
 
 def sim_flight(autopilot: str, kind: str, mission: Path, seed: int, log: Path) -> dict:
@@ -65,7 +70,7 @@ def sim_flight(autopilot: str, kind: str, mission: Path, seed: int, log: Path) -
     sim = [str(exe.with_name("mcopter-sim")), "--mavlink", f"udpout:127.0.0.1:{port}"]
     sim += ["--config", config, "--personality", autopilot, "--firmware", "--quiet"]
     sim += ["--seed", str(seed), "--physics-rate", str(PHYSICS_HZ[autopilot])]
-    sim += SIM_PARAMS[autopilot]
+    sim += SIM_PARAMS[autopilot] + SCENARIO[autopilot]
     fly = [str(exe.with_name("mcopter-offboard")), "fly", "--connect", f"udpin:127.0.0.1:{port}"]
     fly += ["--config", config, "--mission", str(mission), "--output", kind, "--arm"]
     fly += ["--log", str(log)]

@@ -177,6 +177,9 @@ class Autopilot:
         self.thrust_sp = 0.0
         self.position_sp: PositionTarget | None = None
         self.omega: list[float] = [0.0] * self.n
+        #: firmware: the rotors' force fractions commanded and (after SIM_MOT_TAU) produced
+        self._force_cmd: list[float] = [0.0] * self.n
+        self._force: list[float] = [0.0] * self.n
         self.saturated = False
         self._att_cmd: tuple[Quat, float, float | None, Vec | None] | None = None
 
@@ -467,6 +470,7 @@ class Autopilot:
         self._commander(t)
         if not self.armed:
             self.omega = [0.0] * self.n
+            self._force = [0.0] * self.n
             self.thrust_sp = 0.0
             return self.omega
         sp = self.setpoint
@@ -480,9 +484,18 @@ class Autopilot:
             return self.omega
         if self._k % self._k_rate == 0:
             self._control(t)
+        if self.firmware and self._p("SIM_MOT_TAU", 0.0) > 0.0:
+            self.omega = self._lag_motors(self._p("SIM_MOT_TAU", 0.0))
         if spool < 1.0:
             return [w * math.sqrt(spool) for w in self.omega]
         return self.omega
+
+    def _lag_motors(self, tau_s: float) -> list[float]:
+        """Firmware: SIH's motor, a first-order lag of each rotor's force (SIH_T_TAU), not
+        of its speed; the rotor speeds that give the lagged forces."""
+        a = 1.0 - math.exp(-self.dt_s / tau_s)
+        self._force = [f + a * (c - f) for f, c in zip(self._force, self._force_cmd, strict=True)]
+        return self.alloc.rotor_speeds(self._force).tolist()
 
     def _spool(self, t: float) -> float:
         """ArduPilot firmware: the motors' share of their output (arming delay, spool-up)."""
@@ -736,6 +749,7 @@ class Autopilot:
         self.saturated = saturated
         if self.firmware:
             t_rotor = [self.motor_force_fraction(x) for x in t_rotor]
+            self._force_cmd = list(t_rotor)
         self.omega = self.alloc.rotor_speeds(t_rotor).tolist()
 
     def motor_force_fraction(self, t_rotor: float) -> float:
@@ -752,6 +766,7 @@ class Autopilot:
         self._att_cmd = None
         self.thrust_sp = 0.0
         self.rates_sp = (0.0, 0.0, 0.0)
+        self._force_cmd = [0.0] * self.n
         self.omega = [self.alloc.omega_min_rad_s] * self.n
 
 

@@ -189,10 +189,16 @@ def firmware_specs(px4: bool) -> list[ParamSpec]:
     defaults; SIM_THR_CURVE is the simulated motor's own thrust curve (SIH: linear;
     ArduCopter SITL: propExpo 0.65)."""
     curve = _f("SIM_THR_CURVE", 0.0 if px4 else 0.65, -1.0, 1.0, "motor curve (force of u)")
+    lag = _f("SIM_MOT_TAU", 0.0, 0.0, 1.0, "motor force lag (SIH_T_TAU) [s], 0: none")
     if px4:
-        return [curve, _f("LNDMC_TRIG_TIME", 1.0, 0.1, 10.0, "land detector trigger time [s]")]
+        return [
+            curve,
+            lag,
+            _f("LNDMC_TRIG_TIME", 1.0, 0.1, 10.0, "land detector trigger time [s]"),
+        ]
     return [
         curve,
+        lag,
         _i("ATC_ANGLE_BOOST", 1, 0, 1, "GUIDED_NOGPS thrust divided by cos(tilt)"),
         _f("MOT_SPOOL_TIME", 0.5, 0.05, 2.0, "spool-up time after the arming delay [s]"),
         _i("FS_GCS_ENABLE", 0, 0, 7, "GCS failsafe action (0 off, 1 RTL, 5 LAND, ...)"),
