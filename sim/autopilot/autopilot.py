@@ -39,6 +39,7 @@ from . import quat
 from .allocation import Allocation
 from .attitude_control import AttitudeGains, rate_setpoint
 from .firmware import (
+    AP_LAND_TRIGGER_S,
     AP_LOW_THROTTLE_FRACTION,
     PX4_LOW_THROTTLE_FRACTION,
     LandDetector,
@@ -517,7 +518,7 @@ class Autopilot:
             low_thrust=low or not self.armed,
             v_enu=self.est.v,
             w_flu=self.est.w,
-            trigger_s=self._p("LNDMC_TRIG_TIME", 1.0),
+            trigger_s=self._p("LNDMC_TRIG_TIME", 1.0) if self.is_px4 else AP_LAND_TRIGGER_S,
         )
         return self.land_detector.landed
 
