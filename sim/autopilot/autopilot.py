@@ -38,6 +38,16 @@ from mcopter_offboard.config import VehicleConfig
 from . import quat
 from .allocation import Allocation
 from .attitude_control import AttitudeGains, rate_setpoint
+from .firmware import (
+    AP_LAND_TRIGGER_S,
+    AP_LOW_THROTTLE_FRACTION,
+    PX4_LOW_THROTTLE_FRACTION,
+    LandDetector,
+    angle_boost,
+    inverse_thrust_curve,
+    spool_fraction,
+    thrust_curve,
+)
 from .modes import (
     AP_GUIDED,
     AP_GUIDED_NOGPS,
@@ -72,6 +82,8 @@ ENTRY_MAX_AGE_S = 0.5
 TIME_TOL_S = 1e-9
 #: GUID_OPTIONS bit 3: SET_ATTITUDE_TARGET thrust is thrust, not a climb rate.
 GUID_OPTIONS_THRUST = 8
+#: PX4 navigation_mode_t OFFBOARD (event commander_modeswitch_not_avail's argument).
+PX4_NAV_MODE_OFFBOARD = 7
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,10 +106,13 @@ class Result:
 
 @dataclass(frozen=True, slots=True)
 class Event:
-    """A STATUSTEXT the vehicle announces (severity MAV_SEVERITY_*)."""
+    """A STATUSTEXT the vehicle announces (severity MAV_SEVERITY_*); ``px4_event`` names
+    the PX4 event (:mod:`mcopter_sim.mavlink.events`) that carries it, with its arguments."""
 
     severity: int
     text: str
+    px4_event: str = ""
+    args: tuple[int, ...] = ()
 
 
 class Autopilot:
@@ -113,8 +128,13 @@ class Autopilot:
         initial: Estimate,
         rate_loop_hz: float = 500.0,
         position_loop_hz: float = 100.0,
+        firmware: bool = False,
     ) -> None:
         self.vehicle = vehicle
+        #: the real firmware's behaviours of :mod:`.firmware` (``mcopter-sim --firmware``)
+        self.firmware = firmware
+        self.land_detector = LandDetector(personality)
+        self._gcs_heartbeat_t: float | None = None
         self.personality = personality
         self.params = params
         self.dt_s = float(dt_s)
@@ -158,6 +178,9 @@ class Autopilot:
         self.thrust_sp = 0.0
         self.position_sp: PositionTarget | None = None
         self.omega: list[float] = [0.0] * self.n
+        #: firmware: the rotors' force fractions commanded and (after SIM_MOT_TAU) produced
+        self._force_cmd: list[float] = [0.0] * self.n
+        self._force: list[float] = [0.0] * self.n
         self.saturated = False
         self._att_cmd: tuple[Quat, float, float | None, Vec | None] | None = None
 
@@ -275,13 +298,13 @@ class Autopilot:
     def t_last_seen(self) -> float:
         return self._k * self.dt_s
 
-    def _say(self, severity: int, text: str) -> None:
-        self.events.append(Event(severity, text))
+    def _say(self, severity: int, text: str, event: str = "", args: tuple[int, ...] = ()) -> None:
+        self.events.append(Event(severity, text, event, args))
 
     # -- commands --------------------------------------------------------------------
-    def _refuse(self, text: str) -> Result:
+    def _refuse(self, text: str, event: str = "", args: tuple[int, ...] = ()) -> Result:
         code = TEMPORARILY_REJECTED if self.is_px4 else FAILED
-        self._say(SEV_CRITICAL, text)
+        self._say(SEV_CRITICAL, text, event, args)
         return Result(code, text)
 
     def arm(self, t: float, force: bool = False) -> Result:
@@ -298,7 +321,10 @@ class Autopilot:
                 and self.behaviour is Behaviour.EXTERNAL
                 and not self.offboard_signal_ok(t)
             ):
-                return self._refuse("Arming denied: no offboard signal")
+                # commander's refusal (Commander.cpp arm()); SIH sends only this EVENT
+                return self._refuse(
+                    "Arming denied: no offboard signal", "commander_arm_denied_resolve_failures"
+                )
         self.armed = True
         self.armed_t = t
         self.took_off = not self.landed
@@ -313,7 +339,9 @@ class Autopilot:
         if not self.armed:
             return Result(ACCEPTED)
         if not force and not self.landed:
-            return self._refuse("Disarming denied: not landed")
+            return self._refuse(
+                "Disarming denied: not landed", "commander_disarm_denied_not_landed"
+            )
         self.armed = False
         self._reset_loops()
         self._say(SEV_INFO, f"Disarmed by {reason}")
@@ -325,8 +353,13 @@ class Autopilot:
             self.is_px4
             and mode.behaviour is Behaviour.EXTERNAL
             and not self.offboard_signal_ok(t, for_entry=True)
+            and (self.armed or not self.firmware)  # SIH: disarmed, OFFBOARD is ACCEPTED
         ):
-            return self._refuse("Switching to OFFBOARD is currently not available")
+            return self._refuse(
+                "Switching to OFFBOARD is currently not available",
+                "commander_modeswitch_not_avail",
+                (0, PX4_NAV_MODE_OFFBOARD),
+            )
         self._enter(mode, t)
         return Result(ACCEPTED)
 
@@ -371,8 +404,14 @@ class Autopilot:
         """A decoded setpoint at time ``t``; False if this personality/mode ignores it."""
         if not self.accepts_setpoints():
             return False
-        if not self.is_px4 and isinstance(sp, ActuatorSetpoint | RotorSetpoint):
-            return False
+        if (not self.is_px4 or self.firmware) and isinstance(sp, ActuatorSetpoint | RotorSetpoint):
+            return False  # PX4 >= 1.14 ignores SET_ACTUATOR_CONTROL_TARGET (firmware README)
+        if (
+            self.firmware
+            and self.mode is ARDUPILOT_MODES[AP_GUIDED_NOGPS]
+            and not isinstance(sp, AttitudeSetpoint)
+        ):
+            return False  # mode_guided_nogps.cpp: angle control only
         self.setpoint = sp
         self.setpoint_t = t
         if isinstance(sp, AttitudeSetpoint) or (
@@ -380,6 +419,10 @@ class Autopilot:
         ):
             self._guided_t = t
         return True
+
+    def gcs_heartbeat(self, t: float) -> None:
+        """A HEARTBEAT of the GCS system (ArduPilot MAV_GCS_SYSID) at time ``t``."""
+        self._gcs_heartbeat_t = t
 
     def guided_reinit(self, t: float) -> None:
         """ArduPilot's ``mode_guided.init(true)`` on an invalid target: hold position."""
@@ -428,17 +471,60 @@ class Autopilot:
         self._commander(t)
         if not self.armed:
             self.omega = [0.0] * self.n
+            self._force = [0.0] * self.n
             self.thrust_sp = 0.0
             return self.omega
         sp = self.setpoint
         if self.behaviour is Behaviour.EXTERNAL and isinstance(sp, RotorSetpoint):
             self.omega = list(sp.omega)
             return self.omega
+        spool = self._spool(t)
+        if spool == 0.0:  # ArduCopter's arming delay: motors shut down
+            self._idle()
+            self.omega = [0.0] * self.n
+            return self.omega
         if self._k % self._k_rate == 0:
             self._control(t)
+        if self.firmware and self._p("SIM_MOT_TAU", 0.0) > 0.0:
+            self.omega = self._lag_motors(self._p("SIM_MOT_TAU", 0.0))
+        if spool < 1.0:
+            return [w * math.sqrt(spool) for w in self.omega]
         return self.omega
 
+    def _lag_motors(self, tau_s: float) -> list[float]:
+        """Firmware: SIH's motor, a first-order lag of each rotor's force (SIH_T_TAU), not
+        of its speed; the rotor speeds that give the lagged forces."""
+        a = 1.0 - math.exp(-self.dt_s / tau_s)
+        self._force = [f + a * (c - f) for f, c in zip(self._force, self._force_cmd, strict=True)]
+        return self.alloc.rotor_speeds(self._force).tolist()
+
+    def _spool(self, t: float) -> float:
+        """ArduPilot firmware: the motors' share of their output (arming delay, spool-up)."""
+        if not self.firmware or self.is_px4:
+            return 1.0
+        return spool_fraction(t - self.armed_t, self._p("MOT_SPOOL_TIME", 0.5))
+
+    def _detected_landed(self, t: float, on_ground: bool) -> bool:
+        """Firmware: the land detector's verdict (:class:`.firmware.LandDetector`)."""
+        hover = self.hover_thrust
+        if self.is_px4:
+            lo = self._p("MPC_THR_MIN", 0.05)
+            low = self.thrust_sp < lo + PX4_LOW_THROTTLE_FRACTION * (hover - lo)
+        else:
+            low = self.thrust_sp <= AP_LOW_THROTTLE_FRACTION * hover
+        self.land_detector.update(
+            t,
+            on_ground=on_ground,
+            low_thrust=low or not self.armed,
+            v_enu=self.est.v,
+            w_flu=self.est.w,
+            trigger_s=self._p("LNDMC_TRIG_TIME", 1.0) if self.is_px4 else AP_LAND_TRIGGER_S,
+        )
+        return self.land_detector.landed
+
     def _track_ground(self, t: float, landed: bool, crashed: bool) -> None:
+        if self.firmware:
+            landed = self._detected_landed(t, landed)
         if crashed and not self.crashed:
             self.crashed = True
             self._say(SEV_CRITICAL, "Crash detected: motors stopped")
@@ -459,7 +545,8 @@ class Autopilot:
     def _commander(self, t: float) -> None:
         p = self._p
         if self.is_px4:
-            if self.behaviour is Behaviour.EXTERNAL and not self.offboard_signal_ok(t):
+            lost = self.behaviour is Behaviour.EXTERNAL and not self.offboard_signal_ok(t)
+            if lost and (self.armed or not self.firmware):  # SIH: no failsafe disarmed
                 self._enter(hold_mode(self.personality), t)
                 self.failsafe = "offboard"
                 self._failsafe_t = t
@@ -475,8 +562,27 @@ class Autopilot:
             if math.hypot(dx, dy) < 0.5:
                 self._rtl_landing = True
                 self._land_xy = (self.home[0], self.home[1])
+        if self.firmware and not self.is_px4:
+            self._gcs_failsafe(t)
         if self.armed:
             self._auto_disarm(t)
+
+    def _gcs_failsafe(self, t: float) -> None:
+        """ArduCopter events.cpp failsafe_gcs_check: FS_GCS_ENABLE, FS_GCS_TIMEOUT."""
+        action = int(self._p("FS_GCS_ENABLE", 0))
+        last = self._gcs_heartbeat_t
+        if not action or not self.armed or last is None or self.failsafe == "gcs":
+            return
+        if t - last < self._p("FS_GCS_TIMEOUT", 5.0):
+            return
+        self._say(SEV_CRITICAL, "GCS Failsafe")
+        if self.landed:
+            self.disarm(force=True, reason="GCS failsafe")
+        elif action == 1:
+            self._enter(rtl_mode(self.personality), t)
+        else:
+            self._enter(land_mode(self.personality), t)
+        self.failsafe = "gcs"
 
     def _offboard_loss_action(self, t: float, action: int) -> None:
         if action == 3:
@@ -614,6 +720,8 @@ class Autopilot:
             thrust = min(cmd.thrust_vector[2] / cos_tilt, 1.0)
         else:
             thrust = sp.thrust if sp.thrust is not None else 0.0
+            if self.firmware and not self.is_px4 and self._p("ATC_ANGLE_BOOST", 0):
+                thrust = angle_boost(thrust, quat.dcm_z(self.est.q)[2])
         if sp.q is None:
             self.q_sp = self.est.q
             self._rates(sp.rates or (0.0, 0.0, 0.0), thrust, dt)
@@ -640,7 +748,18 @@ class Autopilot:
         self.thrust_sp = u
         t_rotor, saturated = self.alloc.allocate(torque, u)
         self.saturated = saturated
+        if self.firmware:
+            t_rotor = [self.motor_force_fraction(x) for x in t_rotor]
+            self._force_cmd = list(t_rotor)
         self.omega = self.alloc.rotor_speeds(t_rotor).tolist()
+
+    def motor_force_fraction(self, t_rotor: float) -> float:
+        """Firmware: the force fraction a rotor gives for allocated thrust ``t_rotor``: the
+        firmware's inversion of its curve (THR_MDL_FAC / MOT_THST_EXPO) through the
+        simulated motor's own curve SIM_THR_CURVE (linear when the two agree)."""
+        name = "THR_MDL_FAC" if self.is_px4 else "MOT_THST_EXPO"
+        command = inverse_thrust_curve(t_rotor, self._p(name, 0.0))
+        return thrust_curve(command, self._p("SIM_THR_CURVE", 0.0))
 
     def _idle(self) -> None:
         """Armed on the ground: motors at idle, loops reset."""
@@ -648,6 +767,7 @@ class Autopilot:
         self._att_cmd = None
         self.thrust_sp = 0.0
         self.rates_sp = (0.0, 0.0, 0.0)
+        self._force_cmd = [0.0] * self.n
         self.omega = [self.alloc.omega_min_rad_s] * self.n
 
 
