@@ -41,7 +41,7 @@ import anchor  # noqa: E402
 from sections import write_section  # noqa: E402
 
 from mcopter_offboard.metrics import SETTLE_S  # noqa: E402
-from mcopter_offboard.offboard.plan import Phase  # noqa: E402
+from mcopter_offboard.offboard.phase import Phase  # noqa: E402
 
 FIRMWARE = ROOT.parent / "shared" / "firmware"
 SETUP = {

@@ -128,7 +128,7 @@ def test_groups_of_one_rank_do_not_reach_each_other(tmp_path: Path) -> None:
 
 #: the rooms of offboard/ bottom-up (docs/architecture.md): a room imports only itself and
 #: rooms before it
-OFFBOARD_ROOMS = ("errors", "phase", "plan", "link", "vehicle", "output", "log", "mission")
+OFFBOARD_ROOMS = ("errors", "phase", "link", "vehicle", "output", "log", "mission")
 
 
 def test_offboard_rooms_import_downward_only() -> None:

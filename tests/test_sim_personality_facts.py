@@ -11,8 +11,8 @@ import pytest
 from pymavlink import mavutil
 
 from mcopter_offboard.config import load_vehicle_file
-from mcopter_offboard.offboard import autopilot as fly_modes
-from mcopter_offboard.offboard.actuators import px4_torque_per_unit
+from mcopter_offboard.offboard.output.actuators import px4_torque_per_unit
+from mcopter_offboard.offboard.vehicle import autopilot as fly_modes
 from mcopter_sim.autopilot import modes as sim_modes
 from mcopter_sim.autopilot.allocation import Allocation
 from mcopter_sim.autopilot.firmware import inverse_thrust_curve

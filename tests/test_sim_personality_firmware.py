@@ -16,7 +16,7 @@ os.environ["MAVLINK20"] = "1"
 from test_sim_mavlink_core import Link, of, scenario  # the core tests' client
 
 from mcopter_offboard.config import load_vehicle_file
-from mcopter_offboard.offboard.events import EventCatalog, describe_event_message
+from mcopter_offboard.offboard.vehicle.events import EventCatalog, describe_event_message
 from mcopter_sim.autopilot.firmware import (
     ESTIMATE_ERRORS,
     EstimateError,
