@@ -230,6 +230,25 @@ def test_attitude_plus_local_position_pair() -> None:
     np.testing.assert_allclose(s.state.w_flu, [0.0, 0.0, -0.5], atol=1e-6)
 
 
+def test_a_repeated_state_is_no_fresh_sample_and_lets_the_state_age() -> None:
+    """The same ODOMETRY again (a duplicate, or what a lockstep simulator re-sends when we
+    re-send) gives no sample and leaves the receipt time of the first: before, a vehicle
+    that had stopped its ODOMETRY stayed "fresh" for 30 s of re-sends (exit 6, not 5)."""
+    asm = StateAssembler()
+    odo = _odometry(mavlink.MAV_FRAME_LOCAL_NED, (0.0, 0.0, 0.0), np.array([1.0, 0, 0, 0]))
+    first = asm.on_message(odo, 1.0)
+    assert first is not None and asm.on_message(odo, 1.5) is None
+    assert asm.repeats == 1 and asm.rejected == 0 and asm.latest.rx_mono_s == pytest.approx(1.0)
+    # a pair: a new attitude with the same position is a new sample; the same again is not
+    pos = _decode(MAV.local_position_ned_encode(1480, 1.0, 0.0, -2.0, 0.0, 0.0, -0.1))
+    att = _decode(MAV.attitude_quaternion_encode(1500, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5))
+    att2 = _decode(MAV.attitude_quaternion_encode(1510, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5))
+    pair = StateAssembler()
+    pair.on_message(pos, 1.0)
+    assert pair.on_message(att, 1.1) is not None and pair.on_message(att2, 1.2) is not None
+    assert pair.on_message(att2, 1.3) is None and pair.repeats == 1
+
+
 def test_tilt_and_yaw_of_attitudes() -> None:
     q = np.array([math.cos(0.3), math.sin(0.3), 0.0, 0.0])  # 0.6 rad roll
     assert tilt_cos(q) == pytest.approx(math.cos(0.6))

@@ -489,6 +489,7 @@ class Flight:
             "thrust_scale": self.hover.scale if self.hover else None,
             "state_source": self.states.source,
             "states_rejected": self.states.rejected,
+            "states_repeated": self.states.repeats,
             "states_implausible": self.states.implausible,
             "link_latency_max_s": self.exchange.latency_max_s,
             "timing": self.timing.summary(),

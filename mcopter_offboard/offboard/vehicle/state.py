@@ -22,6 +22,13 @@ than ``max_rotation_rate_rad_s`` x stamp interval + ``attitude_margin_deg``. One
 corrupted frame thus changes nothing. After ``max_rejected`` rejections in a row the newest
 sample is accepted as the new reference (an estimator reset is real: the autopilot flies on
 it too) with ``reanchored`` saying why; the control step treats that as a fault.
+
+Repeats: a message that says again what the last accepted sample said (ODOMETRY with the same
+``time_usec``; ATTITUDE_QUATERNION with the same ``time_boot_ms`` paired with the same
+position) gives no sample and is counted in ``repeats``: a duplicated datagram, or the
+newest state a lockstep simulator sends again on each of our re-sends, is not fresh (it
+refreshed the sample's receipt time, so a vehicle that stopped its ODOMETRY never went
+stale while our watchdog re-sent and mcopter-sim answered with its last ODOMETRY).
 """
 
 from __future__ import annotations
@@ -95,7 +102,10 @@ class StateAssembler:
         self.consecutive_implausible = 0
         #: why the last implausible sample was rejected
         self.last_implausible = ""
+        #: messages that repeated the last accepted sample (module docstring)
+        self.repeats = 0
         self._position: tuple[float, float, np.ndarray, np.ndarray] | None = None
+        self._latest_key: tuple | None = None
 
     def on_message(self, msg: object, rx_mono_s: float) -> StateSample | None:
         """Feed one message; returns a new sample when this message completes one."""
@@ -132,7 +142,8 @@ class StateAssembler:
         stamp = m.time_usec * 1.0e-6
         p_ned = np.array([m.x, m.y, m.z])
         w_frd = np.array([m.rollspeed, m.pitchspeed, m.yawspeed])
-        return self._emit(stamp, p_ned, v_ned, q_ned_frd, w_frd, rx, rx, ODOMETRY)
+        key = (ODOMETRY, m.time_usec)
+        return self._emit(key, stamp, p_ned, v_ned, q_ned_frd, w_frd, rx, rx, ODOMETRY)
 
     def _local_position(self, m: object, rx: float) -> None:
         if not _finite(m.x, m.y, m.z, m.vx, m.vy, m.vz):
@@ -153,10 +164,12 @@ class StateAssembler:
         pos_stamp, pos_rx, p_ned, v_ned = self._position
         stamp = min(m.time_boot_ms * 1.0e-3, pos_stamp)
         w_frd = np.array([m.rollspeed, m.pitchspeed, m.yawspeed])
-        return self._emit(stamp, p_ned, v_ned, q_ned_frd, w_frd, rx, min(rx, pos_rx), PAIR)
+        key = (PAIR, m.time_boot_ms, pos_stamp)
+        return self._emit(key, stamp, p_ned, v_ned, q_ned_frd, w_frd, rx, min(rx, pos_rx), PAIR)
 
     def _emit(
         self,
+        key: tuple,
         stamp: float,
         p_ned: np.ndarray,
         v_ned: np.ndarray,
@@ -166,6 +179,9 @@ class StateAssembler:
         oldest_rx: float,
         source: str,
     ) -> StateSample | None:
+        if key == self._latest_key:
+            self.repeats += 1
+            return None
         state = VehicleState(
             t_s=stamp,
             p_enu=frames.ned_to_enu(p_ned),
@@ -188,7 +204,7 @@ class StateAssembler:
         self.consecutive_implausible = 0
         self.samples += 1
         sample = StateSample(state, stamp, rx, oldest_rx, source, self.samples, reanchored)
-        self.latest = sample
+        self.latest, self._latest_key = sample, key
         return sample
 
     def implausibility(self, state: VehicleState, rx_mono_s: float) -> str:
