@@ -11,6 +11,7 @@ import pytest
 from mcopter_offboard.config import load_scenario
 from mcopter_offboard.config.scenario import SensorsConfig
 from mcopter_sim import Plant, RigidBodyState, SensorModel
+from mcopter_sim.sensors import BatchSensorModel
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -142,3 +143,179 @@ def test_noise_is_deterministic_per_seed_and_reset(quad):
         [m.p_enu for _, m, _ in first if m.kind == "position"],
         [m.p_enu for _, m, _ in again if m.kind == "position"],
     )
+
+
+# -- the sensing family: coloured errors, bias, jitter, drops; batched = single ------------
+
+#: The severe end of the sensing family (configs/scenarios/sensing_*.yaml) with every error.
+SEVERE = {
+    "position": {
+        "rate_hz": 50.0,
+        "latency_s": 0.02,
+        "jitter_s": 0.004,
+        "drop_fraction": 0.1,
+        "position_sigma_m": 0.01,
+        "position_markov_sigma_m": 0.015,
+        "position_markov_tau_s": 2.0,
+        "position_bias_sigma_m": 0.005,
+        "velocity_sigma_m_s": 0.03,
+        "velocity_markov_sigma_m_s": 0.04,
+        "velocity_markov_tau_s": 0.5,
+        "velocity_bias_sigma_m_s": 0.01,
+    },
+    "attitude": {
+        "rate_hz": 100.0,
+        "latency_s": 0.01,
+        "jitter_s": 0.002,
+        "drop_fraction": 0.05,
+        "attitude_sigma_deg": 0.3,
+        "attitude_markov_sigma_deg": 0.4,
+        "attitude_bias_sigma_deg": 0.2,
+        "rate_sigma_rad_s": 0.03,
+        "rate_bias_sigma_rad_s": 0.02,
+    },
+}
+
+
+def _truth_zero(n: int):
+    """Signals of N vehicles at rest at the origin, level: measurements are the errors."""
+    zero, q = np.zeros((n, 3)), np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
+    return lambda kind: (q, zero) if kind == "attitude" else (zero, zero)
+
+
+def _collect(model: BatchSensorModel, seconds: float, dt: float, kind: str):
+    """Poll every ``dt`` for ``seconds``: per member the lists (t_valid, delivered, a, b)."""
+    truth = _truth_zero(model.n)
+    out = [[] for _ in range(model.n)]
+    for k in range(round(seconds / dt) + 1):
+        t = k * dt
+        for m in model.poll(t, truth):
+            if m.kind != kind:
+                continue
+            for i in np.flatnonzero(m.members):
+                out[i].append((m.t_s[i], t, m.a[i], m.b[i]))
+    return out
+
+
+def test_batch_member_equals_the_single_model(quad):
+    """Member k of a batch (its own config and seed) delivers exactly what one SensorModel
+    with that config and seed delivers, polled on the same plant."""
+    mild = sensors(
+        position={"rate_hz": 30.0, "latency_s": 0.005, "position_sigma_m": 0.002},
+        attitude={"rate_hz": 250.0, "latency_s": 0.005, "rate_markov_sigma_rad_s": 0.01},
+    )
+    cfgs = [sensors(**SEVERE), mild, sensors(), sensors(**SEVERE)]
+    seeds = [3, 4, 5, 6]
+    batch = BatchSensorModel(cfgs, seeds, kinds=("position", "attitude"))
+    singles = [
+        SensorModel(c, s, kinds=("position", "attitude")) for c, s in zip(cfgs, seeds, strict=True)
+    ]
+    p = Plant(quad, initial=RigidBodyState.hover(quad, (0.5, -0.5, 1.0)))
+    wh = quad.omega_hover_rad_s
+    cmd = [0.99 * wh, 1.01 * wh, 0.99 * wh, 1.01 * wh]
+    got_b = [[] for _ in cfgs]
+    got_s = [[] for _ in cfgs]
+
+    def truth(kind):
+        s = p.state
+        if kind == "position":
+            return np.tile(s.p_enu, (4, 1)), np.tile(s.v_enu, (4, 1))
+        return np.tile(s.q_enu_flu, (4, 1)), np.tile(s.w_flu, (4, 1))
+
+    for step in range(1500):
+        for m in batch.poll(p.t_s, truth):
+            for i in np.flatnonzero(m.members):
+                got_b[i].append((m.kind, m.t_s[i], m.delivered_s[i], *m.a[i], *m.b[i]))
+        for i, single in enumerate(singles):
+            for m in single.poll(p.t_s, p):
+                a, b = (m.p_enu, m.v_enu) if m.kind == "position" else (m.q_enu_flu, m.w_flu)
+                got_s[i].append((m.kind, m.t_s, m.delivered_s, *a, *b))
+        if step < 1499:
+            p.step(cmd)
+    for i in range(4):
+        assert len(got_b[i]) == len(got_s[i]) > 100
+        for kind in ("position", "attitude"):
+            rows_b = np.array([r[1:] for r in got_b[i] if r[0] == kind])
+            rows_s = np.array([r[1:] for r in got_s[i] if r[0] == kind])
+            np.testing.assert_allclose(rows_b, rows_s, rtol=0, atol=1e-15)
+    # the members differ from each other (own seeds and configs)
+    assert len(got_b[0]) != len(got_b[1])
+    assert got_b[0][5][3] != got_b[3][5][3]
+
+
+def test_white_markov_and_bias_statistics():
+    """Measured sigma of each error component, the Gauss-Markov correlation time and the
+    per-flight bias, over 300 members x 400 samples at 100 Hz (truth zero)."""
+    n, rate, tau = 300, 100.0, 0.05
+    cfg = sensors(
+        position={
+            "rate_hz": rate,
+            "position_sigma_m": 0.01,
+            "velocity_markov_sigma_m_s": 0.05,
+            "velocity_markov_tau_s": tau,
+        },
+        attitude={"rate_hz": rate, "rate_bias_sigma_rad_s": 0.05, "attitude_sigma_deg": 0.5},
+    )
+    model = BatchSensorModel(cfg, range(100, 100 + n))
+    pos = _collect(model, 4.0, 0.01, "position")
+    model.reset()
+    att = _collect(model, 4.0, 0.01, "attitude")
+    p = np.array([[r[2] for r in rows] for rows in pos])  # (n, K, 3)
+    v = np.array([[r[3] for r in rows] for rows in pos])
+    w = np.array([[r[3] for r in rows] for rows in att])
+    q = np.array([[r[2] for r in rows] for rows in att])
+    assert p.shape == (n, 401, 3)
+    # white position: sd 1 cm within 2 %, no correlation between successive samples
+    np.testing.assert_allclose(p.std(), 0.01, rtol=0.02)
+    r1 = np.corrcoef(p[:, :-1].ravel(), p[:, 1:].ravel())[0, 1]
+    assert abs(r1) < 0.01
+    # Gauss-Markov velocity: stationary sd 5 cm/s, correlation exp(-lag / tau)
+    np.testing.assert_allclose(v.std(), 0.05, rtol=0.03)
+    for lag in (1, 3, 5):
+        r = np.corrcoef(v[:, :-lag].ravel(), v[:, lag:].ravel())[0, 1]
+        tau_measured = -lag / rate / math.log(r)
+        assert tau_measured == pytest.approx(tau, rel=0.06), (lag, tau_measured)
+    # gyro bias: constant within a flight, N(0, 0.05^2) across flights
+    np.testing.assert_array_equal(np.ptp(w, axis=1), 0.0)
+    np.testing.assert_allclose(w[:, 0].std(), 0.05, rtol=0.1)
+    assert abs(w[:, 0].mean()) < 4 * 0.05 / math.sqrt(n)
+    # attitude: small rotation of sd 0.5 deg per axis (unit quaternions)
+    np.testing.assert_allclose(np.linalg.norm(q, axis=2), 1.0, atol=1e-12)
+    np.testing.assert_allclose((2 * q[..., 1:]).std(), math.radians(0.5), rtol=0.02)
+
+
+def test_jitter_drops_and_latency():
+    """Sample times k / rate + U(0, jitter), a drop fraction, delivery after the latency
+    (polled every 0.1 ms): measured against the configuration."""
+    n, rate, jitter, drop, latency, dt = 200, 50.0, 0.006, 0.2, 0.015, 1e-4
+    cfg = sensors(
+        position={"rate_hz": rate, "jitter_s": jitter, "drop_fraction": drop, "latency_s": latency}
+    )
+    model = BatchSensorModel(cfg, range(n), kinds=("position",))
+    rows = _collect(model, 2.0, dt, "position")
+    t_valid = np.concatenate([[r[0] for r in m] for m in rows])
+    delivered = np.concatenate([[r[1] for r in m] for m in rows])
+    k = np.floor(t_valid * rate + 1e-9)
+    offset = t_valid - k / rate
+    assert offset.min() >= -1e-9 and offset.max() <= jitter + dt + 1e-9
+    assert offset.mean() == pytest.approx(jitter / 2 + dt / 2, abs=2e-4)
+    assert offset.std() == pytest.approx(jitter / math.sqrt(12), rel=0.05)
+    # delivered on the first poll at or after t_valid + latency
+    late = delivered - t_valid - latency
+    assert late.min() >= -1e-9 and late.max() < dt + 1e-9
+    # samples due in [0, 2 - latency - jitter): 2 s x 50 Hz per member, a share `drop` lost
+    scheduled = n * math.floor((2.0 - latency - jitter) * rate + 1)
+    kept = int(np.sum(t_valid < (2.0 - latency - jitter)))
+    lost = 1.0 - kept / scheduled
+    assert lost == pytest.approx(drop, abs=4 * math.sqrt(drop * (1 - drop) / scheduled))
+    # members differ: each its own jitter and drop stream
+    assert len({len(m) for m in rows}) > 5
+
+
+def test_sensing_schema_refuses_bad_timing():
+    with pytest.raises(ValueError, match="jitter_s needs a rate_hz"):
+        sensors(position={"jitter_s": 0.001})
+    with pytest.raises(ValueError, match="below one period"):
+        sensors(attitude={"rate_hz": 100.0, "jitter_s": 0.01})
+    with pytest.raises(ValueError, match=r"less than or equal to 0\.9"):
+        sensors(attitude={"drop_fraction": 0.95})

@@ -11,7 +11,8 @@ naming the file, the key path and the reason.
 from __future__ import annotations
 
 import math
-from typing import Annotated
+from dataclasses import dataclass
+from typing import Annotated, Any, ClassVar
 
 from pydantic import Field, model_validator
 
@@ -47,6 +48,7 @@ __all__ = [
     "PositionSensorConfig",
     "ScenarioConfig",
     "SensorsConfig",
+    "SignalNoise",
     "Sinusoid",
 ]
 
@@ -327,7 +329,49 @@ class GroundConfig(Frozen):
     )
 
 
+#: Largest share of samples an estimator link may drop (above it nothing closes a loop).
+MAX_DROP_FRACTION = 0.9
+#: Longest correlation time of a Gauss-Markov error [s] (beyond it the error is a bias).
+MAX_MARKOV_TAU_S = 3600.0
+
+
+def _sigma(unit: str, le: float, what: str, why: str) -> Any:
+    return Field(default=0.0, ge=0.0, le=le, description=f"{what} [{unit}], <= {le:g} ({why})")
+
+
+def _tau() -> Any:
+    return Field(
+        default=1.0,
+        gt=0.0,
+        le=MAX_MARKOV_TAU_S,
+        description="correlation time of the Gauss-Markov error [s], 0 .. 1 h (longer: a bias)",
+    )
+
+
+_Sigma = NonNegative
+_Tau = Positive
+
+
+@dataclass(frozen=True, slots=True)
+class SignalNoise:
+    """Error of one 3-axis signal, SI units (angles in rad): white N(0, ``white``^2) per
+    sample, plus a first-order Gauss-Markov process of stationary 1-sigma ``markov`` and
+    correlation time ``tau_s`` [s], plus a constant bias drawn per flight N(0, ``bias``^2)."""
+
+    white: float
+    markov: float
+    tau_s: float
+    bias: float
+
+    def scaled(self, k: float) -> SignalNoise:
+        """Every sigma times ``k`` (the correlation time unchanged)."""
+        return SignalNoise(k * self.white, k * self.markov, self.tau_s, k * self.bias)
+
+
 class _SensorBase(Frozen):
+    #: (name, unit suffix, factor to SI) of the two signals: field ``<name>_sigma_<unit>``...
+    _SIGNALS: ClassVar[tuple[tuple[str, str, float], tuple[str, str, float]]]
+
     rate_hz: Rate | None = Field(
         default=None,
         description="sample rate [Hz]; null: a sample at every poll; 0.01 .. 100 000 (the "
@@ -338,47 +382,135 @@ class _SensorBase(Frozen):
         le=MAX_LATENCY_S,
         description="delay from sampling to delivery [s], <= 10 (a state that old closes no loop)",
     )
+    jitter_s: NonNegative = Field(
+        default=0.0,
+        le=MAX_LATENCY_S,
+        description="sample k is taken at k / rate_hz + U(0, jitter_s) [s]; below one period "
+        "(samples stay in order); needs rate_hz",
+    )
+    drop_fraction: NonNegative = Field(
+        default=0.0,
+        le=MAX_DROP_FRACTION,
+        description=f"probability that a sample is lost (never delivered), 0 .. "
+        f"{MAX_DROP_FRACTION:g} (above it no loop closes)",
+    )
+
+    @model_validator(mode="after")
+    def _timing(self) -> _SensorBase:
+        if self.jitter_s > 0.0:
+            if self.rate_hz is None:
+                raise ValueError("jitter_s needs a rate_hz (samples at every poll have no jitter)")
+            if self.jitter_s >= 1.0 / self.rate_hz:
+                raise ValueError(
+                    f"jitter_s ({self.jitter_s:g} s) must be below one period "
+                    f"1 / rate_hz ({1.0 / self.rate_hz:g} s)"
+                )
+        return self
+
+    @property
+    def is_exact(self) -> bool:
+        """Every sample at every poll, on time, unperturbed."""
+        return (
+            self.rate_hz is None
+            and self.latency_s == 0.0
+            and self.drop_fraction == 0.0
+            and all(s == SignalNoise(0.0, 0.0, s.tau_s, 0.0) for s in self.signals())
+        )
+
+    def signals(self) -> tuple[SignalNoise, SignalNoise]:
+        """The errors of the two signals of this kind, SI units (angles in rad)."""
+        a, b = self._SIGNALS
+        return self._signal(a), self._signal(b)
+
+    def _signal(self, spec: tuple[str, str, float]) -> SignalNoise:
+        name, unit, to_si = spec
+        get = self.__getattribute__
+        return SignalNoise(
+            to_si * get(f"{name}_sigma_{unit}"),
+            to_si * get(f"{name}_markov_sigma_{unit}"),
+            get(f"{name}_markov_tau_s"),
+            to_si * get(f"{name}_bias_sigma_{unit}"),
+        )
+
+    def scaled(self, noise: float, latency: float) -> dict:
+        """This section as a dict with every sigma times ``noise`` and the latency times
+        ``latency`` (validate it to use it)."""
+        out = self.model_dump()
+        for key in out:
+            if "sigma" in key:
+                out[key] *= noise
+        out["latency_s"] *= latency
+        return out
 
 
 class PositionSensorConfig(_SensorBase):
-    """Position and velocity, world ENU (what LOCAL_POSITION_NED / ODOMETRY report)."""
+    """Position and velocity, world ENU (what LOCAL_POSITION_NED / ODOMETRY report).
 
-    position_sigma_m: NonNegative = Field(
-        default=0.0, le=100.0, description="1-sigma per axis [m], <= 100 (worse than no GNSS fix)"
+    Each error per axis: white + Gauss-Markov + a bias drawn per flight."""
+
+    _SIGNALS: ClassVar = (("position", "m", 1.0), ("velocity", "m_s", 1.0))
+    position_sigma_m: _Sigma = _sigma("m", 100.0, "white 1-sigma per axis", "no GNSS fix")
+    position_markov_sigma_m: _Sigma = _sigma(
+        "m", 100.0, "Gauss-Markov stationary 1-sigma per axis", "no GNSS fix"
     )
-    velocity_sigma_m_s: NonNegative = Field(
-        default=0.0,
-        le=100.0,
-        description="1-sigma per axis [m/s], <= 100 (any multicopter's speed)",
+    position_markov_tau_s: _Tau = _tau()
+    position_bias_sigma_m: _Sigma = _sigma(
+        "m", 100.0, "1-sigma of the per-flight bias per axis", "no GNSS fix"
+    )
+    velocity_sigma_m_s: _Sigma = _sigma("m/s", 100.0, "white 1-sigma per axis", "any speed")
+    velocity_markov_sigma_m_s: _Sigma = _sigma(
+        "m/s", 100.0, "Gauss-Markov stationary 1-sigma per axis", "any speed"
+    )
+    velocity_markov_tau_s: _Tau = _tau()
+    velocity_bias_sigma_m_s: _Sigma = _sigma(
+        "m/s", 100.0, "1-sigma of the per-flight bias per axis", "any speed"
     )
 
 
 class AttitudeSensorConfig(_SensorBase):
-    """Attitude and body rates (what ATTITUDE_QUATERNION reports)."""
+    """Attitude and body rates (what ATTITUDE_QUATERNION reports).
 
-    attitude_sigma_deg: NonNegative = Field(
-        default=0.0,
-        le=180.0,
-        description="1-sigma of the small body-frame rotation error per axis [deg], <= 180 "
-        "(half a turn: no attitude at all)",
+    The attitude error is a small body-frame rotation vector; the rate error (gyro bias
+    included) per body axis; each white + Gauss-Markov + a bias drawn per flight."""
+
+    _SIGNALS: ClassVar = (("attitude", "deg", math.pi / 180.0), ("rate", "rad_s", 1.0))
+    attitude_sigma_deg: _Sigma = _sigma("deg", 180.0, "white 1-sigma per axis", "no attitude")
+    attitude_markov_sigma_deg: _Sigma = _sigma(
+        "deg", 180.0, "Gauss-Markov stationary 1-sigma per axis", "no attitude"
     )
-    rate_sigma_rad_s: NonNegative = Field(
-        default=0.0,
-        le=100.0,
-        description="1-sigma per axis [rad/s], <= 100 (above any multicopter's body rate)",
+    attitude_markov_tau_s: _Tau = _tau()
+    attitude_bias_sigma_deg: _Sigma = _sigma(
+        "deg", 180.0, "1-sigma of the per-flight bias per axis", "no attitude"
+    )
+    rate_sigma_rad_s: _Sigma = _sigma("rad/s", 100.0, "white 1-sigma per axis", "any body rate")
+    rate_markov_sigma_rad_s: _Sigma = _sigma(
+        "rad/s", 100.0, "Gauss-Markov stationary 1-sigma per axis", "any body rate"
+    )
+    rate_markov_tau_s: _Tau = _tau()
+    rate_bias_sigma_rad_s: _Sigma = _sigma(
+        "rad/s", 100.0, "1-sigma of the per-flight gyro bias per axis", "any body rate"
     )
 
 
 class ImuSensorConfig(_SensorBase):
     """Accelerometer (specific force) and gyroscope, body FLU (what HIGHRES_IMU reports)."""
 
-    accel_sigma_m_s2: NonNegative = Field(
-        default=0.0, le=1000.0, description="1-sigma per axis [m/s^2], <= 1000 (100 g)"
+    _SIGNALS: ClassVar = (("accel", "m_s2", 1.0), ("gyro", "rad_s", 1.0))
+    accel_sigma_m_s2: _Sigma = _sigma("m/s^2", 1000.0, "white 1-sigma per axis", "100 g")
+    accel_markov_sigma_m_s2: _Sigma = _sigma(
+        "m/s^2", 1000.0, "Gauss-Markov stationary 1-sigma per axis", "100 g"
     )
-    gyro_sigma_rad_s: NonNegative = Field(
-        default=0.0,
-        le=100.0,
-        description="1-sigma per axis [rad/s], <= 100 (above any multicopter's body rate)",
+    accel_markov_tau_s: _Tau = _tau()
+    accel_bias_sigma_m_s2: _Sigma = _sigma(
+        "m/s^2", 1000.0, "1-sigma of the per-flight bias per axis", "100 g"
+    )
+    gyro_sigma_rad_s: _Sigma = _sigma("rad/s", 100.0, "white 1-sigma per axis", "any body rate")
+    gyro_markov_sigma_rad_s: _Sigma = _sigma(
+        "rad/s", 100.0, "Gauss-Markov stationary 1-sigma per axis", "any body rate"
+    )
+    gyro_markov_tau_s: _Tau = _tau()
+    gyro_bias_sigma_rad_s: _Sigma = _sigma(
+        "rad/s", 100.0, "1-sigma of the per-flight bias per axis", "any body rate"
     )
 
 
@@ -394,6 +526,15 @@ class SensorsConfig(Frozen):
     imu: ImuSensorConfig = Field(
         default_factory=ImuSensorConfig, description="specific force and body rates, body FLU"
     )
+
+    def scaled(self, noise: float, latency: float) -> SensorsConfig:
+        """Every sigma times ``noise`` and every latency times ``latency`` (validated: a
+        result beyond a bound raises ``pydantic.ValidationError``)."""
+        if noise == 1.0 and latency == 1.0:
+            return self
+        return SensorsConfig.model_validate(
+            {k: getattr(self, k).scaled(noise, latency) for k in ("position", "attitude", "imu")}
+        )
 
 
 class ScenarioConfig(Frozen):
