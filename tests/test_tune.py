@@ -1,0 +1,117 @@
+"""``mcopter-offboard tune``: a poor start improves (in simulate too), bad SPACE files."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import yaml
+from test_tune_support import POOR_KV, POOR_KX, SPACE, tune_argv, write_inputs
+
+from mcopter_offboard.cli import main
+from mcopter_offboard.config import load_vehicle_file
+from mcopter_offboard.tune.cost import CostWeights, trial_cost
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory):
+    return write_inputs(tmp_path_factory.mktemp("tune_inputs"))
+
+
+@pytest.fixture(scope="module")
+def tuned(inputs, tmp_path_factory):
+    out = tmp_path_factory.mktemp("tune_out")
+    argv = tune_argv(inputs, out, 10, "--runs-per-trial", "2", "--batch", "5")
+    assert main(argv) == 0
+    return out
+
+
+def _simulate_rmse(config, scenario, out) -> float:
+    argv = ["simulate", "--config", str(config), "--scenario", str(scenario),
+            "--controller", "se3", "--out", str(out), "--no-figures", "--seed", "7"]  # fmt: skip
+    assert main(argv) == 0
+    return json.loads((out / "metrics.json").read_text())["rmse_position_m"]
+
+
+def test_poor_start_improves_and_the_yaml_flies_better(inputs, tuned, tmp_path, capsys):
+    """The input's own gains are trial 0; the best of 10 trials costs less, and its YAML,
+    flown by simulate on a seed no trial flew, tracks better: RMSE before / after."""
+    summary = json.loads((tuned / "summary.json").read_text())
+    start, best = summary["start"], summary["best"]
+    assert start["number"] == 0
+    assert start["params"] == {"controller.se3.kx[0,1]": POOR_KX, "controller.se3.kv[0,1]": POOR_KV}
+    assert summary["trials"]["COMPLETE"] == 10
+    assert best["cost_mm"] < 0.5 * start["cost_mm"]
+    tuned_vf = load_vehicle_file(tuned / "best_vehicle.yaml")
+    kx = best["params"]["controller.se3.kx[0,1]"]
+    assert tuned_vf.controller.se3.kx[:2] == (kx, kx)  # the gains of the best trial, exactly
+    assert tuned_vf.vehicle == load_vehicle_file(inputs["config"]).vehicle
+    before = _simulate_rmse(inputs["config"], inputs["scenario"], tmp_path / "before")
+    after = _simulate_rmse(tuned / "best_vehicle.yaml", inputs["scenario"], tmp_path / "after")
+    with capsys.disabled():
+        print(f"\ntune: cost {start['cost_mm']:.1f} -> {best['cost_mm']:.1f} mm; simulate "
+              f"seed 7 RMSE {1000 * before:.1f} -> {1000 * after:.1f} mm")  # fmt: skip
+    assert before > 0.3  # the poor start lags ~ 0.8 m
+    assert after < 0.5 * before
+    for png in ("history.png", "importance.png", "parallel_coordinate.png"):
+        assert (tuned / png).stat().st_size > 5000
+
+
+def test_cost_terms_by_hand():
+    """Two draws, one crashed: p95 of (10 mm, >= 1 m), saturation 1 for the crashed one."""
+    metrics = {
+        "rmse_position_m": [0.010, 0.5],
+        "max_error_after_perturbation_m": [0.02, 3.0],
+        "saturation_fraction": [0.1, 0.2],
+        "control_total_variation": [4000.0 * 12.0 * 4, 1e9],
+        "crashed": [False, True],
+    }
+    c = trial_cost(metrics, 12.0, 4, CostWeights())
+    p95_rmse = 10.0 + 0.95 * (1000.0 - 10.0)
+    p95_emax = 20.0 + 0.95 * (3000.0 - 20.0)
+    assert c.p95_rmse_mm == pytest.approx(p95_rmse)
+    assert c.p95_max_error_mm == pytest.approx(p95_emax)
+    assert c.mean_saturation == pytest.approx(0.55)
+    assert c.mean_slew_rad_s2 == pytest.approx(2000.0)
+    expected = p95_rmse + 0.5 * p95_emax + 20.0 * 0.55 + 2e-4 * 2000.0 + 1000.0 * 0.5
+    assert c.cost_mm == pytest.approx(expected)
+    short = trial_cost(metrics, 5.0, 4, CostWeights())  # no perturbation window in 5 s
+    assert short.p95_max_error_mm == 0.0
+
+
+def _space_error(inputs, tmp_path, capsys, space: object) -> str:
+    path = tmp_path / "bad_space.yaml"
+    path.write_text(space if isinstance(space, str) else yaml.safe_dump(space))
+    code = main(tune_argv({**inputs, "space": path}, tmp_path / "out", 2))
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.count("\n") == 1, err
+    assert str(path) in err
+    return err
+
+
+def _param(name: str, **rng: object) -> dict:
+    return {"controller": "se3", "parameters": {name: {"low": 1.0, "high": 10.0, **rng}}}
+
+
+@pytest.mark.parametrize(
+    ("space", "key", "reason"),
+    [
+        (_param("controller.se3.nope"), "parameters.controller.se3.nope", "no such key"),
+        (_param("controller.se3.kx[3]"), "parameters.controller.se3.kx[3]", "outside 0..2"),
+        (_param("controller.rate_hz[0]"), "controller.rate_hz[0]", "indexes a vector"),
+        (_param("vehicle.mass_kg"), "parameters.vehicle.mass_kg", "under controller"),
+        (_param("controller.se3.kx", low=-1.0, log=True), "parameters", "log: true needs low > 0"),
+        (_param("controller.se3.kx", low=20.0), "parameters", "must be below high"),
+        (_param("controller.se3.kx", high=1e11), "controller.se3.kx", "refused by the vehicle"),
+        (_param("controller.se3.kx", step=2), "step", "unknown key"),
+        ({**SPACE, "controller": "nope"}, "controller", "unknown controller"),
+        ({**SPACE, "parameters": {}}, "parameters", "at least 1 item"),
+        ("controller: [se3\n", "", "invalid YAML"),
+    ],
+)
+def test_bad_space_is_one_line_naming_file_key_reason(inputs, tmp_path, capsys, space, key, reason):
+    err = _space_error(inputs, tmp_path, capsys, space)
+    assert key in err
+    assert reason in err
+    assert not (tmp_path / "out" / "study.sqlite3").exists()  # refused before the study
