@@ -3,14 +3,24 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 import yaml
 from test_tune_support import POOR_KV, POOR_KX, SPACE, tune_argv, write_inputs
 
 from mcopter_offboard.cli import main
-from mcopter_offboard.config import load_vehicle_file
+from mcopter_offboard.config import load_vehicle_file, read_yaml
+from mcopter_offboard.config.baseline_gains import (
+    REALISTIC_PID_BANDWIDTH,
+    REALISTIC_SE3_BANDWIDTH,
+    pid_gains_for_bandwidth,
+    se3_gains_for_bandwidth,
+)
 from mcopter_offboard.tune.cost import CostWeights, trial_cost
+from mcopter_offboard.tune.space import load_space
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
@@ -107,6 +117,12 @@ def _param(name: str, **rng: object) -> dict:
         (_param("controller.se3.kx", step=2), "step", "unknown key"),
         ({**SPACE, "controller": "nope"}, "controller", "unknown controller"),
         ({**SPACE, "parameters": {}}, "parameters", "at least 1 item"),
+        ({**SPACE, "start": {"controller.se3.kx[0,1]": 5.0}}, "start", "missing"),
+        (
+            {**SPACE, "start": {"controller.se3.kx[0,1]": 5.0, "controller.se3.kv[0,1]": 0.5}},
+            "start",
+            "controller.se3.kv[0,1] = 0.5 outside 1 .. 60",
+        ),
         ("controller: [se3\n", "", "invalid YAML"),
     ],
 )
@@ -115,3 +131,24 @@ def test_bad_space_is_one_line_naming_file_key_reason(inputs, tmp_path, capsys, 
     assert key in err
     assert reason in err
     assert not (tmp_path / "out" / "study.sqlite3").exists()  # refused before the study
+
+
+@pytest.mark.parametrize(
+    ("name", "start"),
+    [
+        ("se3", se3_gains_for_bandwidth(*REALISTIC_SE3_BANDWIDTH)),
+        ("pid", pid_gains_for_bandwidth(*REALISTIC_PID_BANDWIDTH)),
+        ("motor_sta", None),
+    ],
+)
+def test_shipped_spaces_load_and_start_from_the_hand_tuned_gains(name, start):
+    """configs/spaces/*.yaml against paper_quad.yaml: se3 and pid start at se3_realistic's
+    and pid_realistic's gains exactly, motor_sta at the vehicle file's own."""
+    vehicle = read_yaml(ROOT / "configs/paper_quad.yaml")
+    space = load_space(ROOT / f"configs/spaces/{name}.yaml", vehicle)
+    assert space.controller == name
+    first = space.vehicle(space.start())
+    expected = load_vehicle_file(ROOT / "configs/paper_quad.yaml").controller
+    if start is not None:
+        expected = expected.model_copy(update={name: start})
+    assert first.controller == expected

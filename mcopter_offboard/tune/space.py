@@ -8,14 +8,16 @@ A SPACE file (``configs/spaces/*.yaml``)::
       controller.se3.kx[2]: {low: 5.0, high: 500.0, log: true}
       controller.se3.kv: {low: 2.0, high: 40.0}
     cost: {max_error_weight: 0.5}    # optional: the cost's weights (tune.cost.CostWeights)
+    start: {controller.se3.kx[0,1]: 75.0, ...}  # optional: the first trial's values
 
 A path is dotted keys under ``controller``; an optional ``[i,j]`` picks components of a
 vector gain (per axis x, y, z), which then share one value (``[0,1]``: x and y tied);
 without it every component takes the value. ``log: true`` samples the range log-uniformly
-(``low > 0``). Every path must name a number or a vector of numbers in the vehicle YAML,
-and both ends of every range must be values that file accepts (its own bounds), checked at
-load: a bad file is one :class:`~mcopter_offboard.config.ConfigError` naming the file, the
-key and the reason.
+(``low > 0``). The first trial flies ``start`` (every parameter, inside its range) or,
+without it, the vehicle file's own values when they lie in the space. Every path must name a
+number or a vector of numbers in the vehicle YAML, and both ends of every range must be
+values that file accepts (its own bounds), checked at load: a bad file is one
+:class:`~mcopter_offboard.config.ConfigError` naming the file, the key and the reason.
 """
 
 from __future__ import annotations
@@ -65,6 +67,25 @@ class SpaceFile(Frozen):
         min_length=1, max_length=MAX_PARAMETERS, description="path -> range"
     )
     cost: CostWeights = Field(default_factory=CostWeights, description="the cost's weights")
+    start: dict[str, float] | None = Field(
+        default=None, description="the first trial's value of every parameter"
+    )
+
+    @model_validator(mode="after")
+    def _start_in_space(self) -> SpaceFile:
+        if self.start is None:
+            return self
+        if set(self.start) != set(self.parameters):
+            missing = sorted(set(self.parameters) - set(self.start))
+            extra = sorted(set(self.start) - set(self.parameters))
+            raise ValueError(
+                f"start must give every parameter (missing {missing}, not parameters {extra})"
+            )
+        for name, value in self.start.items():
+            rng = self.parameters[name]
+            if not rng.low <= value <= rng.high:
+                raise ValueError(f"start: {name} = {value:g} outside {rng.low:g} .. {rng.high:g}")
+        return self
 
 
 @dataclass(frozen=True)
@@ -80,14 +101,15 @@ class Parameter:
 
 @dataclass(frozen=True)
 class SearchSpace:
-    """The checked space: the controller, the parameters, the cost weights and the vehicle
-    YAML (as a mapping) that every trial modifies."""
+    """The checked space: the controller, the parameters, the cost weights, the vehicle
+    YAML (as a mapping) that every trial modifies and the SPACE file's ``start``."""
 
     source: Path
     controller: str
     parameters: tuple[Parameter, ...]
     cost: CostWeights
     base: Mapping
+    given_start: Mapping[str, float] | None = None
 
     def vehicle_data(self, values: Mapping[str, float]) -> dict:
         """The vehicle YAML mapping with each parameter set to ``values[name]``."""
@@ -104,7 +126,10 @@ class SearchSpace:
             raise from_validation_error(f"{self.source} (trial {dict(values)})", exc) from None
 
     def start(self) -> dict[str, float] | None:
-        """The vehicle's own values (tied components equal, inside every range), or None."""
+        """The first trial: the SPACE file's ``start``, else the vehicle's own values (tied
+        components equal, inside every range), else None."""
+        if self.given_start is not None:
+            return dict(self.given_start)
         out = {}
         for p in self.parameters:
             node = _get(self.base, p.keys)
@@ -129,7 +154,7 @@ def load_space(path: str | Path, vehicle_data: Mapping) -> SearchSpace:
     params = tuple(
         _parameter(path, name, rng, vehicle_data) for name, rng in spec.parameters.items()
     )
-    space = SearchSpace(path, spec.controller, params, spec.cost, vehicle_data)
+    space = SearchSpace(path, spec.controller, params, spec.cost, vehicle_data, spec.start)
     for p in params:
         for end in (p.range.low, p.range.high):
             try:
