@@ -143,7 +143,7 @@ def test_kronecker_features_hand_case():
     r = np.array([0.5, 0.5, -0.5, 0.5])
     dr = np.array([1.0, 0.0, 0.0, 0.0])
     phis, dots = kronecker_features(r, dr, 2)
-    assert [p.shape for p in phis] == [(1,), (4,), (16,)]
+    assert [len(p) for p in phis] == [1, 4, 16]
     np.testing.assert_array_equal(phis[1], r)
     np.testing.assert_allclose(phis[2][:4], 0.5 * r)  # r0 * r
     np.testing.assert_allclose(dots[2][:4], r + 0.5 * dr)  # d(r0 r) = r0' r + r0 r'

@@ -33,27 +33,35 @@ Implementation: the series are one product each, ``f_hat = D Phi`` and
 ``C_l[i, j 4^l : (j + 1) 4^l]`` in block l of ``C[i, j]``, ``n = sum_l 4^l``; eq. (52) is
 then ``D' = gamma1 g~ Phi^T`` and ``C' = gamma2 g~ (S{Omega} Phi^T)`` blockwise. Every step
 is explicit Euler with the controller's dt. Rotation bivectors are in the algebra's
-coefficients (``S{Omega_S} = -omega``, world).
+coefficients (``S{Omega_S} = -omega``, world). Written once on components (:mod:`.ops`):
+one vehicle's floats or a batch's (N,) arrays, each member its own gains.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from operator import mul
+from typing import Any
 
 import numpy as np
 
 from mcopter_offboard.algebra import Motor
 from mcopter_offboard.config.gains import EstimatorGains
 
+from .ops import FLOATS, Ops, Scalar, stack
+
 __all__ = [
+    "EstimatorCoeffs",
     "EstimatorOutput",
     "EstimatorState",
     "estimator_step",
     "initial_estimator",
     "kronecker_features",
 ]
+
+Vec = tuple[Scalar, Scalar, Scalar]
 
 
 def _offsets(order: int) -> list[int]:
@@ -65,32 +73,53 @@ def _offsets(order: int) -> list[int]:
 
 
 @dataclass(frozen=True, slots=True)
+class EstimatorCoeffs:
+    """The numbers of :class:`EstimatorGains` as components (floats, or (N,) arrays: one
+    per member of a batch)."""
+
+    gamma1: Scalar
+    gamma2: Scalar
+    alpha1: Scalar
+    alpha2: Scalar
+    b2_bound: Scalar
+
+    @classmethod
+    def of(cls, gains: Sequence[EstimatorGains]) -> EstimatorCoeffs:
+        """The coefficients of one member (floats) or, for several, (N,) arrays."""
+        rows = [tuple(float(getattr(g, f.name)) for f in fields(cls)) for g in gains]
+        return cls(*(rows[0] if len(rows) == 1 else stack(rows)))
+
+
+@dataclass(frozen=True, slots=True)
 class EstimatorState:
     """``R_hat`` (a unit rotor; None before the first step) and the coefficients of the
-    series of eq. (51) truncated at ``order``: ``W`` 12 rows of n floats, rows 0-2 the
-    stacked ``D``, row ``3 + 3 i + j`` the stacked ``C[i, j]``."""
+    series of eq. (51) truncated at ``order``: ``W`` 12 rows of n components (one vehicle:
+    tuples of floats; a batch: a (12, n, N) array), rows 0-2 the stacked ``D``, row
+    ``3 + 3 i + j`` the stacked ``C[i, j]``."""
 
     rotor: Motor | None
-    W: tuple[tuple[float, ...], ...]
+    W: Any
     order: int
 
     @property
     def D(self) -> np.ndarray:
-        """Stacked D = [D_0 | ... | D_N], (3, n) (a new array)."""
+        """Stacked D = [D_0 | ... | D_N], (3, n) (a new array; (3, n, N) in a batch)."""
         return np.array(self.W[:3])
 
     @property
     def C(self) -> np.ndarray:
-        """Stacked C, (3, 3, n) (a new array)."""
-        return np.array(self.W[3:]).reshape(3, 3, -1)
+        """Stacked C, (3, 3, n) (a new array; (3, 3, n, N) in a batch)."""
+        w = np.array(self.W[3:])
+        return w.reshape(3, 3, *w.shape[1:])
 
     def D_l(self, l: int) -> np.ndarray:
-        """The paper's D_l, (3, 4^l)."""
+        """The paper's D_l, (3, 4^l) (one vehicle)."""
         o = _offsets(self.order)
         return self.D[:, o[l] : o[l + 1]]
 
     def C_l(self, l: int) -> np.ndarray:
-        """The paper's C_l, (3, 3 4^l): ``C_l[i, j 4^l + k] = C[i, j, block l][k]``."""
+        """The paper's C_l, (3, 3 4^l): ``C_l[i, j 4^l + k] = C[i, j, block l][k]`` (one
+        vehicle)."""
         o = _offsets(self.order)
         return self.C[:, :, o[l] : o[l + 1]].reshape(3, -1)
 
@@ -98,96 +127,73 @@ class EstimatorState:
 @dataclass(frozen=True, slots=True)
 class EstimatorOutput:
     """Estimates at the current step (before the update), world bivector coefficients, as
-    float tuples (rows for matrices).
+    tuples of components (rows for matrices).
 
     ``f`` (3,) f_hat [rad/s], ``B2`` (3, 3) B2_hat, ``f_dot`` and ``B2_dot`` their time
     derivatives (eq. 52 and the motion of R_s), ``error`` (3,) g~ [rad], ``xi`` (3,) the
     estimate ``B2_hat S{Omega} + f_hat`` of S{d/dt log R_d} [rad/s] (eq. 49 without eps).
     """
 
-    f: tuple[float, float, float]
-    B2: tuple[tuple[float, float, float], ...]
-    f_dot: tuple[float, float, float]
-    B2_dot: tuple[tuple[float, float, float], ...]
-    error: tuple[float, float, float]
-    xi: tuple[float, float, float]
+    f: Vec
+    B2: tuple[Vec, Vec, Vec]
+    f_dot: Vec
+    B2_dot: tuple[Vec, Vec, Vec]
+    error: Vec
+    xi: Vec
 
 
-def initial_estimator(order: int) -> EstimatorState:
-    """Zero C_l, D_l and no R_hat yet."""
+def initial_estimator(order: int, members: int | None = None) -> EstimatorState:
+    """Zero C_l, D_l and no R_hat: one vehicle's float rows, or for a batch of ``members``
+    one (12, n, N) array."""
     n = _offsets(order)[-1]
-    return EstimatorState(rotor=None, W=((0.0,) * n,) * 12, order=order)
+    if members is None:
+        return EstimatorState(rotor=None, W=((0.0,) * n,) * 12, order=order)
+    return EstimatorState(rotor=None, W=np.zeros((12, n, members)), order=order)
 
 
 def kronecker_features(
-    r: np.ndarray, r_dot: np.ndarray, order: int
-) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    r: Sequence[Scalar], r_dot: Sequence[Scalar], order: int
+) -> tuple[list[list[Scalar]], list[list[Scalar]]]:
     """``phi_l = r^(x)l`` and their time derivatives for l = 0..order (Assumption 1).
 
-    ``r`` (4,) the rotor coefficients S{R_s}, ``r_dot`` (4,) their rate.
+    ``r`` (4,) the rotor coefficients S{R_s}, ``r_dot`` (4,) their rate; each ``phi_l`` a
+    list of 4^l components (``np.kron`` order).
     """
-    phis = [np.ones(1)]
-    dots = [np.zeros(1)]
+    phis: list[list[Scalar]] = [[1.0]]
+    dots: list[list[Scalar]] = [[0.0]]
     for _ in range(order):
         prev, dprev = phis[-1], dots[-1]
-        phis.append(np.outer(prev, r).ravel())  # = np.kron(prev, r)
-        dots.append(np.outer(dprev, r).ravel() + np.outer(prev, r_dot).ravel())
+        phis.append([p * rk for p in prev for rk in r])
+        dots.append([dp * rk + p * dk for p, dp in zip(prev, dprev, strict=True)
+                     for rk, dk in zip(r, r_dot, strict=True)])  # fmt: skip
     return phis, dots
 
 
 def _stacked(
-    r: Sequence[float], r_dot: Sequence[float], order: int
-) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """``Phi = [phi_0 / 0!, ..., phi_N / N!]`` and its rate, each n floats."""
-    if order == 0:
-        return (1.0,), (0.0,)
-    if order == 1:
-        return (1.0, *r), (0.0, *r_dot)
-    phis, dots = kronecker_features(np.asarray(r, float), np.asarray(r_dot, float), order)
-    k = [1.0 / math.factorial(l) for l in range(order + 1)]
-    phi = np.concatenate([ki * p for ki, p in zip(k, phis, strict=True)])
-    dphi = np.concatenate([ki * d for ki, d in zip(k, dots, strict=True)])
-    return tuple(phi.tolist()), tuple(dphi.tolist())
-
-
-def _series(
-    rows: tuple[tuple[float, ...], ...],
-    phi: tuple[float, ...],
-    dphi: tuple[float, ...],
-    g: tuple[float, ...],
-    dt: float,
-) -> tuple[list[float], list[float], list[tuple[float, ...]], float]:
-    """Per row: ``W Phi``, ``W Phi' + |Phi|^2 g``, the Euler step ``W + dt g Phi^T``; and
-    ``|Phi|^2``."""
-    phi2 = sum(p * p for p in phi)
-    y: list[float] = []
-    yd: list[float] = []
-    new: list[tuple[float, ...]] = []
-    if len(phi) == 5:  # order 1, unrolled
-        p0, p1, p2, p3, p4 = phi
-        _, d1, d2, d3, d4 = dphi
-        for (a, b, c, d, e), gi in zip(rows, g, strict=True):
-            y.append(a * p0 + b * p1 + c * p2 + d * p3 + e * p4)
-            yd.append(b * d1 + c * d2 + d * d3 + e * d4 + phi2 * gi)
-            k = dt * gi
-            new.append((a + k * p0, b + k * p1, c + k * p2, d + k * p3, e + k * p4))
-        return y, yd, new, phi2
-    for row, gi in zip(rows, g, strict=True):
-        y.append(sum(a * p for a, p in zip(row, phi, strict=True)))
-        yd.append(sum(a * p for a, p in zip(row, dphi, strict=True)) + phi2 * gi)
-        k = dt * gi
-        new.append(tuple(a + k * p for a, p in zip(row, phi, strict=True)))
-    return y, yd, new, phi2
+    r: Sequence[Scalar], r_dot: Sequence[Scalar], order: int
+) -> tuple[list[Scalar], list[Scalar]]:
+    """``Phi = [phi_0 / 0!, ..., phi_N / N!]`` and its rate, each n components."""
+    if order <= 1:
+        return [1.0, *r][: 1 + 4 * order], [0.0, *r_dot][: 1 + 4 * order]
+    phis, dots = kronecker_features(r, r_dot, order)
+    phi: list[Scalar] = []
+    dphi: list[Scalar] = []
+    for l in range(order + 1):
+        k = 1.0 / math.factorial(l)
+        phi += [k * p for p in phis[l]]
+        dphi += [k * d for d in dots[l]]
+    return phi, dphi
 
 
 def estimator_step(
     state: EstimatorState,
-    gains: EstimatorGains,
+    gains: EstimatorGains | EstimatorCoeffs,
     R_d: Motor,
-    r_s: Sequence[float],
-    r_s_dot: Sequence[float],
-    w: Sequence[float],
-    dt: float,
+    r_s: Sequence[Scalar],
+    r_s_dot: Sequence[Scalar],
+    w: Sequence[Scalar],
+    dt: Scalar,
+    ops: Ops = FLOATS,
 ) -> tuple[EstimatorOutput, EstimatorState]:
     """Estimates now and the state after ``dt`` [s] (eqs. 49-52).
 
@@ -195,7 +201,7 @@ def estimator_step(
     ``w`` (3,) S{Omega_S} (world angular velocity bivector, = -omega) [rad/s].
     """
     R_hat = state.rotor if state.rotor is not None else R_d
-    e0, e1, e2 = (R_d * R_hat.reverse()).log()[:3].tolist()  # g~, eq. (50)
+    e0, e1, e2 = ops.bivector((R_d * R_hat.reverse()).log())[:3]  # g~, eq. (50)
     w0, w1, w2 = w
     phi, dphi = _stacked(r_s, r_s_dot, state.order)
     g1, g2 = gains.gamma1, gains.gamma2
@@ -206,12 +212,18 @@ def estimator_step(
         g2 * e1 * w0, g2 * e1 * w1, g2 * e1 * w2,
         g2 * e2 * w0, g2 * e2 * w1, g2 * e2 * w2,
     )  # fmt: skip
-    y, yd, new, phi2 = _series(state.W, phi, dphi, g, dt)  # eq. (51): D Phi, C Phi
-    size2 = sum(map(_sumsq, new[3:])) * phi2  # >= |B2_hat|_F^2 (Cauchy-Schwarz)
+    # eq. (51): y = W Phi (f_hat = D Phi, B2_hat = C Phi), its rate W Phi' + |Phi|^2 g
+    # (phi_0 = 1 is constant), and the Euler step W + dt g Phi^T
+    phi2 = sum(map(mul, phi, phi))
+    y = ops.matvec(state.W, phi)
+    yd = [a + phi2 * gi for a, gi in zip(ops.matvec(state.W, dphi), g, strict=True)]
+    new = ops.add_outer(state.W, [dt * gi for gi in g], phi)
+    size2 = (0.0 + ops.sumsq(new[3:])) * phi2  # >= |B2_hat|_F^2 (Cauchy-Schwarz)
     bound = gains.b2_bound
-    if size2 > bound * bound:
-        k = bound / math.sqrt(size2)
-        new[3:] = [tuple(k * a for a in row) for row in new[3:]]
+    over = size2 > bound * bound
+    if ops.any(over):
+        k = ops.where(over, bound / ops.sqrt(ops.where(over, size2, 1.0)), 1.0)
+        new = ops.scale_rows(new, 3, k)
     f0, f1, f2, b00, b01, b02, b10, b11, b12, b20, b21, b22 = y
     a1, a2 = gains.alpha1, gains.alpha2
     xi = (  # B2_hat S{Omega} + f_hat
@@ -220,14 +232,14 @@ def estimator_step(
         b20 * w0 + b21 * w1 + b22 * w2 + f2,
     )
     rate = (  # eq. (49) with eps of eq. (50)
-        dt * (xi[0] + a1 * e0 + a2 * _sign(e0)),
-        dt * (xi[1] + a1 * e1 + a2 * _sign(e1)),
-        dt * (xi[2] + a1 * e2 + a2 * _sign(e2)),
+        dt * (xi[0] + a1 * e0 + a2 * ops.sign(e0)),
+        dt * (xi[1] + a1 * e1 + a2 * ops.sign(e1)),
+        dt * (xi[2] + a1 * e2 + a2 * ops.sign(e2)),
     )
     # R_hat' = gamma_hat' R_hat, one exponential step; the product of unit rotors stays unit to
     # rounding (the logarithm rescales the rotor part anyway)
-    R_next = Motor.exp((*rate, 0.0, 0.0, 0.0)) * R_hat
-    nxt = EstimatorState(rotor=R_next, W=tuple(new), order=state.order)
+    R_next = Motor.exp(ops.bivector_array((*rate, 0.0, 0.0, 0.0))) * R_hat
+    nxt = EstimatorState(rotor=R_next, W=new, order=state.order)
     out = EstimatorOutput(
         f=(f0, f1, f2),
         B2=((b00, b01, b02), (b10, b11, b12), (b20, b21, b22)),
@@ -237,14 +249,3 @@ def estimator_step(
         xi=xi,
     )
     return out, nxt
-
-
-def _sumsq(row: tuple[float, ...]) -> float:
-    if len(row) == 5:
-        a, b, c, d, e = row
-        return a * a + b * b + c * c + d * d + e * e
-    return sum(x * x for x in row)
-
-
-def _sign(x: float) -> float:
-    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else 0.0

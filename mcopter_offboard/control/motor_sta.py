@@ -32,6 +32,9 @@ position, a tilt bound on R_d and bounds on the super-twisting integrals.
 
 The controller's memory is one immutable :class:`LawState`; :meth:`MotorSTAController.reset`
 restores the initial one and :meth:`MotorSTAController.step` is a pure function of it.
+The law is written once (:class:`MotorSTALaw`) on components (:mod:`.ops`): the single
+controller steps one vehicle's floats, :func:`batch_motor_sta` N vehicles' arrays, each
+member its own gains, nominal vehicle and law state.
 """
 
 from __future__ import annotations
@@ -54,16 +57,31 @@ from mcopter_offboard.model import (
     quat_to_matrix,
 )
 
-from .allocation import Allocator
-from .estimator import EstimatorOutput, EstimatorState, estimator_step, initial_estimator
+from .allocation import Allocator, BatchAllocator
+from .batch import BatchLawController, Inputs, Outputs, inputs_of, setpoint_of
+from .estimator import (
+    EstimatorCoeffs,
+    EstimatorOutput,
+    EstimatorState,
+    estimator_step,
+    initial_estimator,
+)
 from .interface import Reference, Setpoint, VehicleState
+from .ops import FLOATS, Ops, Scalar, stack_members
 from .reference import desired_attitude, limit_tilt, rotor_of
 from .sta import linear_pi, super_twisting
 
-__all__ = ["Diagnostics", "LawState", "MotorSTAController", "check_finite"]
+__all__ = [
+    "Diagnostics",
+    "LawState",
+    "MotorSTAController",
+    "MotorSTALaw",
+    "batch_motor_sta",
+    "check_finite",
+]
 
-Vec = tuple[float, float, float]
-Quat = tuple[float, float, float, float]
+Vec = tuple[Scalar, Scalar, Scalar]
+Quat = tuple[Scalar, Scalar, Scalar, Scalar]
 _ZERO: Vec = (0.0, 0.0, 0.0)
 #: Longest integration step, in nominal periods (a longer gap is integrated as this) [-].
 MAX_STEP_PERIODS = 4.0
@@ -71,7 +89,7 @@ MAX_STEP_PERIODS = 4.0
 
 @dataclass(frozen=True, slots=True)
 class LawState:
-    """Everything the law remembers between steps.
+    """Everything the law remembers between steps (components: floats, or (N,) arrays).
 
     ``nu_rotation``/``nu_translation`` the super-twisting integrals [rad/s^2], [m/s^2];
     ``estimator`` the state of eqs. (49)-(52); ``rotor_speeds`` the last command [rad/s]
@@ -87,11 +105,11 @@ class LawState:
     nu_rotation: Vec
     nu_translation: Vec
     estimator: EstimatorState
-    rotor_speeds: tuple[float, ...]
+    rotor_speeds: tuple[Scalar, ...]
     q_prev: Quat | None = None
     p_hat: Vec | None = None
     p_sample: Vec | None = None
-    sample_age_s: float = 0.0
+    sample_age_s: Scalar = 0.0
     v_prev: Vec | None = None
     t_prev_s: float | None = None
 
@@ -109,14 +127,14 @@ class Diagnostics:
     allocation (before saturation).
     """
 
-    z1: tuple[float, ...]
-    z2: tuple[float, ...]
+    z1: tuple[Scalar, ...]
+    z2: tuple[Scalar, ...]
     omega_sd: Vec
     u_f: Vec
     xi_hat: Vec
     estimator_error: Vec
     nu_translation: Vec
-    thrust_request_n: float
+    thrust_request_n: Scalar
     torque_request_nm: Vec
 
 
@@ -154,115 +172,141 @@ _STATE_FIELDS = ("t_s", "p_enu", "v_enu", "q_enu_flu", "w_flu")
 _REF_FIELDS = ("p_enu", "v_enu", "a_enu", "yaw_rad", "yaw_rate_rad_s")
 
 
-def _v3(x: Sequence[float] | np.ndarray) -> Vec:
-    """Three floats from an array or a sequence (``tolist`` is the fast way out of numpy)."""
-    a, b, c = x.tolist() if isinstance(x, np.ndarray) else x
-    return (float(a), float(b), float(c))
+@dataclass(frozen=True, slots=True)
+class _Constants:
+    """The numbers of one member's gains and loop (floats; stacked: (N,) arrays)."""
+
+    dt: float
+    max_dt: float
+    k1_rotation: Vec
+    k1_translation: Vec
+    max_tilt_rad: float
+    min_up: float
+    position_filter: float
+    twist_rotation: tuple[Vec, ...]
+    twist_translation: tuple[Vec, ...]
+    integral_limit_rotation: float
+    integral_limit_translation: float
+    omega_hover: float
+    omega_min: float
 
 
-class MotorSTAController:
-    """The paper's law on the :class:`~mcopter_offboard.control.interface.Controller` protocol.
+def _constants(vehicle: VehicleConfig, g: MotorSTAGains, rate_hz: float) -> _Constants:
+    if g.twisting == "super":
+        twist_r = (g.k2_rotation, g.alpha_rotation, g.boundary_layer_rotation)
+        twist_t = (g.k2_translation, g.alpha_translation, g.boundary_layer_translation)
+    else:
+        lin = g.linear
+        assert lin is not None  # the config validator requires it
+        twist_r = (lin.k_rotation, lin.ki_rotation)
+        twist_t = (lin.k_translation, lin.ki_translation)
+    dt = 1.0 / float(rate_hz)
+    return _Constants(
+        dt=dt,
+        max_dt=MAX_STEP_PERIODS * dt,
+        k1_rotation=g.k1_rotation,
+        k1_translation=g.k1_translation,
+        max_tilt_rad=math.radians(g.max_tilt_deg),
+        min_up=0.2 * vehicle.gravity_m_s2,
+        position_filter=float(g.position_filter_rad_s),
+        twist_rotation=twist_r,
+        twist_translation=twist_t,
+        integral_limit_rotation=g.integral_limit_rotation,
+        integral_limit_translation=g.integral_limit_translation,
+        omega_hover=vehicle.omega_hover_rad_s,
+        omega_min=vehicle.omega_min_rad_s,
+    )
 
-    ``vehicle`` nominal parameters (the law is not told of later mass changes), ``gains``
-    the ``controller.motor_sta`` section, ``rate_hz`` the nominal loop rate. The estimator,
-    the super-twisting integrals and the position filter are integrated over the measured
-    step between state stamps (as PX4's controllers use their measured dt: a skipped or
-    late sample is integrated over its real length), ``1 / rate_hz`` on the first step,
-    clipped to ``[0, MAX_STEP_PERIODS / rate_hz]`` so that a gap cannot wind them up.
+
+def _same(kind: str, values: Sequence[object]) -> object:
+    """The one value every member shares; ValueError if they differ."""
+    if len(set(values)) != 1:
+        raise ValueError(
+            f"motor_sta batch: members differ in {kind} ({sorted(map(str, set(values)))})"
+        )
+    return values[0]
+
+
+class MotorSTALaw:
+    """The paper's law for one or N members, written once on components (:mod:`.ops`).
+
+    ``vehicles``, ``gains``, ``rates_hz``: one entry per member (nominal parameters, the
+    ``controller.motor_sta`` section, the nominal loop rate [Hz]); the members share the
+    structure of the law (twisting kind, estimator on or off and its order, rotor count).
+    ``ops``: :data:`~.ops.FLOATS` for one member, :data:`~.ops.ARRAYS` for a batch.
+    The estimator, the super-twisting integrals and the position filter are integrated over
+    the measured step between state stamps (as PX4's controllers use their measured dt: a
+    skipped or late sample is integrated over its real length), ``1 / rate_hz`` on the first
+    step, clipped to ``[0, MAX_STEP_PERIODS / rate_hz]`` so that a gap cannot wind them up.
     """
 
     name = "motor_sta"
 
-    def __init__(self, vehicle: VehicleConfig, gains: MotorSTAGains, rate_hz: float) -> None:
-        self.vehicle = vehicle
-        self.gains = gains
-        self.dt = 1.0 / float(rate_hz)
-        self._max_dt = MAX_STEP_PERIODS * self.dt
-        self.params = ModelParams.from_vehicle(vehicle)
-        self.allocator = Allocator(vehicle)
-        self._k1r = np.asarray(gains.k1_rotation, dtype=float)
-        self._max_tilt = math.radians(gains.max_tilt_deg)
-        self._min_up = 0.2 * vehicle.gravity_m_s2
-        self._lp = float(gains.position_filter_rad_s)
-        # eq. (56) per block, (k2, alpha, limit, phi) or the ablation's (k, ki, limit)
-        g, lin = gains, gains.linear
-        self._super = g.twisting == "super"
-        if self._super:
-            self._twist_r = (
-                g.k2_rotation,
-                g.alpha_rotation,
-                g.integral_limit_rotation,
-                g.boundary_layer_rotation,
-            )
-            self._twist_t = (
-                g.k2_translation,
-                g.alpha_translation,
-                g.integral_limit_translation,
-                g.boundary_layer_translation,
-            )
-        else:
-            assert lin is not None  # the config validator requires it
-            self._twist_r = (lin.k_rotation, lin.ki_rotation, g.integral_limit_rotation)
-            self._twist_t = (lin.k_translation, lin.ki_translation, g.integral_limit_translation)
-        self.state = self._initial_state()
-        self._diagnostics: Diagnostics | None = None
+    def __init__(
+        self,
+        vehicles: Sequence[VehicleConfig],
+        gains: Sequence[MotorSTAGains],
+        rates_hz: Sequence[float],
+        ops: Ops = FLOATS,
+    ) -> None:
+        if not len(vehicles) == len(gains) == len(rates_hz) >= 1:
+            raise ValueError("motor_sta: give one vehicle, gains and rate per member (>= 1)")
+        self.ops = ops
+        self.members = len(vehicles)
+        self._super = _same("twisting", [g.twisting for g in gains]) == "super"
+        self._estimate_on = bool(_same("estimator.enabled", [g.estimator.enabled for g in gains]))
+        self._order = int(_same("estimator.order", [g.estimator.order for g in gains]))  # type: ignore[call-overload]
+        self.n_rotors = int(_same("rotor count", [v.n_rotors for v in vehicles]))  # type: ignore[call-overload]
+        self.c = stack_members(
+            [_constants(*m) for m in zip(vehicles, gains, rates_hz, strict=True)]
+        )
+        self.params = stack_members([ModelParams.from_vehicle(v) for v in vehicles])
+        self.estimator_gains = EstimatorCoeffs.of([g.estimator for g in gains])
+        self.allocator = Allocator(vehicles[0]) if ops is FLOATS else BatchAllocator(vehicles)
+        self._zero = 0.0 if ops is FLOATS else np.zeros(self.members)
 
-    @classmethod
-    def from_config(
-        cls, vehicle: VehicleConfig, controller: ControllerConfig
-    ) -> MotorSTAController:
-        """The law with the gains and rate of a vehicle file's ``controller`` section."""
-        return cls(vehicle, controller.motor_sta, controller.rate_hz)
-
-    def _initial_state(self) -> LawState:
+    def initial(self) -> LawState:
+        """The law state before the first step: zero integrals and estimates, hover speeds."""
+        z = self._zero
         return LawState(
-            nu_rotation=_ZERO,
-            nu_translation=_ZERO,
-            estimator=initial_estimator(self.gains.estimator.order),
-            rotor_speeds=(self.vehicle.omega_hover_rad_s,) * self.vehicle.n_rotors,
+            nu_rotation=(z, z, z),
+            nu_translation=(z, z, z),
+            estimator=initial_estimator(self._order, None if self.ops is FLOATS else self.members),
+            rotor_speeds=(self.c.omega_hover + z,) * self.n_rotors,
         )
 
-    def reset(self) -> None:
-        """Forget the integrals, the estimates, the filters and the last command."""
-        self.state = self._initial_state()
-        self._diagnostics = None
-
-    def diagnostics(self) -> Diagnostics | None:
-        """Internal signals of the last step (None before the first)."""
-        return self._diagnostics
-
-    def update(self, state: VehicleState, ref: Reference) -> Setpoint:
-        """One control step; ValueError on a non-finite state or reference."""
-        check_finite(state, ref)
-        setpoint, self.state, self._diagnostics = self.step(self.state, state, ref)
-        return setpoint
+    def idle_speeds(self) -> Scalar:
+        """The minimum rotor speed [rad/s] of each member."""
+        return self.c.omega_min
 
     # -- one step -----------------------------------------------------------------------
 
-    def step(
-        self, law: LawState, state: VehicleState, ref: Reference
-    ) -> tuple[Setpoint, LawState, Diagnostics]:
-        """Pure step: the setpoint, the next law state and the diagnostics."""
-        t_s = float(state.t_s)
+    def advance(
+        self, law: LawState, x: Inputs, ref: Reference
+    ) -> tuple[Outputs, LawState, Diagnostics]:
+        """Pure step on components: the outputs, the next law state and the diagnostics."""
+        ops, c = self.ops, self.c
+        t_s = x.t_s
         dt = self._step_length(law.t_prev_s, t_s)
-        v = _v3(state.v_enu)
-        p, p_sample, sample_age = self._filter_position(law, _v3(state.p_enu), v, dt)
-        q = _continuous(law.q_prev, state.q_enu_flu)
-        w_b = _v3(state.w_flu)
+        v = x.v
+        p, p_sample, sample_age = self._filter_position(law, x.p, v, dt)
+        q = _continuous(law.q_prev, x.q, ops)
+        w_b = x.w
         rot = quat_to_matrix(q)
         omega = mat_vec(rot, w_b)
         w_s = (-omega[0], -omega[1], -omega[2])  # S{Omega_S}, world
 
         # 1-2. translational block, then R_d and sum F_i from m^-1 R_d F_prop ~R_d = U_F
         u_f, z1_t, z2_t, nu_t = self._translation(law.nu_translation, p, v, ref, dt)
-        a_lim = limit_tilt(u_f, self._max_tilt, self._min_up)
-        q_d = desired_attitude(a_lim, float(ref.yaw_rad))  # eq. (48) + final equation
-        thrust = self.params.mass_kg * math.sqrt(a_lim[0] ** 2 + a_lim[1] ** 2 + a_lim[2] ** 2)
+        a_lim = limit_tilt(u_f, c.max_tilt_rad, c.min_up, ops)
+        q_d = desired_attitude(a_lim, float(ref.yaw_rad), ops)  # eq. (48) + final equation
+        mass = self.params.mass_kg
+        thrust = mass * ops.sqrt(a_lim[0] ** 2 + a_lim[1] ** 2 + a_lim[2] ** 2)
         # 3. tracking error M_e = M_r ~M, z1 = log(M_e): its rotation part is log(R_d ~R_s),
         # since the real part of M_e = T_r R_d ~R_s ~T is R_d ~R_s (tests check the identity)
-        R_d = rotor_of(q_d)
-        R_s = rotor_of(q)
-        z1_r = (R_d * R_s.reverse()).log()[:3].tolist()
+        R_d = rotor_of(q_d, ops)
+        R_s = rotor_of(q, ops)
+        z1_r = ops.bivector((R_d * R_s.reverse()).log())[:3]
         # 4-5. estimator (eqs. 49-52), rotational pseudo-control, super-twisting (eq. 56)
         est, est_state = self._estimate(law.estimator, R_d, R_s, q, w_s, dt)
         xi = _xi_hat(est)
@@ -277,28 +321,19 @@ class MotorSTAController:
         )
         torque = self._torque(mat_t_vec(rot, alpha_w), w_b, law.rotor_speeds)  # final equation
         # 6. allocation and the rotor commands
-        alloc = self.allocator.allocate(thrust, torque)
-        speeds = tuple(alloc.rotor_speeds_rad_s.tolist())
+        _, speeds, thrust_out, torque_out, saturated = self.allocator.parts(thrust, torque)
 
         est_err = _ZERO if est is None else est.error
         # body-rate feed-forward: the rate of R_d (2 xi = -omega_d), in the desired body frame
         w_ff = mat_t_vec(quat_to_matrix(q_d), (-2.0 * xi[0], -2.0 * xi[1], -2.0 * xi[2]))
-        setpoint = Setpoint(
-            rotor_speeds_rad_s=alloc.rotor_speeds_rad_s,
-            thrust_n=alloc.thrust_n,
-            torque_flu_nm=alloc.torque_flu_nm,
-            q_enu_flu_d=np.array(q_d),
-            w_flu_d=np.array(w_ff),
-            saturated=alloc.saturated,
-            collective_thrust_n=float(thrust),
-        )
+        out = Outputs(speeds, thrust_out, torque_out, q_d, w_ff, saturated, thrust)
         nxt = LawState(
             nu_rotation=nu_r,
             nu_translation=nu_t,
             estimator=est_state,
-            rotor_speeds=speeds,
+            rotor_speeds=tuple(speeds),
             q_prev=q,
-            p_hat=p if self._lp > 0.0 else None,
+            p_hat=p if ops.any(c.position_filter > 0.0) else None,
             p_sample=p_sample,
             sample_age_s=sample_age,
             v_prev=v,
@@ -315,17 +350,19 @@ class MotorSTAController:
             thrust_request_n=thrust,
             torque_request_nm=torque,
         )
-        return setpoint, nxt, diag
+        return out, nxt, diag
 
     # -- blocks ---------------------------------------------------------------------------
 
-    def _step_length(self, t_prev_s: float | None, t_s: float) -> float:
+    def _step_length(self, t_prev_s: float | None, t_s: float) -> Scalar:
         """The integration step [s]: the measured stamp difference, clipped."""
         if t_prev_s is None:
-            return self.dt
-        return min(max(t_s - t_prev_s, 0.0), self._max_dt)
+            return self.c.dt
+        return self.ops.minimum(max(t_s - t_prev_s, 0.0), self.c.max_dt)
 
-    def _filter_position(self, law: LawState, p: Vec, v: Vec, dt: float) -> tuple[Vec, Vec, float]:
+    def _filter_position(
+        self, law: LawState, p: Vec, v: Vec, dt: Scalar
+    ) -> tuple[Vec, Vec, Scalar]:
         """Velocity-aided position: ``(p_hat, p_sample, sample_age_s)`` of the next state.
 
         Every step predicts ``p_hat += dt (v_prev + v) / 2``; a new position sample (``p``
@@ -334,41 +371,40 @@ class MotorSTAController:
         the correction is L per second whatever the sample rate, and with exact state the
         filter returns ``p``. L = 0: no filter, ``p`` itself.
         """
-        lp = self._lp
-        if lp <= 0.0 or law.p_hat is None or law.v_prev is None:
-            return p, p, 0.0
-        ph, vp = law.p_hat, law.v_prev
+        ops, lp = self.ops, self.c.position_filter
+        on = lp > 0.0
+        if not ops.any(on) or law.p_hat is None or law.v_prev is None:
+            return p, p, self._zero
+        ph, vp, ps = law.p_hat, law.v_prev, law.p_sample
+        assert ps is not None
         pred = (
             ph[0] + dt * 0.5 * (vp[0] + v[0]),
             ph[1] + dt * 0.5 * (vp[1] + v[1]),
             ph[2] + dt * 0.5 * (vp[2] + v[2]),
         )
         age = law.sample_age_s + dt
-        if p == law.p_sample:  # the held sample: predict only
-            return pred, p, age
-        k = 1.0 - math.exp(-lp * age)
-        return (
-            (pred[0] + k * (p[0] - pred[0]), pred[1] + k * (p[1] - pred[1]),
-             pred[2] + k * (p[2] - pred[2])),
-            p,
-            0.0,
-        )  # fmt: skip
+        held = (p[0] == ps[0]) & (p[1] == ps[1]) & (p[2] == ps[2])  # predict only
+        k = ops.where(held, 0.0, 1.0 - ops.exp(-lp * age))
+        fresh = tuple(ops.where(on, pred[i] + k * (p[i] - pred[i]), p[i]) for i in range(3))
+        return fresh, p, ops.where(on & held, age, 0.0)  # type: ignore[return-value]
 
-    def _twist(self, s: Vec, nu: Vec, dt: float, *, rotation: bool) -> tuple[Vec, Vec]:
+    def _twist(self, s: Vec, nu: Vec, dt: Scalar, *, rotation: bool) -> tuple[Vec, Vec]:
         """Eq. (56) on one block: super-twisting (or the linear ablation) of ``s``."""
-        gains = self._twist_r if rotation else self._twist_t
+        c = self.c
+        gains = c.twist_rotation if rotation else c.twist_translation
+        limit = c.integral_limit_rotation if rotation else c.integral_limit_translation
         if self._super:
-            k2, alpha, limit, phi = gains
-            return super_twisting(s, nu, k2, alpha, dt, limit, phi)
-        k, ki, limit = gains
-        return linear_pi(s, nu, k, ki, dt, limit)
+            k2, alpha, phi = gains
+            return super_twisting(s, nu, k2, alpha, dt, limit, phi, self.ops)
+        k, ki = gains
+        return linear_pi(s, nu, k, ki, dt, limit, self.ops)
 
     def _translation(
-        self, nu: Vec, p: Vec, v: Vec, ref: Reference, dt: float
+        self, nu: Vec, p: Vec, v: Vec, ref: Reference, dt: Scalar
     ) -> tuple[Vec, Vec, Vec, Vec]:
         """U_F (world, gravity included) [m/s^2], z1' [m], z2' [m/s], next integral."""
-        k1 = self.gains.k1_translation
-        pr, vr, ar = _v3(ref.p_enu), _v3(ref.v_enu), _v3(ref.a_enu)
+        k1 = self.c.k1_translation
+        pr, vr, ar = ref.p_enu.tolist(), ref.v_enu.tolist(), ref.a_enu.tolist()
         z1 = (pr[0] - p[0], pr[1] - p[1], pr[2] - p[2])
         z2 = (  # Omega'_sd - v with Omega'_sd = t_r' + k1T z1'
             vr[0] + k1[0] * z1[0] - v[0],
@@ -385,18 +421,19 @@ class MotorSTAController:
         return u_f, z1, z2, nu_next
 
     def _estimate(
-        self, est: EstimatorState, R_d: Motor, R_s: Motor, q: Quat, w_s: Vec, dt: float
+        self, est: EstimatorState, R_d: Motor, R_s: Motor, q: Quat, w_s: Vec, dt: Scalar
     ) -> tuple[EstimatorOutput | None, EstimatorState]:
         """Eqs. (49)-(52) driven by R_d and the vehicle's rotor R_s and Omega_S."""
-        if not self.gains.estimator.enabled:
+        if not self._estimate_on:
             return None, est
-        half_w = Motor((0.0, 0.5 * w_s[0], 0.5 * w_s[1], 0.5 * w_s[2], 0.0, 0.0, 0.0, 0.0))
-        r_dot = (half_w * R_s).coeffs[:4].tolist()  # R_s' = 1/2 Omega_S R_s (eq. 41, rotor part)
+        ops = self.ops
+        half_w = ops.motor((0.0, 0.5 * w_s[0], 0.5 * w_s[1], 0.5 * w_s[2], 0.0, 0.0, 0.0, 0.0))
+        r_dot = ops.coeffs(half_w * R_s)[:4]  # R_s' = 1/2 Omega_S R_s (eq. 41, rotor part)
         r = (q[0], -q[1], -q[2], -q[3])
-        return estimator_step(est, self.gains.estimator, R_d, r, r_dot, w_s, dt)
+        return estimator_step(est, self.estimator_gains, R_d, r, r_dot, w_s, dt, ops)
 
     def _omega_sd(
-        self, est: EstimatorOutput | None, z1: Sequence[float], w_s: Vec, xi: Vec
+        self, est: EstimatorOutput | None, z1: Sequence[Scalar], w_s: Vec, xi: Vec
     ) -> tuple[Vec, Vec]:
         """Omega_sd and its time derivative (bivector coefficients, world) [rad/s, rad/s^2].
 
@@ -405,8 +442,8 @@ class MotorSTAController:
         estimate ``B2 Omega + f`` of :func:`_xi_hat` (the estimator's model of the error
         dynamics).
         """
-        k1 = self.gains.k1_rotation
-        z = (float(z1[0]), float(z1[1]), float(z1[2]))
+        k1 = self.c.k1_rotation
+        z = (z1[0], z1[1], z1[2])
         if est is None:  # no estimator: f = 0, B2 = 0
             w_sd = (2.0 * k1[0] * z[0], 2.0 * k1[1] * z[1], 2.0 * k1[2] * z[2])
             return w_sd, (-k1[0] * w_s[0], -k1[1] * w_s[1], -k1[2] * w_s[2])
@@ -427,7 +464,7 @@ class MotorSTAController:
         rhs = tuple(ad[i] + fd[i] + k1[i] * z1_dot[i] for i in range(3))
         return w_sd, _neg(mat_vec(a_inv, rhs))
 
-    def _torque(self, alpha_b: Vec, w_b: Vec, rotor_speeds: Sequence[float]) -> Vec:
+    def _torque(self, alpha_b: Vec, w_b: Vec, rotor_speeds: Sequence[Scalar]) -> Vec:
         """T_prop = J alpha + Omega x J Omega + T_gyro: cancels the drift F_R of eq. (47)."""
         j = self.params.inertia
         jw = mat_vec(j, w_b)
@@ -437,16 +474,74 @@ class MotorSTAController:
         return (ja[0] + cor[0] + gyro[0], ja[1] + cor[1] + gyro[1], ja[2] + cor[2] + gyro[2])
 
 
+class MotorSTAController(MotorSTALaw):
+    """The paper's law on the :class:`~mcopter_offboard.control.interface.Controller` protocol
+    for one vehicle (floats).
+
+    ``vehicle`` nominal parameters (the law is not told of later mass changes), ``gains``
+    the ``controller.motor_sta`` section, ``rate_hz`` the nominal loop rate.
+    """
+
+    def __init__(self, vehicle: VehicleConfig, gains: MotorSTAGains, rate_hz: float) -> None:
+        super().__init__([vehicle], [gains], [rate_hz])
+        self.vehicle = vehicle
+        self.gains = gains
+        self.dt = self.c.dt
+        self.state = self.initial()
+        self._diagnostics: Diagnostics | None = None
+
+    @classmethod
+    def from_config(
+        cls, vehicle: VehicleConfig, controller: ControllerConfig
+    ) -> MotorSTAController:
+        """The law with the gains and rate of a vehicle file's ``controller`` section."""
+        return cls(vehicle, controller.motor_sta, controller.rate_hz)
+
+    def reset(self) -> None:
+        """Forget the integrals, the estimates, the filters and the last command."""
+        self.state = self.initial()
+        self._diagnostics = None
+
+    def diagnostics(self) -> Diagnostics | None:
+        """Internal signals of the last step (None before the first)."""
+        return self._diagnostics
+
+    def update(self, state: VehicleState, ref: Reference) -> Setpoint:
+        """One control step; ValueError on a non-finite state or reference."""
+        check_finite(state, ref)
+        setpoint, self.state, self._diagnostics = self.step(self.state, state, ref)
+        return setpoint
+
+    def step(
+        self, law: LawState, state: VehicleState, ref: Reference
+    ) -> tuple[Setpoint, LawState, Diagnostics]:
+        """Pure step: the setpoint, the next law state and the diagnostics."""
+        out, nxt, diag = self.advance(law, inputs_of(state), ref)
+        return setpoint_of(out), nxt, diag
+
+
+def batch_motor_sta(
+    name: str,
+    vehicles: Sequence[VehicleConfig],
+    gains: Sequence[MotorSTAGains],
+    rates_hz: Sequence[float],
+) -> BatchLawController:
+    """N members of the law (one vehicle, gains and rate each) as a batch controller."""
+    return BatchLawController(
+        name, len(vehicles), lambda ops: MotorSTALaw(vehicles, gains, rates_hz, ops)
+    )
+
+
 def _xi_hat(est: EstimatorOutput | None) -> Vec:
     """The estimate ``B2 Omega_S + f`` of S{d/dt log R_d} [rad/s] (zero without estimator)."""
     return _ZERO if est is None else est.xi
 
 
-def _neg(v: Sequence[float]) -> Vec:
+def _neg(v: Sequence[Scalar]) -> Vec:
     return (-v[0], -v[1], -v[2])
 
 
-def _inv3(m: Sequence[Sequence[float]]) -> tuple[Vec, Vec, Vec]:
+def _inv3(m: Sequence[Sequence[Scalar]]) -> tuple[Vec, Vec, Vec]:
     """Inverse of a 3x3 matrix (rows) by cofactors; m is kept well conditioned by the
     estimator's projection (|B2| <= b2_bound < 1/2 makes |det(B2 - I/2)| >= (1/2 - b)^3)."""
     (a, b, c), (d, e, f), (g, h, i) = m
@@ -459,11 +554,13 @@ def _inv3(m: Sequence[Sequence[float]]) -> tuple[Vec, Vec, Vec]:
     )
 
 
-def _continuous(q_prev: Quat | None, q_in: Sequence[float]) -> Quat:
+def _continuous(q_prev: Quat | None, q_in: Sequence[Scalar], ops: Ops) -> Quat:
     """The unit quaternion of ``q_in`` with the sign closest to ``q_prev``."""
-    w, x, y, z = q_in.tolist() if isinstance(q_in, np.ndarray) else (float(c) for c in q_in)
-    n = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = q_in
+    n = ops.sqrt(w * w + x * x + y * y + z * z)
     w, x, y, z = w / n, x / n, y / n, z / n
-    if q_prev is not None and w * q_prev[0] + x * q_prev[1] + y * q_prev[2] + z * q_prev[3] < 0:
-        return (-w, -x, -y, -z)
-    return (w, x, y, z)
+    if q_prev is None:
+        return (w, x, y, z)
+    flip = w * q_prev[0] + x * q_prev[1] + y * q_prev[2] + z * q_prev[3] < 0
+    s = ops.where(flip, -1.0, 1.0)
+    return (s * w, s * x, s * y, s * z)

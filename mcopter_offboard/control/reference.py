@@ -7,7 +7,8 @@ of R_d points along the translational pseudo-control ``U_F`` (world, gravity inc
 that ``sum F_i = m |U_F|``. Together with the yaw ``psi_r`` of eq. (48) (the Z-Y-X yaw of
 the Hamilton quaternion ``(r0, r1, r2, r3)``) this has the closed-form solution
 ``R_d = Rz(psi_r) Ry(theta) Rx(phi)`` with ``Rz(-psi_r) b3 = (cos phi sin theta,
--sin phi, cos phi cos theta)``, computed here. World ENU, body FLU, SI units.
+-sin phi, cos phi cos theta)``, computed here. World ENU, body FLU, SI units; components
+are one vehicle's floats or a batch's (N,) arrays (:mod:`.ops`).
 """
 
 from __future__ import annotations
@@ -17,9 +18,11 @@ from collections.abc import Sequence
 
 from mcopter_offboard.algebra import Motor
 
+from .ops import FLOATS, Ops, Scalar
+
 __all__ = ["desired_attitude", "reference_motor", "yaw_of"]
 
-Quat = tuple[float, float, float, float]
+Quat = tuple[Scalar, Scalar, Scalar, Scalar]
 
 
 def yaw_of(q: Sequence[float]) -> float:
@@ -28,35 +31,36 @@ def yaw_of(q: Sequence[float]) -> float:
     return math.atan2(2.0 * (r0 * r3 + r1 * r2), 1.0 - 2.0 * (r2 * r2 + r3 * r3))
 
 
-def limit_tilt(a: Sequence[float], max_tilt_rad: float, min_up: float) -> tuple[float, ...]:
+def limit_tilt(
+    a: Sequence[Scalar], max_tilt_rad: Scalar, min_up: Scalar, ops: Ops = FLOATS
+) -> tuple[Scalar, Scalar, Scalar]:
     """The pseudo-control acceleration ``a`` (world) with ``a_z >= min_up`` and its tilt
     from the vertical at most ``max_tilt_rad`` (the horizontal part shrinks)."""
     ax, ay, az = a
-    az = max(az, min_up)
-    h = math.hypot(ax, ay)
-    h_max = az * math.tan(max_tilt_rad)
-    if h > h_max:
-        k = h_max / h
-        ax, ay = ax * k, ay * k
-    return ax, ay, az
+    az = ops.maximum(az, min_up)
+    h = ops.hypot(ax, ay)
+    h_max = az * ops.tan(max_tilt_rad)
+    over = h > h_max  # then h > 0 (h_max > 0)
+    k = ops.where(over, h_max / ops.where(over, h, 1.0), 1.0)
+    return ax * k, ay * k, az
 
 
-def desired_attitude(a: Sequence[float], yaw_rad: float) -> Quat:
+def desired_attitude(a: Sequence[Scalar], yaw_rad: Scalar, ops: Ops = FLOATS) -> Quat:
     """R_d as (w, x, y, z): body z along ``a`` (world, any non-zero vector), yaw ``yaw_rad``.
 
     Exact solution of eq. (48) plus ``R_d e3 = a / |a|`` (Z-Y-X angles; needs a_z > 0 in the
     yaw-rotated frame, which :func:`limit_tilt` guarantees).
     """
-    n = math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+    n = ops.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
     bx, by, bz = a[0] / n, a[1] / n, a[2] / n
-    cy, sy = math.cos(yaw_rad), math.sin(yaw_rad)
+    cy, sy = ops.cos(yaw_rad), ops.sin(yaw_rad)
     px = cy * bx + sy * by  # Rz(-psi) b3
     py = -sy * bx + cy * by
-    roll = -math.asin(max(-1.0, min(1.0, py)))
-    pitch = math.atan2(px, bz)
-    c1, s1 = math.cos(0.5 * yaw_rad), math.sin(0.5 * yaw_rad)
-    c2, s2 = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
-    c3, s3 = math.cos(0.5 * roll), math.sin(0.5 * roll)
+    roll = -ops.asin(ops.maximum(-1.0, ops.minimum(1.0, py)))
+    pitch = ops.atan2(px, bz)
+    c1, s1 = ops.cos(0.5 * yaw_rad), ops.sin(0.5 * yaw_rad)
+    c2, s2 = ops.cos(0.5 * pitch), ops.sin(0.5 * pitch)
+    c3, s3 = ops.cos(0.5 * roll), ops.sin(0.5 * roll)
     return (
         c3 * c2 * c1 + s3 * s2 * s1,
         s3 * c2 * c1 - c3 * s2 * s1,
@@ -65,9 +69,9 @@ def desired_attitude(a: Sequence[float], yaw_rad: float) -> Quat:
     )
 
 
-def rotor_of(q: Sequence[float]) -> Motor:
+def rotor_of(q: Sequence[Scalar], ops: Ops = FLOATS) -> Motor:
     """The rotor of a Hamilton quaternion (w, x, y, z): ``w - x e23 - y e31 - z e12``."""
-    return Motor((q[0], -q[1], -q[2], -q[3], 0.0, 0.0, 0.0, 0.0))
+    return ops.motor((q[0], -q[1], -q[2], -q[3], 0.0, 0.0, 0.0, 0.0))
 
 
 def pose_motor(q: Sequence[float], t: Sequence[float]) -> Motor:

@@ -3,7 +3,8 @@
 Every factory builds a fresh controller (its own state, reset) from a loaded vehicle YAML
 (:class:`~mcopter_offboard.config.VehicleFile`): the vehicle parameters and the gains of
 its ``controller`` section. Used by the harness, the ``simulate`` and ``fly`` commands and
-the benches.
+the benches. :func:`make_batch_controller` builds N members of one at once, one per vehicle
+file (the fleets of ``montecarlo`` and ``tune``).
 
 - ``motor_sta``: the paper's law; ``motor_sta_no_estimator`` and ``motor_sta_linear`` its
   ablations (``estimator.enabled: false``; ``twisting: linear``);
@@ -15,7 +16,7 @@ the benches.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 from ..config import VehicleFile
 from ..config.baseline_gains import (
@@ -25,12 +26,14 @@ from ..config.baseline_gains import (
     se3_gains_for_bandwidth,
 )
 from .allocation import Allocator
-from .interface import Controller
-from .motor_sta import MotorSTAController
+from .batch import MemberLoop
+from .interface import BatchController, Controller
+from .motor_sta import MotorSTAController, batch_motor_sta
 from .pid import PIDController
 from .se3 import SE3Controller
 
 Factory = Callable[[VehicleFile], Controller]
+BatchFactory = Callable[[Sequence[VehicleFile]], BatchController]
 
 
 def _motor_sta(vf: VehicleFile) -> Controller:
@@ -43,6 +46,21 @@ def _ablation(kind: str) -> Factory:
         law = MotorSTAController(vf.vehicle, gains, vf.controller.rate_hz)
         law.name = f"motor_sta_{kind}"
         return law
+
+    return make
+
+
+def _batch_motor_sta(kind: str | None) -> BatchFactory:
+    def make(vfs: Sequence[VehicleFile]) -> BatchController:
+        gains = [vf.controller.motor_sta for vf in vfs]
+        if kind is not None:
+            gains = [g.ablation(kind) for g in gains]  # type: ignore[arg-type]
+        return batch_motor_sta(
+            "motor_sta" if kind is None else f"motor_sta_{kind}",
+            [vf.vehicle for vf in vfs],
+            gains,
+            [vf.controller.rate_hz for vf in vfs],
+        )
 
     return make
 
@@ -80,6 +98,13 @@ CONTROLLERS: dict[str, Factory] = {
 }
 
 
+BATCH_CONTROLLERS: dict[str, BatchFactory] = {
+    "motor_sta": _batch_motor_sta(None),
+    "motor_sta_no_estimator": _batch_motor_sta("no_estimator"),
+    "motor_sta_linear": _batch_motor_sta("linear"),
+}
+
+
 def controller_names() -> tuple[str, ...]:
     """The registered names, in registration order."""
     return tuple(CONTROLLERS)
@@ -101,8 +126,30 @@ def make_controller(
     ``fly --rate`` or a scenario's ``controller_rate_hz``)."""
     if (unknown := unknown_controller(name)) is not None:
         raise KeyError(unknown)
+    return CONTROLLERS[name](_at_rate(vehicle_file, rate_hz))
+
+
+def make_batch_controller(
+    name: str, vehicle_files: Sequence[VehicleFile], rate_hz: float | None = None
+) -> BatchController:
+    """N members of controller ``name``, one per vehicle file (each its own gains and
+    nominal vehicle); member k equals ``make_controller(name, vehicle_files[k], rate_hz)``
+    to round-off. KeyError lists the known names; ValueError if the members cannot share
+    one batch (different rotor counts, or law structure: twisting kind, estimator)."""
+    if (unknown := unknown_controller(name)) is not None:
+        raise KeyError(unknown)
+    vfs = [_at_rate(vf, rate_hz) for vf in vehicle_files]
+    if not vfs:
+        raise ValueError("a batch needs at least one vehicle file")
+    if name in BATCH_CONTROLLERS:
+        return BATCH_CONTROLLERS[name](vfs)
     factory = CONTROLLERS[name]
-    if rate_hz is not None:
-        controller = vehicle_file.controller.model_copy(update={"rate_hz": float(rate_hz)})
-        vehicle_file = vehicle_file.model_copy(update={"controller": controller})
-    return factory(vehicle_file)
+    return MemberLoop(name, [factory(vf) for vf in vfs], [vf.vehicle for vf in vfs])
+
+
+def _at_rate(vehicle_file: VehicleFile, rate_hz: float | None) -> VehicleFile:
+    """``vehicle_file`` with ``controller.rate_hz`` replaced (None: as it is)."""
+    if rate_hz is None:
+        return vehicle_file
+    controller = vehicle_file.controller.model_copy(update={"rate_hz": float(rate_hz)})
+    return vehicle_file.model_copy(update={"controller": controller})

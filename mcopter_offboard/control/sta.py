@@ -9,7 +9,8 @@ and with ``s' = -u + d`` it reaches ``s = 0`` in finite time for any disturbance
 ``V = -alpha sign(z2)``: the power 1/2 and the integral are the algorithm of its ref. [7]
 (see docs/derivation.md). The linear ablation is ``u = k s + nu``, ``nu' = ki s``.
 
-Both are explicit Euler steps of size ``dt`` on plain floats; the integral is clipped to
+Both are explicit Euler steps of size ``dt`` on components (one vehicle's floats or a
+batch's arrays, :mod:`.ops`); the integral is clipped to
 ``+-limit`` (anti-windup). Each returns ``(u, nu_next)``.
 
 Boundary layer (optional, ``phi > 0``): inside ``|s| < phi`` the two discontinuous
@@ -24,56 +25,59 @@ continuous implementation of sliding modes in front of unmodelled actuator lag a
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
+
+from .ops import FLOATS, Ops, Scalar
 
 __all__ = ["linear_pi", "super_twisting"]
 
-Vec = tuple[float, float, float]
+Vec = tuple[Scalar, Scalar, Scalar]
 
 
-def _clip(x: float, limit: float) -> float:
-    return limit if x > limit else -limit if x < -limit else x
+def _clip(x: Scalar, limit: Scalar, ops: Ops) -> Scalar:
+    return ops.minimum(ops.maximum(x, -limit), limit)
 
 
 def super_twisting(
-    s: Sequence[float],
-    nu: Sequence[float],
-    k2: Sequence[float],
-    alpha: Sequence[float],
-    dt: float,
-    limit: float,
-    phi: Sequence[float] = (0.0, 0.0, 0.0),
+    s: Sequence[Scalar],
+    nu: Sequence[Scalar],
+    k2: Sequence[Scalar],
+    alpha: Sequence[Scalar],
+    dt: Scalar,
+    limit: Scalar,
+    phi: Sequence[Scalar] = (0.0, 0.0, 0.0),
+    ops: Ops = FLOATS,
 ) -> tuple[Vec, Vec]:
     """One step of eq. (56) per axis: ``u = k2 |s|^1/2 sign s + nu``, ``nu += dt alpha sign s``
-    (with the boundary layer ``phi`` per axis, see the module docstring)."""
-    u = []
-    nxt = []
-    for si, ni, ki, ai, pi in zip(s, nu, k2, alpha, phi, strict=True):
-        a = abs(si)
-        if a < pi:
-            root = si / math.sqrt(pi)
-            sg = si / pi
-        else:
-            sg = 1.0 if si > 0.0 else -1.0 if si < 0.0 else 0.0
-            root = math.sqrt(a) * sg
-        u.append(ki * root + ni)
-        nxt.append(_clip(ni + dt * ai * sg, limit))
-    return (u[0], u[1], u[2]), (nxt[0], nxt[1], nxt[2])
+    (with the boundary layer ``phi`` per axis, see the module docstring); components are
+    floats or (N,) arrays (:mod:`.ops`)."""
+
+    def axis(si: Scalar, ni: Scalar, ki: Scalar, ai: Scalar, pi: Scalar) -> tuple:
+        a = ops.abs(si)
+        inside = a < pi
+        p_safe = ops.where(inside, pi, 1.0)  # the side not taken stays finite
+        sgn = ops.sign(si)
+        root = ops.where(inside, si / ops.sqrt(p_safe), ops.sqrt(a) * sgn)
+        sg = ops.where(inside, si / p_safe, sgn)
+        return ki * root + ni, _clip(ni + dt * ai * sg, limit, ops)
+
+    u, nxt = ops.lanes(axis, s, nu, k2, alpha, phi)
+    return u, nxt
 
 
 def linear_pi(
-    s: Sequence[float],
-    nu: Sequence[float],
-    k: Sequence[float],
-    ki: Sequence[float],
-    dt: float,
-    limit: float,
+    s: Sequence[Scalar],
+    nu: Sequence[Scalar],
+    k: Sequence[Scalar],
+    ki: Sequence[Scalar],
+    dt: Scalar,
+    limit: Scalar,
+    ops: Ops = FLOATS,
 ) -> tuple[Vec, Vec]:
     """The linear ablation per axis: ``u = k s + nu``, ``nu += dt ki s``."""
-    u = []
-    nxt = []
-    for si, ni, kp, kint in zip(s, nu, k, ki, strict=True):
-        u.append(kp * si + ni)
-        nxt.append(_clip(ni + dt * kint * si, limit))
-    return (u[0], u[1], u[2]), (nxt[0], nxt[1], nxt[2])
+
+    def axis(si: Scalar, ni: Scalar, kp: Scalar, kint: Scalar) -> tuple:
+        return kp * si + ni, _clip(ni + dt * kint * si, limit, ops)
+
+    u, nxt = ops.lanes(axis, s, nu, k, ki)
+    return u, nxt

@@ -1,0 +1,286 @@
+"""One law, one vehicle or N: the components a law steps on, and the batched controller.
+
+A law of this package (:class:`Law`) is written once on components (:mod:`.ops`) and
+steps an immutable law state: ``advance(law_state, inputs, ref) -> (outputs, next state,
+diagnostics)``. The single controllers feed it one vehicle's floats (and raise on a
+non-finite state, as the :class:`~.interface.Controller` protocol says);
+:class:`BatchLawController` feeds it N vehicles' (N,) arrays, each member with its own
+gains, nominal vehicle and law state (the law is built from N members), and latches a
+member whose state or outputs go non-finite as diverged, without raising and without
+touching the others (every operation is per member). A batch of one runs the float form:
+numpy's per-call overhead would make it several times slower than the single step.
+
+A diverged member is commanded its minimum rotor speeds, zero thrust and torque, the level
+attitude and zero rates, flagged ``saturated`` (the fleet's plant stays finite).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, fields
+from typing import Any, Protocol
+
+import numpy as np
+
+from ..config import VehicleConfig
+from .interface import (
+    BatchSetpoint,
+    BatchVehicleState,
+    Controller,
+    Reference,
+    Setpoint,
+    VehicleState,
+)
+from .ops import ARRAYS, FLOATS, Ops, Scalar
+
+__all__ = [
+    "BatchLawController",
+    "Inputs",
+    "Law",
+    "MemberLoop",
+    "Outputs",
+    "inputs_of",
+    "setpoint_of",
+]
+
+Vec = tuple[Scalar, Scalar, Scalar]
+
+
+@dataclass(frozen=True, slots=True)
+class Inputs:
+    """A measured state as components: time ``t_s`` [s] (common to a batch), ``p`` [m],
+    ``v`` [m/s] (world ENU), ``q`` (w, x, y, z) body FLU -> world ENU, ``w`` body rates
+    [rad/s] (FLU)."""
+
+    t_s: float
+    p: Vec
+    v: Vec
+    q: tuple[Scalar, Scalar, Scalar, Scalar]
+    w: Vec
+
+
+@dataclass(frozen=True, slots=True)
+class Outputs:
+    """A law's setpoint as components (fields as :class:`~.interface.Setpoint`): rotor
+    speeds [rad/s] (n), thrust [N] and torque (3) [N m] the allocation produces, desired
+    attitude (4), body-rate feed-forward (3) [rad/s], saturated, the law's collective thrust
+    before allocation [N]."""
+
+    rotor_speeds: Sequence[Scalar]
+    thrust: Scalar
+    torque: Vec
+    q_d: Sequence[Scalar]
+    w_d: Vec
+    saturated: Scalar
+    collective_thrust: Scalar
+
+
+class Law(Protocol):
+    """A law on components: its constants fixed at construction (per member), its memory
+    an immutable state."""
+
+    name: str
+    n_rotors: int
+
+    def initial(self) -> Any:
+        """The law state before the first step."""
+
+    def advance(self, law: Any, x: Inputs, ref: Reference) -> tuple[Outputs, Any, Any]:
+        """One step: outputs, the next law state, diagnostics."""
+
+    def idle_speeds(self) -> Scalar:
+        """The minimum rotor speed [rad/s] of each member (a diverged member's command)."""
+
+
+def inputs_of(state: VehicleState) -> Inputs:
+    """One vehicle's state as floats (``tolist`` is the fast way out of numpy)."""
+    return Inputs(
+        float(state.t_s),
+        tuple(state.p_enu.tolist()),
+        tuple(state.v_enu.tolist()),
+        tuple(state.q_enu_flu.tolist()),
+        tuple(state.w_flu.tolist()),
+    )  # type: ignore[arg-type]
+
+
+def setpoint_of(out: Outputs) -> Setpoint:
+    """The :class:`~.interface.Setpoint` of one vehicle's outputs."""
+    return Setpoint(
+        rotor_speeds_rad_s=np.array(out.rotor_speeds),
+        thrust_n=float(out.thrust),
+        torque_flu_nm=np.array(out.torque),
+        q_enu_flu_d=np.array(out.q_d),
+        w_flu_d=np.array(out.w_d),
+        saturated=bool(out.saturated),
+        collective_thrust_n=float(out.collective_thrust),
+    )
+
+
+def _batch_inputs(state: BatchVehicleState) -> Inputs:
+    return Inputs(
+        float(state.t_s),
+        tuple(np.asarray(state.p_enu, dtype=float).T),
+        tuple(np.asarray(state.v_enu, dtype=float).T),
+        tuple(np.asarray(state.q_enu_flu, dtype=float).T),
+        tuple(np.asarray(state.w_flu, dtype=float).T),
+    )  # type: ignore[arg-type]
+
+
+def _columns(comps: Sequence[Scalar], n: int) -> np.ndarray:
+    """Components (floats or (N,) arrays) -> an (N, k) array."""
+    out = np.empty((n, len(comps)))
+    for i, c in enumerate(comps):
+        out[:, i] = c
+    return out
+
+
+def _finite(*groups: Sequence[Scalar]) -> np.ndarray | bool:
+    """Per member: every component of every group finite (one pass, a sum per member)."""
+    total: Any = 0.0
+    for g in groups:
+        for c in g:
+            total = total + c * 0.0  # 0 for a finite component, nan otherwise
+    return np.isfinite(total) if isinstance(total, np.ndarray) else math.isfinite(total)
+
+
+class BatchLawController:
+    """N members of one law stepped at once (the :class:`~.interface.BatchController`
+    protocol). ``make_law(ops)`` builds the law for all N members on ``ops`` (called with
+    :data:`~.ops.FLOATS` when N = 1)."""
+
+    def __init__(self, name: str, n: int, make_law: Callable[[Ops], Law]) -> None:
+        if n < 1:
+            raise ValueError(f"a batch needs at least one member, got {n}")
+        self.name = name
+        self.n = n
+        self._ops = FLOATS if n == 1 else ARRAYS
+        self.law = make_law(self._ops)
+        idle = np.asarray(self.law.idle_speeds(), dtype=float)
+        self._idle_speeds = np.broadcast_to(idle, (n,)).copy()
+        self.reset()
+
+    def reset(self) -> None:
+        """Every member back to its initial state; the divergence latch cleared."""
+        self.state = self.law.initial()
+        self._diverged = np.zeros(self.n, dtype=bool)
+        self._diagnostics: Any = None
+
+    def diverged(self) -> np.ndarray:
+        """(N,) bool: members whose state or law went non-finite (latched until reset)."""
+        return self._diverged.copy()
+
+    def diagnostics(self) -> Any:
+        """The law's diagnostics of the last step (components; None before the first)."""
+        return self._diagnostics
+
+    def update(self, state: BatchVehicleState, ref: Reference) -> BatchSetpoint:
+        """One step of all members; non-finite members latched, never raised."""
+        if len(state) != self.n:
+            raise ValueError(f"batch of {self.n} members stepped with {len(state)} states")
+        x = _batch_inputs(state)
+        if self._ops is FLOATS:
+            x = Inputs(x.t_s, *(tuple(float(c[0]) for c in f) for f in (x.p, x.v, x.q, x.w)))
+        with np.errstate(all="ignore"):
+            if self._ops is FLOATS and (self._diverged[0] or not _finite(x.p, x.v, x.q, x.w)):
+                out, nxt, diag = None, self.state, None
+            else:
+                out, nxt, diag = self._advance(x, ref)
+        self.state, self._diagnostics = nxt, diag
+        return self._setpoint(out, x)
+
+    def _advance(self, x: Inputs, ref: Reference) -> tuple[Outputs | None, Any, Any]:
+        try:
+            return self.law.advance(self.state, x, ref)
+        except (ValueError, ZeroDivisionError, OverflowError):  # floats only (N = 1)
+            return None, self.state, None
+
+    def _setpoint(self, out: Outputs | None, x: Inputs) -> BatchSetpoint:
+        n, idle = self.n, self._idle_speeds
+        if out is None:
+            self._diverged[:] = True
+            return _idle_setpoint(idle, self.law.n_rotors)
+        q = x.q
+        norm2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
+        ok = _finite(x.p, x.v, x.w, out.rotor_speeds, out.torque, out.q_d, out.w_d)
+        ok = ok & _finite((out.thrust, out.collective_thrust)) & (norm2 > 0.25) & (norm2 < 4.0)
+        self._diverged |= np.logical_not(ok)
+        sp = BatchSetpoint(
+            _columns(out.rotor_speeds, n),
+            _columns((out.thrust,), n)[:, 0],
+            _columns(out.torque, n),
+            _columns(out.q_d, n),
+            _columns(out.w_d, n),
+            _columns((out.saturated,), n)[:, 0].astype(bool),
+            _columns((out.collective_thrust,), n)[:, 0],
+        )
+        bad = self._diverged
+        if bad.any():
+            idle_sp = _idle_setpoint(idle[bad], self.law.n_rotors)
+            for f in fields(BatchSetpoint):
+                getattr(sp, f.name)[bad] = getattr(idle_sp, f.name)
+        return sp
+
+
+class MemberLoop:
+    """N single controllers stepped one after the other behind the batch protocol (for a
+    law not yet written on components); a member that raises ValueError is latched as
+    diverged and commanded idle like :class:`BatchLawController`'s."""
+
+    def __init__(
+        self, name: str, members: Sequence[Controller], vehicles: Sequence[VehicleConfig]
+    ) -> None:
+        self.name = name
+        self.members = list(members)
+        self._idle = np.array([v.omega_min_rad_s for v in vehicles], dtype=float)
+        self._n_rotors = vehicles[0].n_rotors
+        self._diverged = np.zeros(len(self.members), dtype=bool)
+
+    def reset(self) -> None:
+        """Every member back to its initial state; the divergence latch cleared."""
+        for ctrl in self.members:
+            ctrl.reset()
+        self._diverged[:] = False
+
+    def diverged(self) -> np.ndarray:
+        """(N,) bool: members whose step raised (latched until reset)."""
+        return self._diverged.copy()
+
+    def update(self, state: BatchVehicleState, ref: Reference) -> BatchSetpoint:
+        """One step of each member in turn."""
+        n = len(self.members)
+        if len(state) != n:
+            raise ValueError(f"batch of {n} members stepped with {len(state)} states")
+        sp = _idle_setpoint(self._idle, self._n_rotors)
+        for k, ctrl in enumerate(self.members):
+            if self._diverged[k]:
+                continue
+            try:
+                one = ctrl.update(state[k], ref)
+            except ValueError:
+                self._diverged[k] = True
+                continue
+            sp.rotor_speeds_rad_s[k] = one.rotor_speeds_rad_s
+            sp.thrust_n[k] = one.thrust_n
+            sp.torque_flu_nm[k] = one.torque_flu_nm
+            sp.q_enu_flu_d[k] = one.q_enu_flu_d
+            sp.w_flu_d[k] = one.w_flu_d
+            sp.saturated[k] = one.saturated
+            sp.collective_thrust_n[k] = one.demanded_thrust_n
+        return sp
+
+
+def _idle_setpoint(idle: np.ndarray, n_rotors: int) -> BatchSetpoint:
+    """Every member idle: minimum rotor speeds ``idle`` (N,), zero wrench and rates, level."""
+    n = idle.shape[0]
+    q_d = np.zeros((n, 4))
+    q_d[:, 0] = 1.0
+    return BatchSetpoint(
+        np.repeat(idle[:, None], n_rotors, axis=1),
+        np.zeros(n),
+        np.zeros((n, 3)),
+        q_d,
+        np.zeros((n, 3)),
+        np.ones(n, dtype=bool),
+        np.zeros(n),
+    )
