@@ -50,25 +50,35 @@ def test_two_jobs_finish_exactly_n_trials_none_twice(inputs, tmp_path):
     assert (out / "best_vehicle.yaml").is_file()
 
 
-def _complete_in(path) -> int:
-    """COMPLETE trials in Optuna's SQLite file, read only (0 before its tables exist)."""
+#: Finished trials, and running trials with a heartbeat, in Optuna's SQLite schema.
+_COUNTS = (
+    "SELECT (SELECT count(*) FROM trials WHERE state = 'COMPLETE'), (SELECT count(*) FROM "
+    "trials JOIN trial_heartbeats USING (trial_id) WHERE state = 'RUNNING')"
+)
+
+
+def _counts_in(path) -> tuple[int, int]:
+    """(COMPLETE, RUNNING with a heartbeat) in the SQLite file, read only (0, 0 before its
+    tables exist)."""
     if not path.exists():
-        return 0
+        return 0, 0
     try:
         with contextlib.closing(sqlite3.connect(f"file:{path}?mode=ro", uri=True)) as db:
-            return db.execute("SELECT count(*) FROM trials WHERE state = 'COMPLETE'").fetchone()[0]
+            return db.execute(_COUNTS).fetchone()
     except sqlite3.OperationalError:  # no such table yet, or locked by a writer
-        return 0
+        return 0, 0
 
 
-def _wait_for_complete(path, n: int, proc) -> None:
-    """Until the study in the SQLite file ``path`` has ``n`` finished trials."""
+def _wait_for_complete(path, n: int, proc, running: int = 0) -> None:
+    """Until the study in the SQLite file ``path`` has ``n`` finished trials (and
+    ``running`` trials in flight with their heartbeat)."""
     deadline = time.monotonic() + TIMEOUT_S
     while time.monotonic() < deadline:
         assert proc.poll() is None, proc.communicate()[1]
-        if _complete_in(path) >= n:
+        done, flying = _counts_in(path)
+        if done >= n and flying >= running:
             return
-        time.sleep(0.5)
+        time.sleep(0.2)
     raise AssertionError(f"fewer than {n} finished trials after {TIMEOUT_S} s")
 
 
@@ -97,3 +107,26 @@ def test_sigint_keeps_finished_trials_and_the_rerun_completes_them(inputs, tmp_p
         assert again[number].value == t.value
         assert again[number].params == t.params
         assert again[number].datetime_complete == t.datetime_complete  # not flown again
+
+
+def test_a_killed_workers_running_trials_are_failed_and_the_budget_completes(inputs, tmp_path):
+    """SIGKILL mid-batch leaves the batch RUNNING with its heartbeats; once they are older
+    than the grace period (aged here in the SQLite file instead of waiting 120 s), the rerun
+    fails them (FAIL, no value) and still finishes exactly 8 COMPLETE trials."""
+    out = tmp_path / "out"
+    argv = tune_argv(inputs, out, 8, "--batch", "1", "--runs-per-trial", "1")
+    proc = tune_process(argv)
+    _wait_for_complete(out / "study.sqlite3", 2, proc, running=1)
+    proc.kill()
+    proc.communicate(timeout=TIMEOUT_S)
+    storage = f"sqlite:///{out / 'study.sqlite3'}"
+    running = [t.number for t in study_trials(storage) if t.state == TrialState.RUNNING]
+    with contextlib.closing(sqlite3.connect(out / "study.sqlite3")) as db, db:
+        beats = db.execute("UPDATE trial_heartbeats SET heartbeat = datetime(heartbeat, '-1 hour')")
+    assert running
+    assert beats.rowcount >= len(running)
+    code, err = _finish(tune_process(argv))
+    assert code == 0, err
+    trials = {t.number: t for t in study_trials(storage)}
+    assert all(trials[n].state == TrialState.FAIL for n in running)
+    assert_exact_budget([t for n, t in trials.items() if n not in running], 8)

@@ -12,6 +12,10 @@ told FAIL at once (user attribute ``surplus``), never flown, so the study ends w
 ``n_trials`` COMPLETE trials. An interrupt (SIGINT) or an error while a batch flies tells
 its trials FAIL (``interrupted``); finished trials stay, and a rerun continues the count.
 Each tell is shielded from SIGINT (an interrupt there waits until the tell is stored).
+A worker killed outright (SIGKILL, a machine lost) leaves its batch RUNNING: on RDB storages
+each running trial's heartbeat is recorded every :data:`HEARTBEAT_S`, and a worker about to
+ask fails every trial silent for :data:`GRACE_S` (Optuna's ``fail_stale_trials``), so the
+budget is not held by the dead.
 """
 
 from __future__ import annotations
@@ -20,14 +24,15 @@ import contextlib
 import os
 import signal
 import socket
+import threading
 import time
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import optuna
-from optuna.distributions import FloatDistribution
 from optuna.trial import FrozenTrial, Trial, TrialState
 
 from ..config import ConfigError
@@ -41,6 +46,11 @@ _BUDGET_STATES = (TrialState.COMPLETE, TrialState.RUNNING)
 SQLITE_LOCK_TIMEOUT_S = 60.0
 #: Attempts to open a storage (see :func:`make_storage`).
 STORAGE_ATTEMPTS = 3
+#: Period of a running trial's heartbeat [s] (RDB storages) and the silence after which a
+#: running trial counts as its worker's death [s]: several heartbeats, far above any pause
+#: of a loaded machine.
+HEARTBEAT_S = 20
+GRACE_S = 120
 
 
 def make_storage(url: str) -> optuna.storages.BaseStorage:
@@ -65,20 +75,14 @@ def _storage(url: str) -> optuna.storages.BaseStorage:
         kwargs: dict[str, Any] = {}
         if url.startswith("sqlite"):
             kwargs = {"connect_args": {"timeout": SQLITE_LOCK_TIMEOUT_S}}
-        return optuna.storages.RDBStorage(url, engine_kwargs=kwargs)
+        return optuna.storages.RDBStorage(
+            url, engine_kwargs=kwargs, heartbeat_interval=HEARTBEAT_S, grace_period=GRACE_S
+        )
     except Exception as exc:  # any driver's refusal: one line, exit 2
         reason = " ".join(str(exc).split())[:300]
         raise ConfigError(
             f"--storage {url}: cannot open ({type(exc).__name__}: {reason})"
         ) from None
-
-
-def distributions(space: SearchSpace) -> dict[str, FloatDistribution]:
-    """The Optuna distribution of every parameter."""
-    return {
-        p.name: FloatDistribution(p.range.low, p.range.high, log=p.range.log)
-        for p in space.parameters
-    }
 
 
 def open_study(
@@ -145,12 +149,16 @@ def sigint_deferred() -> Iterator[None]:
 
 
 def _ask_batch(study: optuna.Study, space: SearchSpace, n_trials: int, batch: int) -> list[Trial]:
-    """Up to ``batch`` new trials within the budget (surplus ones told FAIL)."""
-    dists = distributions(space)
+    """Up to ``batch`` new trials within the budget (surplus ones told FAIL). A trial's
+    heartbeat is recorded before its gains are sampled (the sampling takes a while)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        optuna.storages.fail_stale_trials(study)
     trials: list[Trial] = []
     while len(trials) < batch and count(study, _BUDGET_STATES) < n_trials:
         with sigint_deferred():
-            trial = study.ask(dists)
+            trial = study.ask()
+            _beat(study, [trial])  # a worker killed from here on leaves a stale trial
             before = [
                 t
                 for t in study.get_trials(deepcopy=False, states=_BUDGET_STATES)
@@ -160,8 +168,42 @@ def _ask_batch(study: optuna.Study, space: SearchSpace, n_trials: int, batch: in
                 trial.set_user_attr("surplus", True)
                 study.tell(trial, state=TrialState.FAIL)
                 break
+            for p in space.parameters:
+                trial.suggest_float(p.name, p.range.low, p.range.high, log=p.range.log)
         trials.append(trial)
     return trials
+
+
+def _beat(study: optuna.Study, trials: Sequence[Trial]) -> bool:
+    """Record the trials' heartbeats now; False on a storage without (the journal)."""
+    storage = study._storage
+    if getattr(storage, "get_heartbeat_interval", lambda: None)() is None:
+        return False
+    for t in trials:
+        storage.record_heartbeat(t._trial_id)
+    return True
+
+
+@contextlib.contextmanager
+def _heartbeats(study: optuna.Study, trials: Sequence[Trial]) -> Iterator[None]:
+    """Record the trials' heartbeats every :data:`HEARTBEAT_S` in the block (RDB storages;
+    Optuna's own optimize loop does the same per trial)."""
+    if not _beat(study, trials):
+        yield
+        return
+    stop = threading.Event()
+
+    def beat() -> None:
+        while not stop.wait(HEARTBEAT_S):
+            _beat(study, trials)
+
+    thread = threading.Thread(target=beat, name="tune-heartbeat", daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        thread.join()
 
 
 @dataclass(frozen=True)
@@ -190,7 +232,8 @@ def run_worker(
     done, worker = 0, f"{socket.gethostname()}:{os.getpid()}"
     while trials := _ask_batch(study, space, n_trials, batch):
         try:
-            results = evaluate([space.vehicle(t.params) for t in trials])
+            with _heartbeats(study, trials):
+                results = evaluate([space.vehicle(t.params) for t in trials])
         except BaseException:
             with sigint_deferred():
                 for t in trials:
