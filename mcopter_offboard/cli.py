@@ -46,7 +46,7 @@ def seed(text: str) -> int:
 
 
 #: Sub-command modules, in the order ``--help`` lists them.
-COMMANDS = ("selfcheck", "demo", "simulate", "fly", "plot", "identify", "tune")
+COMMANDS = ("selfcheck", "demo", "simulate", "fly", "plot", "identify", "montecarlo", "tune")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,197 @@
+"""The batched closed loop: N members fly one scenario at once, each its own draw.
+
+Member i is the flight :func:`mcopter_offboard.harness.run_closed_loop` makes of the
+controller built from ``vehicle_files[i]`` on the plant ``draws[i]`` perturbs
+(:meth:`Draw.plant_vehicle`, :meth:`Draw.plant_scenario`) with seed ``draws[i].seed``, in
+one process on arrays: :class:`~mcopter_sim.batch.BatchPlant`,
+:class:`~mcopter_sim.sensors.BatchSensorModel` and the registry's batched controller. The
+loop is the harness's: at each controller instant t_k the latest delivered position and
+attitude of each member make its state; a member's controller starts at the first instant
+both have arrived (before that its initial rotor speeds are held); the rotor speeds are held
+over the instant's physics steps, the sensors polled after each.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..config import ScenarioConfig, VehicleFile
+from ..control.interface import BatchController, BatchVehicleState, Reference
+from ..control.registry import make_batch_controller
+from ..metrics import Metrics
+from ..trajectory import make_trajectory
+from .draw import Draw
+from .metrics import FleetMetrics
+
+#: ``progress(flight_seconds)``: called with the flight time flown since the last call,
+#: summed over the members [s].
+Progress = Callable[[float], None]
+
+
+@dataclass(frozen=True, slots=True)
+class RunResult:
+    """One member's flight: its draw, its metrics, ``diverged`` (the law went non-finite or
+    the position error exceeded :data:`~.metrics.DIVERGED_M`), ``failed`` (crashed or
+    diverged)."""
+
+    controller: str
+    draw: Draw
+    metrics: Metrics
+    diverged: bool
+
+    @property
+    def failed(self) -> bool:
+        return self.metrics.crashed or self.diverged
+
+
+class _Feed:
+    """The latest delivered sample of each kind per member (N rows)."""
+
+    def __init__(self, n: int) -> None:
+        self.p = np.zeros((n, 3))
+        self.v = np.zeros((n, 3))
+        self.q = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
+        self.w = np.zeros((n, 3))
+        self.has = {"position": np.zeros(n, bool), "attitude": np.zeros(n, bool)}
+
+    def take(self, deliveries: Sequence) -> None:
+        for m in deliveries:
+            rows = m.members
+            a, b = (self.p, self.v) if m.kind == "position" else (self.q, self.w)
+            a[rows] = m.a[rows]
+            b[rows] = m.b[rows]
+            self.has[m.kind] |= rows
+
+    @property
+    def ready(self) -> np.ndarray:
+        return self.has["position"] & self.has["attitude"]
+
+
+def _plant(
+    vehicle_files: Sequence[VehicleFile], scenario: ScenarioConfig, draws: Sequence[Draw]
+) -> tuple[Any, Any]:
+    from mcopter_sim.batch import BatchPlant
+    from mcopter_sim.plant import initial_state
+    from mcopter_sim.sensors import BatchSensorModel
+
+    vehicles = [
+        d.plant_vehicle(vf.vehicle, scenario) for vf, d in zip(vehicle_files, draws, strict=True)
+    ]
+    scenarios = [d.plant_scenario(scenario) for d in draws]
+    seeds = [d.seed for d in draws]
+    starts = [initial_state(v, s) for v, s in zip(vehicles, scenarios, strict=True)]
+    plant = BatchPlant(vehicles, scenarios[0], seeds=seeds, initial=starts)
+    sensors = BatchSensorModel(
+        [s.sensors for s in scenarios], seeds, kinds=("position", "attitude")
+    )
+    return plant, sensors
+
+
+class _Group:
+    """The members flown by one controller name. A member's controller starts at the first
+    instant both its kinds have arrived (as the harness's); the members that start at one
+    instant share one batched controller (a cohort), stepped from then on."""
+
+    def __init__(
+        self,
+        name: str,
+        idx: np.ndarray,
+        vehicle_files: Sequence[VehicleFile],
+        rate_hz: float | None,
+    ) -> None:
+        self.name, self.idx = name, idx
+        self._files, self._rate_hz = vehicle_files, rate_hz
+        self._pending = np.ones(idx.size, bool)
+        self.cohorts: list[tuple[np.ndarray, BatchController]] = []
+
+    def step(
+        self, t_s: float, feed: _Feed, ref: Reference, cmd: np.ndarray, sat: np.ndarray
+    ) -> None:
+        """Start the members ready now, step every cohort, write their rows."""
+        if self._pending.any():
+            new = self._pending & feed.ready[self.idx]
+            if new.any():
+                rows = self.idx[new]
+                files = [self._files[i] for i in rows]
+                ctrl = make_batch_controller(self.name, files, self._rate_hz)
+                ctrl.reset()
+                self.cohorts.append((rows, ctrl))
+                self._pending &= ~new
+        for rows, ctrl in self.cohorts:
+            state = BatchVehicleState(t_s, feed.p[rows], feed.v[rows], feed.q[rows], feed.w[rows])
+            sp = ctrl.update(state, ref)
+            cmd[rows] = sp.rotor_speeds_rad_s
+            sat[rows] = sp.saturated
+
+
+def fly_fleet(
+    controller: str | Sequence[str],
+    vehicle_files: Sequence[VehicleFile],
+    scenario: ScenarioConfig,
+    draws: Sequence[Draw],
+    *,
+    progress: Progress | None = None,
+    rate_hz: float | None = None,
+) -> list[RunResult]:
+    """Fly member i = (``controller[i]``, ``vehicle_files[i]``, ``draws[i]``) for every i in
+    one batch (one plant for all; one batched controller per distinct name).
+
+    ``controller`` a registry name for every member, or one name per member; the members'
+    controllers are built for ``rate_hz`` (None: their files' ``controller.rate_hz``, as
+    ``run_closed_loop`` does; ``simulate`` passes the scenario's) and stepped at the
+    scenario's ``controller_rate_hz``. A member's fault (crash, divergence) is a result,
+    never an exception.
+    """
+    n = len(draws)
+    names = [controller] * n if isinstance(controller, str) else list(controller)
+    if len(vehicle_files) != n or len(names) != n or n == 0:
+        raise ValueError(
+            f"{len(names)} controllers, {len(vehicle_files)} vehicle files, {n} draws: "
+            "need one each per member (>= 1)"
+        )
+    plant, sensors = _plant(vehicle_files, scenario, draws)
+    groups = [
+        _Group(name, np.flatnonzero([m == name for m in names]), vehicle_files, rate_hz)
+        for name in dict.fromkeys(names)
+    ]
+    trajectory = make_trajectory(scenario.trajectory)
+    substeps = scenario.steps_per_control
+    n_ticks = round(scenario.duration_s * scenario.controller_rate_hz)
+    y = plant.y
+
+    def truth(kind: str) -> tuple[np.ndarray, np.ndarray]:
+        if kind == "position":
+            return y[0:3].T, y[3:6].T
+        return y[6:10].T, y[10:13].T
+
+    feed = _Feed(n)
+    metrics = FleetMetrics(n)
+    cmd = plant.state.omega_rad_s
+    feed.take(sensors.poll(plant.t_s, truth))
+    per_second = round(scenario.controller_rate_hz)
+    for k in range(n_ticks):
+        t = plant.t_s
+        ref = trajectory.reference(t)
+        sat = np.zeros(n, bool)
+        for g in groups:
+            g.step(t, feed, ref, cmd, sat)
+        metrics.add(t, y[0:3].T, y[6:10].T, ref.p_enu, ref.yaw_rad, cmd, sat)
+        for _ in range(substeps):
+            plant.step(cmd)
+            y = plant.y
+            feed.take(sensors.poll(plant.t_s, truth))
+        if progress is not None and (k + 1) % per_second == 0:
+            progress(n * per_second / scenario.controller_rate_hz)
+    diverged = metrics.diverged()
+    ctrl_names = list(names)
+    for g in groups:
+        for rows, ctrl in g.cohorts:
+            diverged[rows] |= ctrl.diverged()
+            for i in rows:
+                ctrl_names[i] = ctrl.name
+    results = metrics.finish(plant.crashed)
+    return [RunResult(ctrl_names[i], draws[i], results[i], bool(diverged[i])) for i in range(n)]
