@@ -68,13 +68,18 @@ def as_state(t_s: float, st: RigidBodyState) -> VehicleState:
                         np.array(st.w_flu))  # fmt: skip
 
 
-def fly_single(name: str, vf: VehicleFile, k: int, steps: int) -> dict[str, np.ndarray]:
-    """Member k flown alone: single controller, single plant, exact state."""
+def fly_single(
+    name: str, vf: VehicleFile, k: int, steps: int, first: int = 0
+) -> dict[str, np.ndarray]:
+    """Member k flown alone: single controller, single plant, exact state; the controller
+    starts at step ``first`` (the plant holds the hover speeds until then)."""
     plant = Plant(VF.vehicle, SC, seed=k, initial=start(k))
     ctrl = make_controller(name, vf)
     per = round(SC.physics_rate_hz / SC.controller_rate_hz)
     rec: dict[str, list] = {"speeds": [], "thrust": [], "q_d": [], "w_d": [], "p": [], "sat": []}
-    for _ in range(steps):
+    for _ in range(per * first):
+        plant.step(start(k).omega_rad_s)
+    for _ in range(steps - first):
         t = plant.t_s
         sp = ctrl.update(as_state(t, plant.state), TRAJ.reference(t))
         for key, val in (("speeds", sp.rotor_speeds_rad_s), ("thrust", sp.thrust_n),
@@ -87,10 +92,15 @@ def fly_single(name: str, vf: VehicleFile, k: int, steps: int) -> dict[str, np.n
 
 
 def fly_batch(
-    name: str, vfs: list[VehicleFile], steps: int, poison: dict[int, int] | None = None
+    name: str,
+    vfs: list[VehicleFile],
+    steps: int,
+    poison: dict[int, int] | None = None,
+    first: tuple[int, ...] | None = None,
 ) -> tuple[dict[str, np.ndarray], object]:
     """All members at once on a BatchPlant; ``poison`` {member: step} feeds that member a
-    NaN position from that step on."""
+    NaN position from that step on; member k is active from step ``first[k]`` (before, its
+    plant holds the hover speeds)."""
     n = len(vfs)
     plant = BatchPlant([VF.vehicle] * n, SC, seeds=list(range(n)),
                        initial=[start(k) for k in range(n)])  # fmt: skip
@@ -104,8 +114,13 @@ def fly_batch(
         for member, at in (poison or {}).items():
             if i >= at:
                 p[member] = np.nan
+        active = None if first is None else i >= np.array(first)
         sp = ctrl.update(BatchVehicleState(t, p, st.v_enu, st.q_enu_flu, st.w_flu),
-                         TRAJ.reference(t))  # fmt: skip
+                         TRAJ.reference(t), active)  # fmt: skip
+        if active is not None:
+            idle = sp.rotor_speeds_rad_s[~active]
+            np.testing.assert_array_equal(idle, VF.vehicle.omega_min_rad_s)
+            sp.rotor_speeds_rad_s[~active] = VF.vehicle.omega_hover_rad_s
         for key, val in (("speeds", sp.rotor_speeds_rad_s), ("thrust", sp.thrust_n),
                          ("q_d", sp.q_enu_flu_d), ("w_d", sp.w_flu_d), ("p", st.p_enu),
                          ("sat", sp.saturated)):  # fmt: skip
@@ -197,6 +212,25 @@ def test_batch_allocation_is_the_single_allocation_bit_for_bit(seed):
         np.testing.assert_array_equal([w[k] for w in speeds], one.rotor_speeds_rad_s)
         assert t_out[k] == one.thrust_n and bool(sat[k]) == one.saturated
         np.testing.assert_array_equal([c[k] for c in tq_out], one.torque_flu_nm)
+
+
+@pytest.mark.parametrize("name", ["motor_sta", "motor_sta_linear", "se3", "pid"])
+def test_members_that_start_late_equal_their_single_flights(name):
+    """Members become active at steps 0, 3 and 1 (their first measurement in): each equals
+    its single flight whose controller starts at that step; before, the batch commands it
+    idle and keeps it initial; a started member cannot be stopped. (Three members: the
+    fourth, started late, saturates for 30 steps in the linear ablation, where the
+    attitude-first allocation itself jumps: 1e-10 of request moved one rotor by 143 rad/s.)"""
+    steps, first = 150, (0, 3, 1)
+    vfs = [member_file(s, name) for s in SCALES[:3]]
+    batch, ctrl = fly_batch(name, vfs, steps, first=first)
+    for k, vf in enumerate(vfs):
+        tail = {key: v[:, first[k] :] for key, v in batch.items()}
+        assert_member_equals_single(tail, fly_single(name, vf, k, steps, first[k]), k, name)
+    state = BatchVehicleState(1.0, np.zeros((3, 3)), np.zeros((3, 3)),
+                              np.tile([1.0, 0, 0, 0], (3, 1)), np.zeros((3, 3)))  # fmt: skip
+    with pytest.raises(ValueError, match="started member"):
+        ctrl.update(state, TRAJ.reference(1.0), np.array([True, False, True]))
 
 
 def test_members_that_cannot_share_a_batch_are_refused():

@@ -18,11 +18,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, is_dataclass
 from typing import Any, Protocol
 
 import numpy as np
 
+from ..algebra import Motor
 from ..config import VehicleConfig
 from .interface import (
     BatchSetpoint,
@@ -164,6 +165,7 @@ class BatchLawController:
         """Every member back to its initial state; the divergence latch cleared."""
         self.state = self.law.initial()
         self._diverged = np.zeros(self.n, dtype=bool)
+        self._started = np.zeros(self.n, dtype=bool)
         self._diagnostics: Any = None
 
     def diverged(self) -> np.ndarray:
@@ -174,10 +176,17 @@ class BatchLawController:
         """The law's diagnostics of the last step (components; None before the first)."""
         return self._diagnostics
 
-    def update(self, state: BatchVehicleState, ref: Reference) -> BatchSetpoint:
-        """One step of all members; non-finite members latched, never raised."""
+    def update(
+        self, state: BatchVehicleState, ref: Reference, active: np.ndarray | None = None
+    ) -> BatchSetpoint:
+        """One step of all members; non-finite members latched, never raised; ``active``
+        as :meth:`~.interface.BatchController.update` (a member's first active step is the
+        law's first step: where others run already it is stepped from the initial state)."""
         if len(state) != self.n:
             raise ValueError(f"batch of {self.n} members stepped with {len(state)} states")
+        act = _active(active, self._started)
+        if not act.any():
+            return _idle_setpoint(self._idle_speeds, self.law.n_rotors)
         x = _batch_inputs(state)
         if self._ops is FLOATS:
             x = Inputs(x.t_s, *(tuple(float(c[0]) for c in f) for f in (x.p, x.v, x.q, x.w)))
@@ -185,17 +194,25 @@ class BatchLawController:
             if self._ops is FLOATS and (self._diverged[0] or not _finite(x.p, x.v, x.q, x.w)):
                 out, nxt, diag = None, self.state, None
             else:
-                out, nxt, diag = self._advance(x, ref)
+                out, nxt, diag = self._advance(self.state, x, ref)
+                fresh = act & ~self._started
+                if out is not None and fresh.any() and self._started.any():
+                    # members starting now take the first step of the law, the others go on
+                    first = self._advance(self.law.initial(), x, ref)
+                    out, nxt, diag = _merge(fresh, first, (out, nxt, diag))
+        self._started |= act
         self.state, self._diagnostics = nxt, diag
-        return self._setpoint(out, x)
+        return self._setpoint(out, x, act)
 
-    def _advance(self, x: Inputs, ref: Reference) -> tuple[Outputs | None, Any, Any]:
+    def _advance(self, law: Any, x: Inputs, ref: Reference) -> tuple[Outputs | None, Any, Any]:
+        if self._ops is not FLOATS:  # arrays carry nan and inf per member
+            return self.law.advance(law, x, ref)
         try:
-            return self.law.advance(self.state, x, ref)
-        except (ValueError, ZeroDivisionError, OverflowError):  # floats only (N = 1)
-            return None, self.state, None
+            return self.law.advance(law, x, ref)
+        except (ValueError, ZeroDivisionError, OverflowError):  # a non-finite float step
+            return None, law, None
 
-    def _setpoint(self, out: Outputs | None, x: Inputs) -> BatchSetpoint:
+    def _setpoint(self, out: Outputs | None, x: Inputs, act: np.ndarray) -> BatchSetpoint:
         n, idle = self.n, self._idle_speeds
         if out is None:
             self._diverged[:] = True
@@ -204,7 +221,7 @@ class BatchLawController:
         norm2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
         ok = _finite(x.p, x.v, x.w, out.rotor_speeds, out.torque, out.q_d, out.w_d)
         ok = ok & _finite((out.thrust, out.collective_thrust)) & (norm2 > 0.25) & (norm2 < 4.0)
-        self._diverged |= np.logical_not(ok)
+        self._diverged |= act & np.logical_not(ok)
         sp = BatchSetpoint(
             _columns(out.rotor_speeds, n),
             _columns((out.thrust,), n)[:, 0],
@@ -214,7 +231,7 @@ class BatchLawController:
             _columns((out.saturated,), n)[:, 0].astype(bool),
             _columns((out.collective_thrust,), n)[:, 0],
         )
-        bad = self._diverged
+        bad = self._diverged | ~act
         if bad.any():
             idle_sp = _idle_setpoint(idle[bad], self.law.n_rotors)
             for f in fields(BatchSetpoint):
@@ -235,25 +252,31 @@ class MemberLoop:
         self._idle = np.array([v.omega_min_rad_s for v in vehicles], dtype=float)
         self._n_rotors = vehicles[0].n_rotors
         self._diverged = np.zeros(len(self.members), dtype=bool)
+        self._started = np.zeros(len(self.members), dtype=bool)
 
     def reset(self) -> None:
         """Every member back to its initial state; the divergence latch cleared."""
         for ctrl in self.members:
             ctrl.reset()
         self._diverged[:] = False
+        self._started[:] = False
 
     def diverged(self) -> np.ndarray:
         """(N,) bool: members whose step raised (latched until reset)."""
         return self._diverged.copy()
 
-    def update(self, state: BatchVehicleState, ref: Reference) -> BatchSetpoint:
-        """One step of each member in turn."""
+    def update(
+        self, state: BatchVehicleState, ref: Reference, active: np.ndarray | None = None
+    ) -> BatchSetpoint:
+        """One step of each (active) member in turn."""
         n = len(self.members)
         if len(state) != n:
             raise ValueError(f"batch of {n} members stepped with {len(state)} states")
+        act = _active(active, self._started)
+        self._started |= act
         sp = _idle_setpoint(self._idle, self._n_rotors)
         for k, ctrl in enumerate(self.members):
-            if self._diverged[k]:
+            if self._diverged[k] or not act[k]:
                 continue
             try:
                 one = ctrl.update(state[k], ref)
@@ -268,6 +291,34 @@ class MemberLoop:
             sp.saturated[k] = one.saturated
             sp.collective_thrust_n[k] = one.demanded_thrust_n
         return sp
+
+
+def _active(active: np.ndarray | None, started: np.ndarray) -> np.ndarray:
+    """The (N,) active mask; ValueError if it stops a member that has started."""
+    if active is None:
+        return np.ones(started.shape, dtype=bool)
+    act = np.asarray(active, dtype=bool)
+    if act.shape != started.shape:
+        raise ValueError(f"active has shape {act.shape}, the batch {started.shape}")
+    if (started & ~act).any():
+        raise ValueError("a started member steps at every call (active False after its start)")
+    return act
+
+
+def _merge(mask: np.ndarray, a: Any, b: Any) -> Any:
+    """Per member: ``a`` where ``mask``, else ``b``, through nested law states, outputs and
+    diagnostics (dataclasses, tuples, (..., N) arrays, batched motors)."""
+    if a is None or b is None or isinstance(a, bool | int | str):
+        return a
+    if isinstance(a, float) and isinstance(b, float) and a == b:  # shared (the time stamp)
+        return a
+    if isinstance(a, Motor):
+        return Motor(np.where(mask[:, None], a.coeffs, b.coeffs))
+    if is_dataclass(a):
+        return type(a)(*(_merge(mask, getattr(a, f.name), getattr(b, f.name)) for f in fields(a)))
+    if isinstance(a, tuple | list):
+        return type(a)(_merge(mask, x, y) for x, y in zip(a, b, strict=True))
+    return np.where(mask, a, b)
 
 
 def _idle_setpoint(idle: np.ndarray, n_rotors: int) -> BatchSetpoint:

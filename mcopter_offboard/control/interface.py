@@ -133,9 +133,16 @@ class BatchController(Protocol):
     def reset(self) -> None:
         """Every member back to its initial state."""
 
-    def update(self, state: BatchVehicleState, ref: Reference) -> BatchSetpoint:
+    def update(
+        self, state: BatchVehicleState, ref: Reference, active: np.ndarray | None = None
+    ) -> BatchSetpoint:
         """One step of all members at ``state.t_s``; a member whose state is non-finite is
-        reported by :attr:`BatchSetpoint.saturated` and ``diverged`` below, never raised."""
+        reported by :attr:`BatchSetpoint.saturated` and ``diverged`` below, never raised.
+
+        ``active`` (N,) bool (None: all): a member not yet started (its first measurement
+        not in) is passed False: its law state stays initial, its outputs are the idle
+        command and it is never latched; its first active step is the single law's first
+        step. Once started a member steps at every call (False then is a ValueError)."""
 
     def diverged(self) -> np.ndarray:
         """(N,) bool: members whose law state has become non-finite (latched until reset)."""
