@@ -70,7 +70,7 @@ DRAWS = (
         thrust_coefficient_scale=1.04,
         drag_coefficient_scale=0.8,
         motor_time_constant_scale=1.3,
-        sensor_latency_scale=1.4,
+        sensor_latency_scale=3.0,  # starts a control step later than the others
         sensor_noise_scale=1.5,
         initial_offset_m=(0.03, -0.02, 0.01),
     ),

@@ -1,7 +1,9 @@
-# The paper's scenario with what a real vehicle adds: first-order motor lag of 30 ms and the
-# state delivered as PX4 streams it (position + velocity 30 Hz like LOCAL_POSITION_NED,
-# attitude + rates 100 Hz like ATTITUDE), 5 ms latency, Gaussian noise (1 sigma: position
-# 5 mm, attitude 0.2 deg, rates 0.01 rad/s). Controller at 250 Hz. World ENU, SI units.
+# The paper's square (configs/scenarios/paper_square.yaml: the paper's waypoints, interval
+# and mass event, the project's quintic segments and disturbance profile) with what a real
+# vehicle adds: first-order motor lag of 30 ms and the state delivered as PX4 streams it
+# (position + velocity 30 Hz like LOCAL_POSITION_NED, attitude + rates 100 Hz like
+# ATTITUDE), 5 ms latency, Gaussian noise (1 sigma: position 5 mm, attitude 0.2 deg, rates
+# 0.01 rad/s). Controller at 250 Hz. World ENU, SI units.
 name: paper_square_realistic
 description: >-
   paper_square plus motor lag 30 ms, position+velocity 30 Hz, attitude+rates 100 Hz,

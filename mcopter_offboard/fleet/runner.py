@@ -7,7 +7,8 @@ one process on arrays: :class:`~mcopter_sim.batch.BatchPlant`,
 :class:`~mcopter_sim.sensors.BatchSensorModel` and the registry's batched controller. The
 loop is the harness's: at each controller instant t_k the latest delivered position and
 attitude of each member make its state; a member's controller starts at the first instant
-both have arrived (before that its initial rotor speeds are held); the rotor speeds are held
+both have arrived (before that its initial rotor speeds are held; the batched controller's
+``active`` mask keeps its law state initial); the rotor speeds are held
 over the instant's physics steps, the sensors polled after each.
 """
 
@@ -19,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from ..config import ScenarioConfig, VehicleFile
-from ..control.interface import BatchController, BatchVehicleState, Reference
+from ..config import ScenarioConfig, VehicleConfig, VehicleFile
+from ..control.interface import BatchVehicleState, Reference
 from ..control.registry import make_batch_controller
 from ..metrics import Metrics
 from ..trajectory import make_trajectory
@@ -78,12 +79,25 @@ def _plant(
     from mcopter_sim.plant import initial_state
     from mcopter_sim.sensors import BatchSensorModel
 
-    vehicles = [
-        d.plant_vehicle(vf.vehicle, scenario) for vf, d in zip(vehicle_files, draws, strict=True)
-    ]
-    scenarios = [d.plant_scenario(scenario) for d in draws]
+    # members with equal draws share one object (the plant builds its parameters once each)
+    vehicle_of: dict[tuple, VehicleConfig] = {}
+    scenario_of: dict[tuple, ScenarioConfig] = {}
+    vehicles, scenarios = [], []
+    for vf, d in zip(vehicle_files, draws, strict=True):
+        key = (id(vf.vehicle), d.mass_scale, d.inertia_scale, d.thrust_coefficient_scale)
+        key += (d.drag_coefficient_scale, d.motor_time_constant_scale)
+        if key not in vehicle_of:
+            vehicle_of[key] = d.plant_vehicle(vf.vehicle, scenario)
+        vehicles.append(vehicle_of[key])
+        key = (d.sensor_noise_scale, d.sensor_latency_scale, d.initial_offset_m)
+        if key not in scenario_of:
+            scenario_of[key] = d.plant_scenario(scenario)
+        scenarios.append(scenario_of[key])
     seeds = [d.seed for d in draws]
-    starts = [initial_state(v, s) for v, s in zip(vehicles, scenarios, strict=True)]
+    start_of: dict[tuple[int, int], Any] = {}
+    for v, sc in zip(vehicles, scenarios, strict=True):
+        start_of.setdefault((id(v), id(sc)), initial_state(v, sc))
+    starts = [start_of[id(v), id(sc)] for v, sc in zip(vehicles, scenarios, strict=True)]
     plant = BatchPlant(vehicles, scenarios[0], seeds=seeds, initial=starts)
     sensors = BatchSensorModel(
         [s.sensors for s in scenarios], seeds, kinds=("position", "attitude")
@@ -92,9 +106,9 @@ def _plant(
 
 
 class _Group:
-    """The members flown by one controller name. A member's controller starts at the first
-    instant both its kinds have arrived (as the harness's); the members that start at one
-    instant share one batched controller (a cohort), stepped from then on."""
+    """The members flown by one controller name, one batched controller. A member's
+    controller starts at the first instant both its kinds have arrived (as the harness's);
+    until then it holds its initial rotor speeds and its law state stays initial."""
 
     def __init__(
         self,
@@ -103,29 +117,31 @@ class _Group:
         vehicle_files: Sequence[VehicleFile],
         rate_hz: float | None,
     ) -> None:
-        self.name, self.idx = name, idx
-        self._files, self._rate_hz = vehicle_files, rate_hz
-        self._pending = np.ones(idx.size, bool)
-        self.cohorts: list[tuple[np.ndarray, BatchController]] = []
+        self.idx = idx
+        self.ctrl = make_batch_controller(name, [vehicle_files[i] for i in idx], rate_hz)
+        self.ctrl.reset()
+        self._started = np.zeros(idx.size, bool)
+        self._all = False
 
     def step(
         self, t_s: float, feed: _Feed, ref: Reference, cmd: np.ndarray, sat: np.ndarray
     ) -> None:
-        """Start the members ready now, step every cohort, write their rows."""
-        if self._pending.any():
-            new = self._pending & feed.ready[self.idx]
-            if new.any():
-                rows = self.idx[new]
-                files = [self._files[i] for i in rows]
-                ctrl = make_batch_controller(self.name, files, self._rate_hz)
-                ctrl.reset()
-                self.cohorts.append((rows, ctrl))
-                self._pending &= ~new
-        for rows, ctrl in self.cohorts:
-            state = BatchVehicleState(t_s, feed.p[rows], feed.v[rows], feed.q[rows], feed.w[rows])
-            sp = ctrl.update(state, ref)
-            cmd[rows] = sp.rotor_speeds_rad_s
-            sat[rows] = sp.saturated
+        """Step the group's controller (its started members); write their rows."""
+        i = self.idx
+        if not self._all:
+            self._started |= feed.ready[i]
+            self._all = bool(self._started.all())
+            if not self._started.any():
+                return
+        active = None if self._all else self._started
+        state = BatchVehicleState(t_s, feed.p[i], feed.v[i], feed.q[i], feed.w[i])
+        sp = self.ctrl.update(state, ref, active)
+        if active is None:
+            cmd[i] = sp.rotor_speeds_rad_s
+            sat[i] = sp.saturated
+        else:
+            cmd[i[active]] = sp.rotor_speeds_rad_s[active]
+            sat[i[active]] = sp.saturated[active]
 
 
 def fly_fleet(
@@ -189,9 +205,8 @@ def fly_fleet(
     diverged = metrics.diverged()
     ctrl_names = list(names)
     for g in groups:
-        for rows, ctrl in g.cohorts:
-            diverged[rows] |= ctrl.diverged()
-            for i in rows:
-                ctrl_names[i] = ctrl.name
+        diverged[g.idx] |= g.ctrl.diverged()
+        for i in g.idx:
+            ctrl_names[i] = g.ctrl.name
     results = metrics.finish(plant.crashed)
     return [RunResult(ctrl_names[i], draws[i], results[i], bool(diverged[i])) for i in range(n)]
