@@ -79,6 +79,61 @@ class LinearGains(Frozen):
     )
 
 
+Discretisation = Literal["explicit", "implicit", "semi_implicit"]
+#: Bound on an implicit super-twisting horizon: 1 s (a loop that plans over more is not fast).
+_HORIZON = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0, le=1.0)]
+
+
+class SensingDesign(Frozen):
+    """The law on sampled, delayed, noisy state (docs/derivation.md, "The law on real
+    sensing"); every default is off, i.e. the paper's law as before."""
+
+    predictor_velocity_rad_s: NonNegativeGain1 = Field(
+        default=0.0,
+        description="L_v: predict position and velocity between samples from the commanded "
+        "acceleration and correct each new sample by 1 - exp(-L_v age) of the velocity "
+        f"innovation [rad/s]; 0 = off (the samples as given); <= 1e5 ({_POLE})",
+    )
+    predictor_position_rad_s: NonNegativeGain1 = Field(
+        default=2.0,
+        description="L_p: the same correction rate for the position innovation [rad/s] "
+        f"(used when L_v > 0); <= 1e5 ({_POLE})",
+    )
+    predict_attitude: bool = Field(
+        default=False,
+        description="rotate a held attitude sample on at its measured body rates",
+    )
+    command_filter_rad_s: NonNegativeGain1 = Field(
+        default=0.0,
+        description="wn of the second-order SO(3) filter of R_d [rad/s]; 0 = off; keep "
+        f"wn / rate_hz < 1 (discrete stability); <= 1e5 ({_POLE})",
+    )
+    command_filter_damping: Positive = Field(
+        default=1.0, le=10.0, description="zeta of the R_d filter [-], <= 10 (overdamped)"
+    )
+    command_filter_feedforward: bool = Field(
+        default=False,
+        description="use the filter's rate of R_d as the feed-forward of Omega_sd (instead "
+        "of the estimator's)",
+    )
+    discretization_rotation: Discretisation = Field(
+        default="explicit",
+        description="super-twisting step of the rotational block: explicit (with its "
+        "boundary layer), implicit or semi_implicit (control/sta_discrete.py)",
+    )
+    discretization_translation: Discretisation = Field(
+        default="explicit", description="the same for the translational block"
+    )
+    horizon_rotation_s: _HORIZON = Field(
+        default=0.0,
+        description="tau of the implicit rotational step [s]; 0 = one loop period; <= 1",
+    )
+    horizon_translation_s: _HORIZON = Field(
+        default=0.0,
+        description="tau of the implicit translational step [s]; 0 = one loop period; <= 1",
+    )
+
+
 class MotorSTAGains(Frozen):
     """Block control + super-twisting gains: the pseudo-control V_d and eq. (56).
 
@@ -145,6 +200,14 @@ class MotorSTAGains(Frozen):
         default=None, description="gains of twisting: linear (required then)"
     )
     estimator: EstimatorGains = Field(description="adaptive estimator settings")
+    moment_point: Literal["centre_of_mass", "world_origin"] = Field(
+        default="centre_of_mass",
+        description="where the twists of the motor form take their moments: the vehicle's "
+        "centre of mass, or the world origin as printed (docs/derivation.md, Moment point)",
+    )
+    sensing: SensingDesign = Field(
+        default_factory=SensingDesign, description="additions for real sensing (all off)"
+    )
 
     @model_validator(mode="after")
     def _linear_needs_gains(self) -> MotorSTAGains:
@@ -152,16 +215,35 @@ class MotorSTAGains(Frozen):
             raise ValueError("twisting: linear needs the linear: gains")
         return self
 
-    def ablation(self, name: Literal["no_estimator", "linear"]) -> MotorSTAGains:
-        """The gains of an ablation of the law: ``no_estimator`` or ``linear`` twisting."""
+    def ablation(self, name: str) -> MotorSTAGains:
+        """The gains of an ablation of the law, one switch changed (:data:`ABLATIONS`)."""
+        if name not in ABLATIONS:
+            raise ValueError(f"unknown ablation {name!r} ({', '.join(ABLATIONS)})")
         data = self.model_dump()
-        if name == "no_estimator":
-            data["estimator"]["enabled"] = False
-        elif name == "linear":
-            data["twisting"] = "linear"
-        else:
-            raise ValueError(f"unknown ablation {name!r} (no_estimator, linear)")
+        for path, value in ABLATIONS[name]:
+            *outer, key = path.split(".")
+            node = data
+            for part in outer:
+                node = node[part]
+            node[key] = value
         return MotorSTAGains.model_validate(data)
+
+
+#: Ablation name -> the switches it sets (dotted paths in MotorSTAGains).
+ABLATIONS: dict[str, tuple[tuple[str, object], ...]] = {
+    "no_estimator": (("estimator.enabled", False),),
+    "linear": (("twisting", "linear"),),
+    "world_origin": (("moment_point", "world_origin"),),
+    "no_predictor": (
+        ("sensing.predictor_velocity_rad_s", 0.0),
+        ("sensing.predict_attitude", False),
+    ),
+    "explicit": (
+        ("sensing.discretization_rotation", "explicit"),
+        ("sensing.discretization_translation", "explicit"),
+    ),
+    "no_command_filter": (("sensing.command_filter_rad_s", 0.0),),
+}
 
 
 class ControllerConfig(Frozen):

@@ -3,12 +3,14 @@
 World ENU, body FLU, SI units; 6-bivectors ``(e23, e31, e12 | e41, e42, e43)`` as components
 (one vehicle's floats or a batch's (N,) arrays, :mod:`.ops`).
 
-- :func:`tracking_error_log`: ``M_r = T(t_r) R_d`` (eq. 48, factor order of ``M = T R``),
+- :func:`tracking_error_log`, :func:`tracking_error`: ``M_r = T(t_r) R_d`` (eq. 48, factor
+  order of ``M = T R``),
   ``M = T(t) R_s``, ``M_e = M_r ~M`` and ``z1 = log M_e`` (six components, the half-angle
   convention of eq. 33: a pure translation error ``d`` has dual part ``d / 2``). With the
   moment point at the world origin this is the printed error; at the centre of mass it is
   ``log(~T M_e T) = log(T(t_r - t) R_d ~R_s)``. The rotation parts are equal in both; the
-  dual parts are equal when the vehicle is at the origin or when ``R_d = R_s``.
+  dual parts are equal when the vehicle is at the origin or when ``R_d = R_s``. The law's
+  translational error is the translation ``d`` of ``M_e = T(d) R_e`` (:func:`tracking_error`).
 - :func:`twisting_term`: the super-twisting term of eq. (56) on the sliding twist
   ``z2 = V_d - V``. Given about the centre of mass, ``z2_C``; the printed ``V_S`` takes
   moments about the world origin, ``z2_O = T z2_C ~T`` (``u = v - omega x t``). The law
@@ -31,7 +33,14 @@ from mcopter_offboard.algebra import Motor, commutator
 
 from .ops import Ops, Scalar
 
-__all__ = ["MomentPoint", "tracking_error_log", "transport", "twisting_term"]
+__all__ = [
+    "MomentPoint",
+    "from_origin",
+    "tracking_error",
+    "tracking_error_log",
+    "transport",
+    "twisting_term",
+]
 
 MomentPoint = Literal["centre_of_mass", "world_origin"]
 Six = tuple[Scalar, Scalar, Scalar, Scalar, Scalar, Scalar]
@@ -53,6 +62,22 @@ def _six(b: object, ops: Ops) -> Six:
     return (c[0], c[1], c[2], c[3], c[4], c[5])
 
 
+def _error_motor(
+    q_d: Sequence[Scalar],
+    t_r: Sequence[Scalar],
+    q: Sequence[Scalar],
+    t: Sequence[Scalar],
+    moment_point: MomentPoint,
+    ops: Ops,
+) -> Motor:
+    m_r = _translator(t_r, ops) * _rotor(q_d, ops)  # eq. (48)
+    m = _translator(t, ops) * _rotor(q, ops)
+    m_e = m_r * m.reverse()
+    if moment_point == "centre_of_mass":
+        m_e = _translator(t, ops, -1.0) * m_e * _translator(t, ops)
+    return m_e
+
+
 def tracking_error_log(
     q_d: Sequence[Scalar],
     t_r: Sequence[Scalar],
@@ -63,18 +88,58 @@ def tracking_error_log(
 ) -> Six:
     """``z1 = log M_e`` (six components) of the reference ``(q_d, t_r)`` and the vehicle
     ``(q, t)`` (Hamilton (w, x, y, z), positions [m])."""
-    m_r = _translator(t_r, ops) * _rotor(q_d, ops)  # eq. (48)
-    m = _translator(t, ops) * _rotor(q, ops)
-    m_e = m_r * m.reverse()
-    if moment_point == "centre_of_mass":
-        m_e = _translator(t, ops, -1.0) * m_e * _translator(t, ops)
-    return _six(m_e.log(), ops)
+    return _six(_error_motor(q_d, t_r, q, t, moment_point, ops).log(), ops)
+
+
+def tracking_error(
+    q_d: Sequence[Scalar],
+    t_r: Sequence[Scalar],
+    q: Sequence[Scalar],
+    t: Sequence[Scalar],
+    moment_point: MomentPoint,
+    ops: Ops,
+) -> tuple[Six, tuple[Scalar, Scalar, Scalar]]:
+    """``log M_e`` (six components) and the translation ``d`` of ``M_e = T(d) R_e`` [m]:
+    ``t_r - t`` about the centre of mass, ``t_r - R_e t`` about the world origin. ``d`` is
+    the paper's dual part ``t_r - t_S`` of its ``z1 = log(R_d ~R_s) + (t_r - t_S) I_m``;
+    the exact logarithm's dual part equals ``d / 2`` only to first order in the rotation
+    error (a screw mixes in the rotation)."""
+    m_e = _error_motor(q_d, t_r, q, t, moment_point, ops)
+    d = ops.bivector(m_e.translation())
+    return _six(m_e.log(), ops), (d[0], d[1], d[2])
 
 
 def transport(b: Sequence[Scalar], t: Sequence[Scalar], ops: Ops, sign: float = 1.0) -> Six:
     """``T(t) b ~T(t)`` (``sign = -1``: ``~T b T``): a twist or wrench about the point ``t``
     re-expressed about the world origin (and back)."""
     return _six(_translator(t, ops, sign).apply_lines(ops.bivector_array(b)), ops)
+
+
+def from_origin(
+    u_o: Sequence[Scalar],
+    z2_c: Sequence[Scalar],
+    t: Sequence[Scalar],
+    v: Sequence[Scalar],
+    ops: Ops,
+) -> Six:
+    """The STA term ``u_o`` computed on ``z2_O = transport(z2_c, t)`` in centre-of-mass
+    coordinates: ``~T u_o T + [I_m v, z2_c]`` (module docstring)."""
+    back = transport(u_o, t, ops, -1.0)
+    zero = 0.0 * v[0]
+    rate = _six(
+        commutator(
+            ops.bivector_array((zero, zero, zero, v[0], v[1], v[2])), ops.bivector_array(z2_c)
+        ),
+        ops,
+    )
+    return (
+        back[0] + rate[0],
+        back[1] + rate[1],
+        back[2] + rate[2],
+        back[3] + rate[3],
+        back[4] + rate[4],
+        back[5] + rate[5],
+    )
 
 
 def twisting_term(
@@ -90,13 +155,4 @@ def twisting_term(
     if moment_point == "centre_of_mass":
         u = sta(z2_c)
         return (u[0], u[1], u[2], u[3], u[4], u[5])
-    u_o = sta(transport(z2_c, t, ops))
-    back = transport(u_o, t, ops, -1.0)
-    rate = _six(
-        commutator(
-            ops.bivector_array((0.0 * v[0], 0.0 * v[0], 0.0 * v[0], v[0], v[1], v[2])),
-            ops.bivector_array(z2_c),
-        ),
-        ops,
-    )
-    return tuple(back[i] + rate[i] for i in range(6))  # type: ignore[return-value]
+    return from_origin(sta(transport(z2_c, t, ops)), z2_c, t, v, ops)

@@ -59,6 +59,7 @@ from mcopter_offboard.model import (
 
 from .allocation import Allocator, BatchAllocator
 from .batch import BatchLawController, Inputs, Outputs, inputs_of, setpoint_of
+from .command_filter import FilteredAttitude, filter_attitude
 from .estimator import (
     EstimatorCoeffs,
     EstimatorOutput,
@@ -67,9 +68,12 @@ from .estimator import (
     initial_estimator,
 )
 from .interface import Reference, Setpoint, VehicleState
+from .motor_form import from_origin, tracking_error, tracking_error_log, transport
 from .ops import FLOATS, Ops, Scalar, stack_members
+from .predictor import TranslationPrediction, hold_age, predict_attitude, predict_translation
 from .reference import desired_attitude, limit_tilt, rotor_of
 from .sta import linear_pi, super_twisting
+from .sta_discrete import implicit_super_twisting, semi_implicit_super_twisting
 
 __all__ = [
     "Diagnostics",
@@ -99,7 +103,14 @@ class LawState:
     ``p_hat``/``v_prev`` the position filter's estimate [m] and the last velocity [m/s],
     ``p_sample``/``sample_age_s`` the last position sample it corrected with [m] and the
     time since [s];
-    ``t_prev_s`` the time stamp of the last state [s] (the integration step is measured).
+    ``t_prev_s`` the time stamp of the last state [s] (the integration step is measured);
+    ``prediction`` the inter-sample predictor and ``accel_cmd`` the acceleration [m/s^2]
+    the last command asks for (world; ``sensing.predictor_velocity_rad_s``);
+    ``att_sample``/``att_age_s`` the last attitude sample and its age [s]
+    (``sensing.predict_attitude``); ``attitude_filter`` the R_d filter
+    (``sensing.command_filter_rad_s``); ``q_d_prev`` the last R_d and ``z2_r_prev``,
+    ``sta_r_prev`` the last rotational sliding variable and STA term (the motor form's
+    translational part is formed with them, see :meth:`MotorSTALaw._translation`).
     """
 
     nu_rotation: Vec
@@ -112,6 +123,14 @@ class LawState:
     sample_age_s: Scalar = 0.0
     v_prev: Vec | None = None
     t_prev_s: float | None = None
+    prediction: TranslationPrediction | None = None
+    accel_cmd: Vec | None = None
+    att_sample: Quat | None = None
+    att_age_s: Scalar = 0.0
+    attitude_filter: FilteredAttitude | None = None
+    q_d_prev: Quat | None = None
+    z2_r_prev: Vec | None = None
+    sta_r_prev: Vec | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -189,6 +208,12 @@ class _Constants:
     integral_limit_translation: float
     omega_hover: float
     omega_min: float
+    predictor_velocity: float
+    predictor_position: float
+    filter_wn: float
+    filter_zeta: float
+    horizon_rotation: float
+    horizon_translation: float
 
 
 def _constants(vehicle: VehicleConfig, g: MotorSTAGains, rate_hz: float) -> _Constants:
@@ -215,6 +240,12 @@ def _constants(vehicle: VehicleConfig, g: MotorSTAGains, rate_hz: float) -> _Con
         integral_limit_translation=g.integral_limit_translation,
         omega_hover=vehicle.omega_hover_rad_s,
         omega_min=vehicle.omega_min_rad_s,
+        predictor_velocity=float(g.sensing.predictor_velocity_rad_s),
+        predictor_position=float(g.sensing.predictor_position_rad_s),
+        filter_wn=float(g.sensing.command_filter_rad_s),
+        filter_zeta=float(g.sensing.command_filter_damping),
+        horizon_rotation=float(g.sensing.horizon_rotation_s) or dt,
+        horizon_translation=float(g.sensing.horizon_translation_s) or dt,
     )
 
 
@@ -257,6 +288,22 @@ class MotorSTALaw:
         self._estimate_on = bool(_same("estimator.enabled", [g.estimator.enabled for g in gains]))
         self._order = int(_same("estimator.order", [g.estimator.order for g in gains]))  # type: ignore[call-overload]
         self.n_rotors = int(_same("rotor count", [v.n_rotors for v in vehicles]))  # type: ignore[call-overload]
+        sensing = [g.sensing for g in gains]
+        self._predict = bool(_same("predictor", [d.predictor_velocity_rad_s > 0 for d in sensing]))
+        self._predict_attitude = bool(
+            _same("predict_attitude", [d.predict_attitude for d in sensing])
+        )
+        self._filter = bool(_same("command filter", [d.command_filter_rad_s > 0 for d in sensing]))
+        self._filter_ff = self._filter and bool(
+            _same("command_filter_feedforward", [d.command_filter_feedforward for d in sensing])
+        )
+        self._discretization = (
+            str(_same("discretization_rotation", [d.discretization_rotation for d in sensing])),
+            str(
+                _same("discretization_translation", [d.discretization_translation for d in sensing])
+            ),
+        )
+        self._moment = str(_same("moment_point", [g.moment_point for g in gains]))
         self.c = stack_members(
             [_constants(*m) for m in zip(vehicles, gains, rates_hz, strict=True)]
         )
@@ -288,29 +335,51 @@ class MotorSTALaw:
         ops, c = self.ops, self.c
         t_s = x.t_s
         dt = self._step_length(law.t_prev_s, t_s)
-        v = x.v
-        p, p_sample, sample_age = self._filter_position(law, x.p, v, dt)
-        q = _continuous(law.q_prev, x.q, ops)
+        z = self._zero
+        prediction = None
+        if self._predict:  # p, v predicted between samples from the commanded acceleration
+            accel = law.accel_cmd if law.accel_cmd is not None else (z, z, z)
+            prediction = predict_translation(
+                law.prediction, x.p, x.v, accel, dt, c.predictor_velocity,
+                c.predictor_position, ops,
+            )  # fmt: skip
+            p, v, p_sample, sample_age = prediction.p_hat, prediction.v_hat, x.p, z
+        else:
+            v = x.v
+            p, p_sample, sample_age = self._filter_position(law, x.p, v, dt)
         w_b = x.w
+        q_in, att_age = x.q, law.att_age_s
+        if self._predict_attitude:  # a held attitude sample rotated on at its rates
+            att_age = hold_age(law.att_sample, x.q, law.att_age_s, dt, ops)
+            q_in = predict_attitude(x.q, w_b, att_age, ops)
+        q = _continuous(law.q_prev, q_in, ops)
         rot = quat_to_matrix(q)
         omega = mat_vec(rot, w_b)
         w_s = (-omega[0], -omega[1], -omega[2])  # S{Omega_S}, world
 
         # 1-2. translational block, then R_d and sum F_i from m^-1 R_d F_prop ~R_d = U_F
-        u_f, z1_t, z2_t, nu_t = self._translation(law.nu_translation, p, v, ref, dt)
+        u_f, z1_t, z2_t, nu_t = self._translation(law, q, p, v, ref, dt)
         a_lim = limit_tilt(u_f, c.max_tilt_rad, c.min_up, ops)
         q_d = desired_attitude(a_lim, float(ref.yaw_rad), ops)  # eq. (48) + final equation
+        filt = None
+        if self._filter:  # R_d smoothed on SO(3), with its rate
+            filt = filter_attitude(law.attitude_filter, q_d, dt, c.filter_wn, c.filter_zeta, ops)
+            q_d = filt.q
         mass = self.params.mass_kg
         thrust = mass * ops.sqrt(a_lim[0] ** 2 + a_lim[1] ** 2 + a_lim[2] ** 2)
-        # 3. tracking error M_e = M_r ~M, z1 = log(M_e): its rotation part is log(R_d ~R_s),
-        # since the real part of M_e = T_r R_d ~R_s ~T is R_d ~R_s (tests check the identity)
+        # 3. tracking error M_e = M_r ~M, z1 = log(M_e) (six components, control/motor_form.py):
+        # its rotation part is log(R_d ~R_s) about either moment point
+        z1_r = tracking_error_log(q_d, ref.p_enu.tolist(), q, p, self._moment, ops)[:3]
         R_d = rotor_of(q_d, ops)
         R_s = rotor_of(q, ops)
-        z1_r = ops.bivector((R_d * R_s.reverse()).log())[:3]
         # 4-5. estimator (eqs. 49-52), rotational pseudo-control, super-twisting (eq. 56)
         est, est_state = self._estimate(law.estimator, R_d, R_s, q, w_s, dt)
         xi = _xi_hat(est)
-        w_sd, w_sd_dot = self._omega_sd(est, z1_r, w_s, xi)
+        if filt is not None and self._filter_ff:  # S{d/dt log R_d} = -omega_f / 2, B2 = 0
+            xi = (-0.5 * filt.omega[0], -0.5 * filt.omega[1], -0.5 * filt.omega[2])
+            w_sd, w_sd_dot = self._omega_sd_rate(z1_r, w_s, xi)
+        else:
+            w_sd, w_sd_dot = self._omega_sd(est, z1_r, w_s, xi)
         z2_r = (w_sd[0] - w_s[0], w_sd[1] - w_s[1], w_sd[2] - w_s[2])
         sta_r, nu_r = self._twist(z2_r, law.nu_rotation, dt, rotation=True)  # eq. (56)
         # Omega_S' = F_R + U_T = Omega_sd' + STA(z2), i.e. omega' = -(Omega_sd' + STA)
@@ -327,17 +396,34 @@ class MotorSTALaw:
         # body-rate feed-forward: the rate of R_d (2 xi = -omega_d), in the desired body frame
         w_ff = mat_t_vec(quat_to_matrix(q_d), (-2.0 * xi[0], -2.0 * xi[1], -2.0 * xi[2]))
         out = Outputs(speeds, thrust_out, torque_out, q_d, w_ff, saturated, thrust)
+        accel_cmd = None
+        if self._predict:  # what this command asks of the vehicle: thrust along R_s e3, -g, -nu_T
+            f_m = thrust / mass
+            grav = self.params.gravity_m_s2
+            accel_cmd = (
+                f_m * rot[0][2] - nu_t[0],
+                f_m * rot[1][2] - nu_t[1],
+                f_m * rot[2][2] - grav - nu_t[2],
+            )
         nxt = LawState(
             nu_rotation=nu_r,
             nu_translation=nu_t,
             estimator=est_state,
             rotor_speeds=tuple(speeds),
             q_prev=q,
-            p_hat=p if ops.any(c.position_filter > 0.0) else None,
+            p_hat=p if ops.any(c.position_filter > 0.0) and not self._predict else None,
             p_sample=p_sample,
             sample_age_s=sample_age,
             v_prev=v,
             t_prev_s=t_s,
+            prediction=prediction,
+            accel_cmd=accel_cmd,
+            att_sample=x.q if self._predict_attitude else None,
+            att_age_s=att_age,
+            attitude_filter=filt,
+            q_d_prev=q_d,
+            z2_r_prev=z2_r,
+            sta_r_prev=sta_r,
         )
         diag = Diagnostics(
             z1=(*z1_r, *z1_t),
@@ -395,23 +481,52 @@ class MotorSTALaw:
         limit = c.integral_limit_rotation if rotation else c.integral_limit_translation
         if self._super:
             k2, alpha, phi = gains
-            return super_twisting(s, nu, k2, alpha, dt, limit, phi, self.ops)
+            kind = self._discretization[0 if rotation else 1]
+            if kind == "explicit":
+                return super_twisting(s, nu, k2, alpha, dt, limit, phi, self.ops)
+            tau = c.horizon_rotation if rotation else c.horizon_translation
+            step = implicit_super_twisting if kind == "implicit" else semi_implicit_super_twisting
+            return step(s, nu, k2, alpha, dt, limit, tau, self.ops)
         k, ki = gains
         return linear_pi(s, nu, k, ki, dt, limit, self.ops)
 
     def _translation(
-        self, nu: Vec, p: Vec, v: Vec, ref: Reference, dt: Scalar
+        self, law: LawState, q: Quat, p: Vec, v: Vec, ref: Reference, dt: Scalar
     ) -> tuple[Vec, Vec, Vec, Vec]:
-        """U_F (world, gravity included) [m/s^2], z1' [m], z2' [m/s], next integral."""
+        """U_F (world, gravity included) [m/s^2], z1' [m], z2' [m/s], next integral.
+
+        The motor form (control/motor_form.py): ``z1'`` is the translation ``d`` of
+        ``M_e = M_r ~M = T(d) R_e`` in the chosen moment point: ``t_r - t`` about the centre
+        of mass (for any R_d), ``t_r - R_e t`` about the world origin with R_d of the last
+        step (this step's R_d is solved from U_F; the first step uses R_s);
+        ``z2' = Omega'_sd - v`` about the centre of mass. About the world origin the STA
+        acts on the transported ``z2_O = T (z2 | z2') ~T`` with the last rotational ``z2``
+        and STA term, and its result is transported back with the transport's rate
+        (:func:`.motor_form.from_origin`).
+        """
+        ops = self.ops
         k1 = self.c.k1_translation
         pr, vr, ar = ref.p_enu.tolist(), ref.v_enu.tolist(), ref.a_enu.tolist()
-        z1 = (pr[0] - p[0], pr[1] - p[1], pr[2] - p[2])
+        if self._moment == "world_origin":  # t_r - R_e t, R_e with the last step's R_d
+            q_d = law.q_d_prev if law.q_d_prev is not None else q
+            z1 = tracking_error(q_d, pr, q, p, self._moment, ops)[1]
+        else:  # the translation of M_e about the centre of mass is t_r - t for any R_d
+            z1 = (pr[0] - p[0], pr[1] - p[1], pr[2] - p[2])
         z2 = (  # Omega'_sd - v with Omega'_sd = t_r' + k1T z1'
             vr[0] + k1[0] * z1[0] - v[0],
             vr[1] + k1[1] * z1[1] - v[1],
             vr[2] + k1[2] * z1[2] - v[2],
         )
-        sta, nu_next = self._twist(z2, nu, dt, rotation=False)
+        nu = law.nu_translation
+        if self._moment == "world_origin":
+            zero = (self._zero,) * 3
+            z2_r = law.z2_r_prev if law.z2_r_prev is not None else zero
+            sta_r = law.sta_r_prev if law.sta_r_prev is not None else zero
+            z2_o = transport((*z2_r, *z2), p, ops)
+            sta_o, nu_next = self._twist(z2_o[3:], nu, dt, rotation=False)
+            sta = from_origin((*sta_r, *sta_o), (*z2_r, *z2), p, v, ops)[3:]
+        else:
+            sta, nu_next = self._twist(z2, nu, dt, rotation=False)
         grav = self.params.gravity_m_s2
         u_f = (  # eq. (56), dual part: d/dt Omega'_sd - F' + STA, F' = -g e3
             ar[0] + k1[0] * (vr[0] - v[0]) + sta[0],
@@ -463,6 +578,15 @@ class MotorSTALaw:
         fd = est.f_dot
         rhs = tuple(ad[i] + fd[i] + k1[i] * z1_dot[i] for i in range(3))
         return w_sd, _neg(mat_vec(a_inv, rhs))
+
+    def _omega_sd_rate(self, z1: Sequence[Scalar], w_s: Vec, xi: Vec) -> tuple[Vec, Vec]:
+        """Omega_sd = 2 xi + 2 k1R z1 (the solve with B2 = 0, f = xi the command filter's
+        rate of R_d) and its derivative ``2 k1R z1'``, ``z1' = xi - Omega / 2`` (the filter's
+        acceleration is not fed forward: it jumps with every step of the raw R_d)."""
+        k1 = self.c.k1_rotation
+        w_sd = tuple(2.0 * xi[i] + 2.0 * k1[i] * z1[i] for i in range(3))
+        w_sd_dot = tuple(2.0 * k1[i] * (xi[i] - 0.5 * w_s[i]) for i in range(3))
+        return w_sd, w_sd_dot  # type: ignore[return-value]
 
     def _torque(self, alpha_b: Vec, w_b: Vec, rotor_speeds: Sequence[Scalar]) -> Vec:
         """T_prop = J alpha + Omega x J Omega + T_gyro: cancels the drift F_R of eq. (47)."""
