@@ -47,6 +47,7 @@ def test_two_jobs_finish_exactly_n_trials_none_twice(inputs, tmp_path):
     complete = assert_exact_budget(study_trials(f"sqlite:///{out / 'study.sqlite3'}"), 8)
     workers = {t.user_attrs["worker"] for t in complete}
     assert len(workers) == 2, workers
+    assert [t.number for t in complete if t.user_attrs.get("start")] == [0]  # claimed once
     assert (out / "best_vehicle.yaml").is_file()
 
 

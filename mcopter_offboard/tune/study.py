@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 import optuna
+import sqlalchemy
 from optuna.trial import FrozenTrial, Trial, TrialState
 
 from ..config import ConfigError
@@ -72,17 +73,34 @@ def _storage(url: str) -> optuna.storages.BaseStorage:
             from optuna.storages.journal import JournalFileBackend
 
             return optuna.storages.JournalStorage(JournalFileBackend(url.removeprefix("journal:")))
+        sqlite = url.startswith("sqlite")
         kwargs: dict[str, Any] = {}
-        if url.startswith("sqlite"):
-            kwargs = {"connect_args": {"timeout": SQLITE_LOCK_TIMEOUT_S}}
-        return optuna.storages.RDBStorage(
-            url, engine_kwargs=kwargs, heartbeat_interval=HEARTBEAT_S, grace_period=GRACE_S
-        )
+        if sqlite:  # no implicit transactions: _serialize begins each one itself
+            kwargs = {"connect_args": {"timeout": SQLITE_LOCK_TIMEOUT_S, "isolation_level": None}}
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            storage = optuna.storages.RDBStorage(
+                url, engine_kwargs=kwargs, heartbeat_interval=HEARTBEAT_S, grace_period=GRACE_S
+            )
+        if sqlite:
+            _serialize(storage.engine)
+        return storage
     except Exception as exc:  # any driver's refusal: one line, exit 2
         reason = " ".join(str(exc).split())[:300]
         raise ConfigError(
             f"--storage {url}: cannot open ({type(exc).__name__}: {reason})"
         ) from None
+
+
+def _serialize(engine: sqlalchemy.Engine) -> None:
+    """Every SQLite transaction ``BEGIN IMMEDIATE`` (the write lock at once). Optuna numbers
+    a new trial and claims an enqueued one with ``SELECT ... FOR UPDATE``, which SQLite
+    ignores: two workers could both claim the start trial (seen with --jobs 2) or take one
+    number. Serialised, each read-then-write is atomic (SQLAlchemy's pysqlite recipe)."""
+
+    @sqlalchemy.event.listens_for(engine, "begin")
+    def begin(conn: sqlalchemy.Connection) -> None:
+        conn.exec_driver_sql("BEGIN IMMEDIATE")
 
 
 def open_study(
@@ -155,23 +173,37 @@ def _ask_batch(study: optuna.Study, space: SearchSpace, n_trials: int, batch: in
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
         optuna.storages.fail_stale_trials(study)
     trials: list[Trial] = []
-    while len(trials) < batch and count(study, _BUDGET_STATES) < n_trials:
-        with sigint_deferred():
-            trial = study.ask()
-            _beat(study, [trial])  # a worker killed from here on leaves a stale trial
-            before = [
-                t
-                for t in study.get_trials(deepcopy=False, states=_BUDGET_STATES)
-                if t.number < trial.number
-            ]
-            if len(before) >= n_trials:
-                trial.set_user_attr("surplus", True)
-                study.tell(trial, state=TrialState.FAIL)
-                break
-            for p in space.parameters:
-                trial.suggest_float(p.name, p.range.low, p.range.high, log=p.range.log)
-        trials.append(trial)
+    try:
+        while len(trials) < batch and count(study, _BUDGET_STATES) < n_trials:
+            with sigint_deferred():
+                with warnings.catch_warnings():
+                    warnings.filterwarnings("ignore", "Heartbeat of storage", UserWarning)
+                    trial = study.ask()  # (the heartbeats are ours, not Study.optimize's)
+                _beat(study, [trial])  # a worker killed from here on leaves a stale trial
+                before = [
+                    t
+                    for t in study.get_trials(deepcopy=False, states=_BUDGET_STATES)
+                    if t.number < trial.number
+                ]
+                if len(before) >= n_trials:
+                    trial.set_user_attr("surplus", True)
+                    study.tell(trial, state=TrialState.FAIL)
+                    break
+                trials.append(trial)
+                for p in space.parameters:
+                    trial.suggest_float(p.name, p.range.low, p.range.high, log=p.range.log)
+    except BaseException:
+        _fail_interrupted(study, trials)
+        raise
     return trials
+
+
+def _fail_interrupted(study: optuna.Study, trials: Sequence[Trial]) -> None:
+    """Tell ``trials`` FAIL (user attribute ``interrupted``), shielded from SIGINT."""
+    with sigint_deferred():
+        for t in trials:
+            t.set_user_attr("interrupted", True)
+            study.tell(t, state=TrialState.FAIL)
 
 
 def _beat(study: optuna.Study, trials: Sequence[Trial]) -> bool:
@@ -235,10 +267,7 @@ def run_worker(
             with _heartbeats(study, trials):
                 results = evaluate([space.vehicle(t.params) for t in trials])
         except BaseException:
-            with sigint_deferred():
-                for t in trials:
-                    t.set_user_attr("interrupted", True)
-                    study.tell(t, state=TrialState.FAIL)
+            _fail_interrupted(study, trials)
             raise
         told = []
         with sigint_deferred():
