@@ -1,22 +1,25 @@
-"""The results table of docs/results.md: every controller on the comparison scenarios.
+"""The tables of docs/results.md, from fleets: every cell is a distribution over draws.
 
-    .venv/bin/python bench/results.py [--controllers motor_sta,se3,...] [--scenarios ...]
-                                      [--out out/results] [--seed 0] [--write docs/results.md]
+    .venv/bin/python bench/results.py [--runs 20] [--spread configs/spreads/seeds.yaml]
+                                      [--scenarios a,b,...] [--rows label,label,...]
+                                      [--out out/results] [--write docs/results.md]
 
-Each cell is one run of the ``simulate`` command, exactly
-
-    mcopter-offboard simulate --config configs/paper_quad.yaml \\
-        --scenario configs/scenarios/<scenario>.yaml --controller <controller> \\
-        --out out/results/<scenario>/<controller> --seed 0
-
-(metrics.json, time series and figures land in that directory). ``--write`` replaces the
-text between the ``<!-- results:begin -->`` and ``<!-- results:end -->`` markers of the
-given markdown file.
+Each scenario is one batch (:func:`mcopter_offboard.fleet.fly_fleet`): every row of
+:data:`ROWS` flies the same ``--runs`` draws of ``--spread`` (common random numbers; with the
+default spread, run i is ``simulate --seed i``). A cell gives the median and, in brackets,
+the 95th percentile over the runs (:mod:`mcopter_offboard.fleet.summary`), and the row the
+number of failed runs (crashed, or the law went non-finite, or the error exceeded 1 m).
+``out/results/<scenario>/runs.csv`` and ``summary.json`` keep every run. ``--write``
+replaces the text between the ``<!-- results:begin -->`` / ``<!-- results:end -->``
+markers (and ``--scan`` the ``scan`` markers) of the markdown file.
 
 ``--scan`` instead runs the bandwidth grid behind ``se3_realistic`` / ``pid_realistic``:
-both baselines with ``*_gains_for_bandwidth(w, a, 4)`` on paper_square_realistic for
-position w in {3, 4, 5, 6, 8, 10} and attitude a in {12, 15, 20, 25, 30} rad/s, the position
-RMSE of each cell (``--write`` fills the ``scan`` markers).
+both baselines with ``*_gains_for_bandwidth(w, a, 4)`` on paper_square_realistic for position
+w in {3, 4, 5, 6, 8, 10} and attitude a in {12, 15, 20, 25, 30} rad/s, the median position
+RMSE over the runs of each cell and its failed runs.
+
+A row is a label, a registry controller and a vehicle YAML (its gains): add tuned gain
+files and ablations to :data:`ROWS`.
 """
 
 from __future__ import annotations
@@ -24,104 +27,143 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
+from dataclasses import dataclass
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from mcopter_offboard.cli import main as cli_main
-from mcopter_offboard.control.registry import controller_names
+from mcopter_offboard.config import VehicleFile, load_scenario, load_vehicle_file
+from mcopter_offboard.fleet import RunResult, fly_fleet, load_spread
+from mcopter_offboard.fleet.summary import percentile, summarize, write_csv
+from mcopter_offboard.metrics import json_safe
 
 VEHICLE = "configs/paper_quad.yaml"
-SCENARIOS = ("paper_square", "paper_square_realistic", "figure_eight_wind")
+SCENARIOS = (
+    "paper_square",
+    "paper_square_realistic",
+    "figure_eight_wind",
+    "sensing_mild",
+    "sensing_moderate",
+    "sensing_severe",
+)
 SCAN_POSITION = (3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
 SCAN_ATTITUDE = (12.0, 15.0, 20.0, 25.0, 30.0)
 SCAN_YAW = 4.0
 
 
-def run_one(scenario: str, controller: str, out: Path, seed: int) -> dict:
-    """Run the simulate command for one cell; returns its metrics.json."""
-    cell = out / scenario / controller
-    argv = [
-        "simulate",
-        "--config",
-        VEHICLE,
-        "--scenario",
-        f"configs/scenarios/{scenario}.yaml",
-        "--controller",
-        controller,
-        "--out",
-        str(cell),
-        "--seed",
-        str(seed),
+@dataclass(frozen=True)
+class Row:
+    """One table row: ``label`` flies registry controller ``controller`` with the gains of
+    vehicle YAML ``config``."""
+
+    label: str
+    controller: str
+    config: str = VEHICLE
+
+
+ROWS: list[Row] = [
+    Row("motor_sta", "motor_sta"),
+    Row("motor_sta_no_estimator", "motor_sta_no_estimator"),
+    Row("motor_sta_linear", "motor_sta_linear"),
+    Row("se3", "se3"),
+    Row("pid", "pid"),
+    Row("se3_realistic", "se3_realistic"),
+    Row("pid_realistic", "pid_realistic"),
+]
+
+
+def fleet(
+    scenario: str, rows: list[Row], files: list[VehicleFile], draws: list, out: Path
+) -> dict[str, list[RunResult]]:
+    """Every row on the scenario's draws in one batch; results by row label."""
+    sc = load_scenario(f"configs/scenarios/{scenario}.yaml")
+    k = len(draws)
+    names = [r.controller for r in rows for _ in range(k)]
+    vfs = [vf for vf in files for _ in range(k)]
+    t0 = time.perf_counter()
+    results = fly_fleet(names, vfs, sc, draws * len(rows), rate_hz=sc.controller_rate_hz)
+    wall = time.perf_counter() - t0
+    print(f"{scenario}: {len(results)} flights in {wall:.0f} s", file=sys.stderr)
+    by_row = {r.label: results[i * k : (i + 1) * k] for i, r in enumerate(rows)}
+    cell = out / scenario
+    cell.mkdir(parents=True, exist_ok=True)
+    write_csv(cell / "runs.csv", results)
+    summary = {label: summarize(rs)[rs[0].controller] for label, rs in by_row.items()}
+    (cell / "summary.json").write_text(json.dumps(json_safe(summary), indent=2) + "\n")
+    return by_row
+
+
+def _cell(values: list[float], scale: float, digits: int) -> str:
+    import numpy as np
+
+    x = np.array(values, dtype=float)
+    x = x[~np.isnan(x)]
+    if not x.size:
+        return "-"
+
+    def fmt(v: float) -> str:
+        return "never" if v == float("inf") else f"{scale * v:.{digits}f}"
+
+    return f"{fmt(percentile(x, 50))} ({fmt(percentile(x, 95))})"
+
+
+#: Table columns: header, metric, scale, digits.
+COLUMNS = (
+    ("RMSE [mm]", "rmse_position_m", 1000.0, 2),
+    ("max err t>=10 s [mm]", "max_error_after_perturbation_m", 1000.0, 1),
+    ("recovery [s]", "recovery_time_s", 1.0, 2),
+    ("mean offset [mm]", "mean_offset_m", 1000.0, 2),
+    ("RMSE yaw [mrad]", "rmse_yaw_rad", 1000.0, 2),
+    ("saturated [%]", "saturation_fraction", 100.0, 2),
+    ("TV [krad/s]", "control_total_variation", 1e-3, 1),
+)
+
+
+def table(scenario: str, by_row: dict[str, list[RunResult]]) -> str:
+    """One markdown table: median (p95) per metric, failed runs per row."""
+    lines = [
+        f"**{scenario}**",
+        "",
+        "| controller | failed / runs | " + " | ".join(c[0] for c in COLUMNS) + " |",
+        "|---|---:|" + "---:|" * len(COLUMNS),
     ]
-    code = cli_main(argv)
-    metrics_file = cell / "metrics.json"
-    metrics = json.loads(metrics_file.read_text()) if metrics_file.exists() else {}
-    if code != 0 and not (code == 1 and metrics.get("crashed")):  # a crash is a result too
-        raise SystemExit(f"simulate failed ({code}): {' '.join(argv)}")
-    return metrics
-
-
-def _mm(v: float | None) -> str:
-    return "-" if v is None else f"{1000.0 * v:.2f}"
-
-
-def _s(v: float | None) -> str:
-    return "never" if v is None else f"{v:.2f}"
-
-
-def table(results: dict[str, dict[str, dict]]) -> str:
-    """One markdown table per scenario."""
-    lines = []
-    for scenario, rows in results.items():
-        lines += [
-            f"**{scenario}**",
-            "",
-            "| controller | RMSE [mm] | max err t>=10 s [mm] | recovery [s] | mean offset [mm] "
-            "| RMSE yaw [mrad] | max rotor [rad/s] | saturated [%] | TV [rad/s] |",
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
-        ]
-        for name, m in rows.items():
-            crashed = " (crashed)" if m["crashed"] else ""
-            lines.append(
-                f"| {name}{crashed} | {_mm(m['rmse_position_m'])} "
-                f"| {_mm(m['max_error_after_perturbation_m'])} | {_s(m['recovery_time_s'])} "
-                f"| {_mm(m['mean_offset_m'])} | {_mm(m['rmse_yaw_rad'])} "
-                f"| {m['max_rotor_speed_rad_s']:.0f} | {100.0 * m['saturation_fraction']:.2f} "
-                f"| {m['control_total_variation']:.0f} |"
-            )
-        lines.append("")
+    for label, rs in by_row.items():
+        failed = sum(r.failed for r in rs)
+        crashed = sum(r.metrics.crashed for r in rs)
+        fail = f"{failed} / {len(rs)}" + (f" ({crashed} crashed)" if crashed else "")
+        cells = [_cell([getattr(r.metrics, m) for r in rs], s, d) for _, m, s, d in COLUMNS]
+        lines.append(f"| {label} | {fail} | " + " | ".join(cells) + " |")
+    lines.append("")
     return "\n".join(lines)
 
 
-def scan(seed: int) -> str:
-    """RMSE [mm] of both baselines over the bandwidth grid on the realistic twin."""
-    from mcopter_offboard.config import load_scenario, load_vehicle_file
+def _with_gains(vf: VehicleFile, kind: str, gains: object) -> VehicleFile:
+    controller = vf.controller.model_copy(update={kind: gains})
+    return vf.model_copy(update={"controller": controller})
+
+
+def scan(draws: list, out: Path) -> str:
+    """Median position RMSE [mm] of both baselines over the bandwidth grid, one batch."""
     from mcopter_offboard.config.baseline_gains import (
         pid_gains_for_bandwidth,
         se3_gains_for_bandwidth,
     )
-    from mcopter_offboard.control.allocation import Allocator
-    from mcopter_offboard.control.pid import PIDController
-    from mcopter_offboard.control.se3 import SE3Controller
-    from mcopter_offboard.harness import run_closed_loop
-    from mcopter_offboard.metrics import compute_metrics
 
     vf = load_vehicle_file(VEHICLE)
-    sc = load_scenario("configs/scenarios/paper_square_realistic.yaml")
-    kinds = {
-        "se3": lambda w, a: SE3Controller(
-            vf.vehicle, se3_gains_for_bandwidth(w, a, SCAN_YAW), Allocator(vf.vehicle)
-        ),
-        "pid": lambda w, a: PIDController(
-            vf.vehicle, pid_gains_for_bandwidth(w, a, SCAN_YAW), Allocator(vf.vehicle)
-        ),
-    }
+    grid = [(w, a) for w in SCAN_POSITION for a in SCAN_ATTITUDE]
+    rows, files = [], []
+    for kind, make in (("se3", se3_gains_for_bandwidth), ("pid", pid_gains_for_bandwidth)):
+        for w, a in grid:
+            rows.append(Row(f"{kind} w={w:g} a={a:g}", kind))
+            files.append(_with_gains(vf, kind, make(w, a, SCAN_YAW)))
+    by_row = fleet("paper_square_realistic", rows, files, draws, out / "scan")
     lines = []
-    for kind, make in kinds.items():
+    for kind in ("se3", "pid"):
         lines += [
-            f"{kind}: position RMSE [mm] on paper_square_realistic (rows: position w, "
-            "columns: attitude a [rad/s]; '-' = above 1 m, i.e. unstable)",
+            f"{kind}: median position RMSE [mm] over {len(draws)} runs on "
+            "paper_square_realistic (rows: position w, columns: attitude a [rad/s]; in "
+            "brackets the failed runs when any; '-' = median above 1 m)",
             "",
             "| w \\ a | " + " | ".join(f"{a:g}" for a in SCAN_ATTITUDE) + " |",
             "|---|" + "---:|" * len(SCAN_ATTITUDE),
@@ -129,10 +171,11 @@ def scan(seed: int) -> str:
         for w in SCAN_POSITION:
             cells = []
             for a in SCAN_ATTITUDE:
-                rmse = compute_metrics(run_closed_loop(vf, sc, make(w, a), seed=seed))
-                value = rmse.rmse_position_m
-                cells.append("-" if not value < 1.0 else f"{1000.0 * value:.1f}")
-                print(f"{kind} w={w:g} a={a:g}: {cells[-1]}", file=sys.stderr)
+                rs = by_row[f"{kind} w={w:g} a={a:g}"]
+                med = percentile([r.metrics.rmse_position_m for r in rs], 50)
+                failed = sum(r.failed for r in rs)
+                text = "-" if not med < 1.0 else f"{1000.0 * med:.1f}"
+                cells.append(text + (f" ({failed})" if failed else ""))
             lines.append(f"| {w:g} | " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines)
@@ -148,26 +191,26 @@ def write_between_markers(path: Path, text: str, name: str = "results") -> None:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--controllers", default=",".join(controller_names()), help="comma list")
+    p.add_argument("--runs", type=int, default=20, help="draws per cell")
+    p.add_argument("--spread", default="configs/spreads/seeds.yaml", help="SPREAD.yaml")
     p.add_argument("--scenarios", default=",".join(SCENARIOS), help="comma list")
-    p.add_argument("--out", type=Path, default=Path("out/results"), help="run directories")
-    p.add_argument("--seed", type=int, default=0, help="seed of every run")
+    p.add_argument("--rows", help="comma list of row labels (default: every row of ROWS)")
+    p.add_argument("--out", type=Path, default=Path("out/results"), help="runs.csv per scenario")
     p.add_argument("--write", type=Path, help="markdown file with the results markers")
     p.add_argument("--scan", action="store_true", help="run the baselines' bandwidth grid")
     args = p.parse_args(argv)
+    draws = load_spread(args.spread).draws(args.runs)
     if args.scan:
-        text = scan(args.seed)
+        text = scan(draws, args.out)
         print(text)
         if args.write:
             write_between_markers(args.write, text, "scan")
         return 0
-    results: dict[str, dict[str, dict]] = {}
-    for scenario in args.scenarios.split(","):
-        results[scenario] = {
-            name: run_one(scenario, name, args.out, args.seed)
-            for name in args.controllers.split(",")
-        }
-    text = table(results)
+    rows = ROWS if not args.rows else [r for r in ROWS if r.label in args.rows.split(",")]
+    files = [load_vehicle_file(r.config) for r in rows]
+    text = "\n".join(
+        table(s, fleet(s, rows, files, draws, args.out)) for s in args.scenarios.split(",")
+    )
     print(text)
     if args.write:
         write_between_markers(args.write, text)

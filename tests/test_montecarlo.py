@@ -30,28 +30,20 @@ sensors:
 """
 
 
-def _montecarlo(tmp_path: Path, out: str, *extra: str) -> tuple[int, Path]:
+def _argv(tmp_path: Path, spread: Path, out: str, runs: int, *controllers: str) -> list[str]:
     scenario = tmp_path / "short.yaml"
     scenario.write_text(SHORT)
-    argv = [
-        "montecarlo",
-        "--config",
-        str(ROOT / "configs/paper_quad.yaml"),
-        "--scenario",
-        str(scenario),
-        "--spread",
-        str(ROOT / "configs/spreads/model_error.yaml"),
-        "--runs",
-        "5",
-        "--controller",
-        "pid_realistic",
-        "--controller",
-        "se3_realistic",
-        "--out",
-        str(tmp_path / out),
-        *extra,
-    ]
-    return main(argv), tmp_path / out
+    argv = ["montecarlo", "--config", str(ROOT / "configs/paper_quad.yaml")]
+    argv += ["--scenario", str(scenario), "--spread", str(spread), "--runs", str(runs)]
+    for c in controllers:
+        argv += ["--controller", c]
+    return [*argv, "--out", str(tmp_path / out)]
+
+
+def _montecarlo(tmp_path: Path, out: str, *extra: str) -> tuple[int, Path]:
+    spread = ROOT / "configs/spreads/model_error.yaml"
+    argv = _argv(tmp_path, spread, out, 5, "pid_realistic", "se3_realistic")
+    return main([*argv, *extra]), tmp_path / out
 
 
 def _rows(path: Path) -> list[dict[str, str]]:
@@ -136,25 +128,7 @@ def test_percentile_keeps_infinite_order_statistics():
 def test_bad_spread_is_one_line_exit_2(tmp_path, capsys, text, key, reason):
     spread = tmp_path / "bad_spread.yaml"
     spread.write_text(text + "\n")
-    scenario = tmp_path / "short.yaml"
-    scenario.write_text(SHORT)
-    code = main(
-        [
-            "montecarlo",
-            "--config",
-            str(ROOT / "configs/paper_quad.yaml"),
-            "--scenario",
-            str(scenario),
-            "--spread",
-            str(spread),
-            "--runs",
-            "2",
-            "--controller",
-            "pid",
-            "--out",
-            str(tmp_path / "out"),
-        ]
-    )
+    code = main(_argv(tmp_path, spread, "out", 2, "pid"))
     err = capsys.readouterr().err.strip()
     assert code == 2
     assert len(err.splitlines()) == 1
