@@ -22,12 +22,8 @@ from mcopter_offboard.config.trajectory import CircleTrajectory
 from mcopter_offboard.control.allocation import Allocator
 from mcopter_offboard.control.interface import Reference, VehicleState
 from mcopter_offboard.control.pid import PIDController, attitude_error, limit_tilt
-from mcopter_offboard.control.se3 import (
-    SE3Controller,
-    desired_attitude,
-    quaternion_from_matrix,
-    rotation_matrix,
-)
+from mcopter_offboard.control.se3 import SE3Controller, desired_attitude, quaternion_from_matrix
+from mcopter_offboard.model import quat_to_matrix
 from mcopter_offboard.trajectory import make_trajectory
 
 VEHICLE_FILE = load_vehicle_file("configs/paper_quad.yaml")
@@ -101,7 +97,7 @@ def test_rotation_helpers_round_trip():
         q = rng.normal(size=4)
         q /= np.linalg.norm(q)
         q = q if q[0] >= 0 else -q
-        r = rotation_matrix(q)
+        r = np.array(quat_to_matrix(q))
         np.testing.assert_allclose(r @ r.T, np.eye(3), atol=1e-12)
         np.testing.assert_allclose(quaternion_from_matrix(r), q, atol=1e-12)
     r_d, norm = desired_attitude(np.array([0.0, 0.0, 5.0]), math.pi / 2)
@@ -195,7 +191,7 @@ def test_se3_rate_feedforward_is_the_rate_of_the_desired_attitude():
 
     def r_d_at(t):
         ref = yawing(t)
-        return desired_attitude(M * (ref.a_enu + G * np.array([0, 0, 1])), ref.yaw_rad)[0]
+        return np.array(desired_attitude(M * (ref.a_enu + G * np.array([0, 0, 1])), ref.yaw_rad)[0])
 
     for t in (0.5, 1.3, 2.2):
         ref = yawing(t)

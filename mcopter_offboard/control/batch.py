@@ -24,11 +24,9 @@ from typing import Any, Protocol
 import numpy as np
 
 from ..algebra import Motor
-from ..config import VehicleConfig
 from .interface import (
     BatchSetpoint,
     BatchVehicleState,
-    Controller,
     Reference,
     Setpoint,
     VehicleState,
@@ -39,8 +37,8 @@ __all__ = [
     "BatchLawController",
     "Inputs",
     "Law",
-    "MemberLoop",
     "Outputs",
+    "SingleLaw",
     "inputs_of",
     "setpoint_of",
 ]
@@ -102,7 +100,7 @@ def inputs_of(state: VehicleState) -> Inputs:
         tuple(state.v_enu.tolist()),
         tuple(state.q_enu_flu.tolist()),
         tuple(state.w_flu.tolist()),
-    )  # type: ignore[arg-type]
+    )
 
 
 def setpoint_of(out: Outputs) -> Setpoint:
@@ -118,6 +116,30 @@ def setpoint_of(out: Outputs) -> Setpoint:
     )
 
 
+class SingleLaw:
+    """Mixin: a :class:`Law` (the other base) on one vehicle's floats behind the
+    :class:`~.interface.Controller` protocol; ``check(state, ref)`` raises ValueError on an
+    input the law refuses."""
+
+    def reset(self) -> None:
+        """Forget every internal state."""
+        self.state = self.initial()  # type: ignore[attr-defined]
+        self._diag: Any = None
+
+    def diagnostics(self) -> Any:
+        """Internals of the last :meth:`update` (None before the first)."""
+        return self._diag
+
+    def check(self, state: VehicleState, ref: Reference) -> None:
+        """Raise ValueError on a state or reference the law cannot step."""
+
+    def update(self, state: VehicleState, ref: Reference) -> Setpoint:
+        """One control step: measured state + reference -> setpoint."""
+        self.check(state, ref)
+        out, self.state, self._diag = self.advance(self.state, inputs_of(state), ref)  # type: ignore[attr-defined]
+        return setpoint_of(out)
+
+
 def _batch_inputs(state: BatchVehicleState) -> Inputs:
     return Inputs(
         float(state.t_s),
@@ -125,7 +147,7 @@ def _batch_inputs(state: BatchVehicleState) -> Inputs:
         tuple(np.asarray(state.v_enu, dtype=float).T),
         tuple(np.asarray(state.q_enu_flu, dtype=float).T),
         tuple(np.asarray(state.w_flu, dtype=float).T),
-    )  # type: ignore[arg-type]
+    )
 
 
 def _columns(comps: Sequence[Scalar], n: int) -> np.ndarray:
@@ -236,60 +258,6 @@ class BatchLawController:
             idle_sp = _idle_setpoint(idle[bad], self.law.n_rotors)
             for f in fields(BatchSetpoint):
                 getattr(sp, f.name)[bad] = getattr(idle_sp, f.name)
-        return sp
-
-
-class MemberLoop:
-    """N single controllers stepped one after the other behind the batch protocol (for a
-    law not yet written on components); a member that raises ValueError is latched as
-    diverged and commanded idle like :class:`BatchLawController`'s."""
-
-    def __init__(
-        self, name: str, members: Sequence[Controller], vehicles: Sequence[VehicleConfig]
-    ) -> None:
-        self.name = name
-        self.members = list(members)
-        self._idle = np.array([v.omega_min_rad_s for v in vehicles], dtype=float)
-        self._n_rotors = vehicles[0].n_rotors
-        self._diverged = np.zeros(len(self.members), dtype=bool)
-        self._started = np.zeros(len(self.members), dtype=bool)
-
-    def reset(self) -> None:
-        """Every member back to its initial state; the divergence latch cleared."""
-        for ctrl in self.members:
-            ctrl.reset()
-        self._diverged[:] = False
-        self._started[:] = False
-
-    def diverged(self) -> np.ndarray:
-        """(N,) bool: members whose step raised (latched until reset)."""
-        return self._diverged.copy()
-
-    def update(
-        self, state: BatchVehicleState, ref: Reference, active: np.ndarray | None = None
-    ) -> BatchSetpoint:
-        """One step of each (active) member in turn."""
-        n = len(self.members)
-        if len(state) != n:
-            raise ValueError(f"batch of {n} members stepped with {len(state)} states")
-        act = _active(active, self._started)
-        self._started |= act
-        sp = _idle_setpoint(self._idle, self._n_rotors)
-        for k, ctrl in enumerate(self.members):
-            if self._diverged[k] or not act[k]:
-                continue
-            try:
-                one = ctrl.update(state[k], ref)
-            except ValueError:
-                self._diverged[k] = True
-                continue
-            sp.rotor_speeds_rad_s[k] = one.rotor_speeds_rad_s
-            sp.thrust_n[k] = one.thrust_n
-            sp.torque_flu_nm[k] = one.torque_flu_nm
-            sp.q_enu_flu_d[k] = one.q_enu_flu_d
-            sp.w_flu_d[k] = one.w_flu_d
-            sp.saturated[k] = one.saturated
-            sp.collective_thrust_n[k] = one.demanded_thrust_n
         return sp
 
 

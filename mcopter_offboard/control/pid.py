@@ -16,76 +16,103 @@ RateControl.cpp, in world ENU / body FLU, with physical outputs
   tau = J alpha (PX4's normalised torque scaled by the nominal inertia).
 
 Both loops run at the controller rate (PX4 runs the rate loop faster, at 400 Hz). Thrust
-and torque become rotor speeds through the vehicle's allocation.
+and torque become rotor speeds through the vehicle's allocation. Written once on
+components (:mod:`.ops`): :class:`PIDController` steps one vehicle's floats,
+:func:`batch_pid` N vehicles' arrays (each member its own gains and vehicle).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..config import VehicleConfig
 from ..config.baseline_gains import PIDGains
-from ..config.types import Vec3
-from .allocation import Allocator
-from .interface import Reference, Setpoint, VehicleState
-from .se3 import check_state, desired_attitude, quaternion_from_matrix, rotation_matrix
+from ..model import mat_vec, quat_to_matrix
+from .allocation import Allocator, BatchAllocator
+from .batch import BatchLawController, Inputs, Outputs, SingleLaw
+from .interface import Reference, VehicleState
+from .ops import FLOATS, Ops, Scalar, stack_members
+from .se3 import check_state, desired_attitude, quaternion_from_matrix
 
-_E3 = np.array([0.0, 0.0, 1.0])
+__all__ = ["PIDController", "PIDLaw", "attitude_error", "batch_pid", "limit_tilt"]
+
+Vec = tuple[Scalar, Scalar, Scalar]
 
 
-def attitude_error(q: np.ndarray, q_d: np.ndarray) -> np.ndarray:
-    """PX4's attitude error 2 sign(w) (q^-1 q_d)_xyz, body FLU, shape (3,) [rad]."""
-    w1, x1, y1, z1 = float(q[0]), -float(q[1]), -float(q[2]), -float(q[3])
-    w2, x2, y2, z2 = (float(c) for c in q_d)
+def attitude_error(q: Sequence[Scalar], q_d: Sequence[Scalar], ops: Ops = FLOATS) -> Vec:
+    """PX4's attitude error 2 sign(w) (q^-1 q_d)_xyz, body FLU [rad]."""
+    w1, x1, y1, z1 = q[0], -q[1], -q[2], -q[3]
+    w2, x2, y2, z2 = q_d
     w = w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2
-    e = np.array(
-        [
-            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-        ]
+    k = ops.where(w >= 0.0, 2.0, -2.0)
+    return (
+        k * (w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2),
+        k * (w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2),
+        k * (w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2),
     )
-    return (2.0 if w >= 0.0 else -2.0) * e
 
 
-def limit_tilt(thrust_enu: np.ndarray, tilt_max_rad: float) -> np.ndarray:
+def limit_tilt(thrust_enu: Sequence[Scalar], tilt_max_rad: Scalar, ops: Ops = FLOATS) -> Vec:
     """``thrust_enu`` with its angle from +z limited to ``tilt_max_rad``, vertical part kept."""
-    up = max(float(thrust_enu[2]), 1e-6)
-    horizontal = thrust_enu[:2]
-    h_norm = float(np.linalg.norm(horizontal))
-    h_max = up * math.tan(tilt_max_rad)
-    if h_norm <= h_max:
-        return np.array([thrust_enu[0], thrust_enu[1], up])
-    scale = h_max / h_norm
-    return np.array([thrust_enu[0] * scale, thrust_enu[1] * scale, up])
+    up = ops.maximum(thrust_enu[2], 1e-6)
+    h_norm = ops.sqrt(thrust_enu[0] * thrust_enu[0] + thrust_enu[1] * thrust_enu[1])
+    h_max = up * ops.tan(tilt_max_rad)
+    over = h_norm > h_max  # then h_norm > 0
+    scale = ops.where(over, h_max / ops.where(over, h_norm, 1.0), 1.0)
+    return (thrust_enu[0] * scale, thrust_enu[1] * scale, up)
 
 
-class _Pid:
-    """PID on a (3,) error: integral clamped to +-``i_limit`` (in output units), derivative
-    of the measurement through a first-order low-pass at ``cutoff_hz``."""
+@dataclass(frozen=True, slots=True)
+class PidState:
+    """One PID's memory: ``integral`` i int error [output units], ``derivative`` the
+    filtered d(measurement)/dt, ``prev`` the last measurement (None before the first)."""
 
-    def __init__(self, p: Vec3, i: Vec3, d: Vec3, i_limit: float, cutoff_hz: float) -> None:
-        self._p, self._i, self._d = np.array(p), np.array(i), np.array(d)
-        self._i_limit = i_limit
-        self._tau_s = 1.0 / (2.0 * math.pi * cutoff_hz)
-        self.reset()
+    integral: Vec
+    derivative: Vec
+    prev: Vec | None = None
 
-    def reset(self) -> None:
-        self.integral = np.zeros(3)  # i * int error dt, output units
-        self.derivative = np.zeros(3)  # filtered d(measurement)/dt
-        self._prev: np.ndarray | None = None
 
-    def step(self, error: np.ndarray, measurement: np.ndarray, dt: float) -> np.ndarray:
-        if dt > 0.0 and self._prev is not None:
-            raw = (measurement - self._prev) / dt
-            self.derivative += (dt / (dt + self._tau_s)) * (raw - self.derivative)
-            lim = self._i_limit
-            self.integral = np.clip(self.integral + self._i * error * dt, -lim, lim)
-        self._prev = measurement
-        return self._p * error + self.integral - self._d * self.derivative
+@dataclass(frozen=True, slots=True)
+class PidGains:
+    """One PID's gains per axis, ``i_limit`` on the integral and the low-pass ``tau_s``."""
+
+    p: Vec
+    i: Vec
+    d: Vec
+    i_limit: float
+    tau_s: float
+
+
+def pid_step(
+    g: PidGains, st: PidState, error: Vec, measurement: Vec, dt: Scalar, ops: Ops
+) -> tuple[Vec, PidState]:
+    """``p e + i int e - d dm/dt`` (the derivative of the measurement through a first-order
+    low-pass at ``tau_s``, the integral clamped to +-``i_limit``); nothing integrates on
+    the first sample or a zero step."""
+    if st.prev is None:
+        run: Scalar = False
+        prev = measurement
+    else:
+        run = dt > 0.0
+        prev = st.prev
+    h = ops.where(run, dt, 0.0)
+    gain = h / (h + g.tau_s)
+    step = ops.where(run, dt, 1.0)
+    lim = g.i_limit
+    deriv, integral, out = [], [], []
+    for k in range(3):
+        raw = (measurement[k] - prev[k]) / step
+        dk = ops.where(run, st.derivative[k] + gain * (raw - st.derivative[k]), st.derivative[k])
+        ik = ops.minimum(ops.maximum(st.integral[k] + g.i[k] * error[k] * h, -lim), lim)
+        ik = ops.where(run, ik, st.integral[k])
+        deriv.append(dk)
+        integral.append(ik)
+        out.append(g.p[k] * error[k] + ik - g.d[k] * dk)
+    return tuple(out), PidState(tuple(integral), tuple(deriv), measurement)
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,82 +121,133 @@ class PIDDiagnostics:
     a_sp (ENU) [m/s^2], velocity integral [m/s^2], attitude error (FLU) [rad], rate setpoint
     (FLU) [rad/s], rate integral [rad/s^2], the wrench requested from the allocation [N, N m]."""
 
-    v_sp: np.ndarray
-    a_sp: np.ndarray
-    velocity_integral_m_s2: np.ndarray
-    e_att: np.ndarray
-    w_sp: np.ndarray
-    rate_integral_rad_s2: np.ndarray
-    thrust_cmd_n: float
-    torque_cmd_flu_nm: np.ndarray
+    v_sp: Vec
+    a_sp: Vec
+    velocity_integral_m_s2: Vec
+    e_att: Vec
+    w_sp: Vec
+    rate_integral_rad_s2: Vec
+    thrust_cmd_n: Scalar
+    torque_cmd_flu_nm: Vec
 
 
-class PIDController:
-    """The cascade; see the module docstring for the loops and their PX4 counterparts."""
+@dataclass(frozen=True, slots=True)
+class PIDState:
+    """The cascade's memory: both PIDs and the last stamp [s]."""
+
+    velocity: PidState
+    rate: PidState
+    t_prev_s: float | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class _Constants:
+    mass: float
+    gravity: float
+    inertia: tuple[Vec, Vec, Vec]
+    position_p: Vec
+    attitude_p: Vec
+    tilt_max_rad: float
+    omega_min: float
+
+
+def _pid_gains(p: Vec, i: Vec, d: Vec, i_limit: float, cutoff_hz: float) -> PidGains:
+    return PidGains(p, i, d, i_limit, 1.0 / (2.0 * math.pi * cutoff_hz))
+
+
+class PIDLaw:
+    """The cascade for one or N members (one vehicle and gains each; ``ops`` as
+    :class:`~.motor_sta.MotorSTALaw`)."""
 
     name = "pid"
 
-    def __init__(self, vehicle: VehicleConfig, gains: PIDGains, allocator: Allocator) -> None:
-        self._m = vehicle.mass_kg
-        self._g = vehicle.gravity_m_s2
-        self._j = vehicle.inertia
-        self._gains = gains
-        self._pp, self._ap = np.array(gains.position_p), np.array(gains.attitude_p)
-        g = gains
-        self._velocity = _Pid(
-            g.velocity_p,
-            g.velocity_i,
-            g.velocity_d,
-            g.velocity_i_limit_m_s2,
-            g.velocity_d_cutoff_hz,
+    def __init__(
+        self,
+        vehicles: Sequence[VehicleConfig],
+        gains: Sequence[PIDGains],
+        ops: Ops = FLOATS,
+        allocator: Allocator | None = None,
+    ) -> None:
+        if not len(vehicles) == len(gains) >= 1:
+            raise ValueError("pid: give one vehicle and gains per member (>= 1)")
+        self.ops = ops
+        self.members = len(vehicles)
+        self.n_rotors = vehicles[0].n_rotors
+        pairs = list(zip(vehicles, gains, strict=True))
+        self.c = stack_members([
+            _Constants(v.mass_kg, v.gravity_m_s2, tuple(tuple(float(x) for x in row)
+                       for row in v.inertia), g.position_p, g.attitude_p, g.tilt_max_rad,
+                       v.omega_min_rad_s)
+            for v, g in pairs
+        ])  # fmt: skip
+        self.velocity = stack_members([
+            _pid_gains(g.velocity_p, g.velocity_i, g.velocity_d, g.velocity_i_limit_m_s2,
+                       g.velocity_d_cutoff_hz) for _, g in pairs
+        ])  # fmt: skip
+        self.rate = stack_members([
+            _pid_gains(g.rate_p, g.rate_i, g.rate_d, g.rate_i_limit_rad_s2, g.rate_d_cutoff_hz)
+            for _, g in pairs
+        ])  # fmt: skip
+        self.allocator = allocator or (
+            Allocator(vehicles[0]) if ops is FLOATS else BatchAllocator(vehicles)
         )
-        self._rate = _Pid(g.rate_p, g.rate_i, g.rate_d, g.rate_i_limit_rad_s2, g.rate_d_cutoff_hz)
-        self._allocator = allocator
+        self._zero = 0.0 if ops is FLOATS else np.zeros(self.members)
+
+    def initial(self) -> PIDState:
+        """Both integrators and derivative filters at zero, no previous sample."""
+        z3 = (self._zero,) * 3
+        return PIDState(PidState(z3, z3), PidState(z3, z3))
+
+    def idle_speeds(self) -> Scalar:
+        """The minimum rotor speed [rad/s] of each member."""
+        return self.c.omega_min
+
+    def advance(
+        self, law: PIDState, x: Inputs, ref: Reference
+    ) -> tuple[Outputs, PIDState, PIDDiagnostics]:
+        """One step of the cascade on components: outputs, next state, diagnostics."""
+        ops, c = self.ops, self.c
+        dt = 0.0 if law.t_prev_s is None else ops.maximum(x.t_s - law.t_prev_s, 0.0)
+        pd, vd, ad = ref.p_enu.tolist(), ref.v_enu.tolist(), ref.a_enu.tolist()
+        v_sp = tuple(c.position_p[i] * (pd[i] - x.p[i]) + vd[i] for i in range(3))
+        v_err = tuple(v_sp[i] - x.v[i] for i in range(3))
+        acc, vel = pid_step(self.velocity, law.velocity, v_err, x.v, dt, ops)
+        a_sp = tuple(acc[i] + ad[i] for i in range(3))
+        m = c.mass
+        thrust_vec = limit_tilt(
+            (m * a_sp[0], m * a_sp[1], m * (a_sp[2] + c.gravity)), c.tilt_max_rad, ops
+        )
+        r_d, thrust = desired_attitude(thrust_vec, float(ref.yaw_rad), ops)
+        q_d = quaternion_from_matrix(r_d, ops)
+        e_att = attitude_error(x.q, q_d, ops)
+        up_in_body = quat_to_matrix(x.q)[2]  # R^T e3
+        yr = float(ref.yaw_rate_rad_s)
+        w_sp = tuple(c.attitude_p[i] * e_att[i] + yr * up_in_body[i] for i in range(3))
+        w_err = tuple(w_sp[i] - x.w[i] for i in range(3))
+        alpha, rate = pid_step(self.rate, law.rate, w_err, x.w, dt, ops)
+        torque = mat_vec(c.inertia, alpha)
+        _, speeds, thrust_out, torque_out, saturated = self.allocator.parts(thrust, torque)
+        out = Outputs(speeds, thrust_out, torque_out, q_d, w_sp, saturated, thrust)
+        diag = PIDDiagnostics(v_sp, a_sp, vel.integral, e_att, w_sp, rate.integral, thrust,
+                              torque)  # fmt: skip
+        return out, PIDState(vel, rate, x.t_s), diag
+
+
+class PIDController(SingleLaw, PIDLaw):
+    """The cascade for one vehicle (floats); see the module docstring for the loops and
+    their PX4 counterparts."""
+
+    def __init__(self, vehicle: VehicleConfig, gains: PIDGains, allocator: Allocator) -> None:
+        super().__init__([vehicle], [gains], FLOATS, allocator)
         self.reset()
 
-    def reset(self) -> None:
-        """Zero both integrators and derivative filters."""
-        self._velocity.reset()
-        self._rate.reset()
-        self._t_prev: float | None = None
-        self._diag: PIDDiagnostics | None = None
-
-    def diagnostics(self) -> PIDDiagnostics | None:
-        """Internals of the last :meth:`update` (None before the first)."""
-        return self._diag
-
-    def update(self, state: VehicleState, ref: Reference) -> Setpoint:
-        """One step of the cascade: state + reference -> rotor speeds, thrust, torque."""
+    def check(self, state: VehicleState, ref: Reference) -> None:
+        """ValueError naming the field of a non-finite state."""
         check_state(state)
-        dt = 0.0 if self._t_prev is None else max(state.t_s - self._t_prev, 0.0)
-        self._t_prev = state.t_s
-        v_sp = self._pp * (ref.p_enu - state.p_enu) + ref.v_enu
-        a_sp = self._velocity.step(v_sp - state.v_enu, state.v_enu, dt) + ref.a_enu
-        thrust_vec = limit_tilt(self._m * (a_sp + self._g * _E3), self._gains.tilt_max_rad)
-        r_d, thrust = desired_attitude(thrust_vec, ref.yaw_rad)
-        q_d = quaternion_from_matrix(r_d)
-        e_att = attitude_error(state.q_enu_flu, q_d)
-        up_in_body = rotation_matrix(state.q_enu_flu)[2, :]  # R^T e3
-        w_sp = self._ap * e_att + ref.yaw_rate_rad_s * up_in_body
-        alpha = self._rate.step(w_sp - state.w_flu, state.w_flu, dt)
-        torque = self._j @ alpha
-        alloc = self._allocator.allocate(thrust, torque)
-        self._diag = PIDDiagnostics(
-            v_sp,
-            a_sp,
-            self._velocity.integral.copy(),
-            e_att,
-            w_sp,
-            self._rate.integral.copy(),
-            thrust,
-            torque,
-        )
-        return Setpoint(
-            rotor_speeds_rad_s=alloc.rotor_speeds_rad_s,
-            thrust_n=alloc.thrust_n,
-            torque_flu_nm=alloc.torque_flu_nm,
-            q_enu_flu_d=q_d,
-            w_flu_d=w_sp,
-            saturated=alloc.saturated,
-            collective_thrust_n=float(thrust),
-        )
+
+
+def batch_pid(
+    name: str, vehicles: Sequence[VehicleConfig], gains: Sequence[PIDGains]
+) -> BatchLawController:
+    """N members of the cascade (one vehicle and gains each) as a batch controller."""
+    return BatchLawController(name, len(vehicles), lambda ops: PIDLaw(vehicles, gains, ops))

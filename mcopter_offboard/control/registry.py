@@ -26,11 +26,10 @@ from ..config.baseline_gains import (
     se3_gains_for_bandwidth,
 )
 from .allocation import Allocator
-from .batch import MemberLoop
 from .interface import BatchController, Controller
 from .motor_sta import MotorSTAController, batch_motor_sta
-from .pid import PIDController
-from .se3 import SE3Controller
+from .pid import PIDController, batch_pid
+from .se3 import SE3Controller, batch_se3
 
 Factory = Callable[[VehicleFile], Controller]
 BatchFactory = Callable[[Sequence[VehicleFile]], BatchController]
@@ -98,10 +97,30 @@ CONTROLLERS: dict[str, Factory] = {
 }
 
 
+def _batch_baseline(name: str) -> BatchFactory:
+    """se3 / pid with each file's gains, or ``*_realistic`` with the realistic bandwidth."""
+    pid = name.startswith("pid")
+    make = batch_pid if pid else batch_se3
+    realistic: object = None
+    if name.endswith("_realistic"):
+        realistic = (
+            pid_gains_for_bandwidth(*REALISTIC_PID_BANDWIDTH)
+            if pid
+            else se3_gains_for_bandwidth(*REALISTIC_SE3_BANDWIDTH)
+        )
+
+    def build(vfs: Sequence[VehicleFile]) -> BatchController:
+        gains = [realistic or (vf.controller.pid if pid else vf.controller.se3) for vf in vfs]
+        return make(name, [vf.vehicle for vf in vfs], gains)
+
+    return build
+
+
 BATCH_CONTROLLERS: dict[str, BatchFactory] = {
     "motor_sta": _batch_motor_sta(None),
     "motor_sta_no_estimator": _batch_motor_sta("no_estimator"),
     "motor_sta_linear": _batch_motor_sta("linear"),
+    **{name: _batch_baseline(name) for name in ("se3", "pid", "se3_realistic", "pid_realistic")},
 }
 
 
@@ -141,10 +160,7 @@ def make_batch_controller(
     vfs = [_at_rate(vf, rate_hz) for vf in vehicle_files]
     if not vfs:
         raise ValueError("a batch needs at least one vehicle file")
-    if name in BATCH_CONTROLLERS:
-        return BATCH_CONTROLLERS[name](vfs)
-    factory = CONTROLLERS[name]
-    return MemberLoop(name, [factory(vf) for vf in vfs], [vf.vehicle for vf in vfs])
+    return BATCH_CONTROLLERS[name](vfs)
 
 
 def _at_rate(vehicle_file: VehicleFile, rate_hz: float | None) -> VehicleFile:
