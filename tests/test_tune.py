@@ -31,7 +31,9 @@ def inputs(tmp_path_factory):
 @pytest.fixture(scope="module")
 def tuned(inputs, tmp_path_factory):
     out = tmp_path_factory.mktemp("tune_out")
-    argv = tune_argv(inputs, out, 10, "--runs-per-trial", "2", "--batch", "5")
+    argv = tune_argv(
+        inputs, out, 10, "--runs-per-trial", "2", "--batch", "5", "--sampler-seed", "1"
+    )
     assert main(argv) == 0
     return out
 
@@ -152,3 +154,35 @@ def test_shipped_spaces_load_and_start_from_the_hand_tuned_gains(name, start):
     if start is not None:
         expected = expected.model_copy(update={name: start})
     assert first.controller == expected
+
+
+def test_spread_draws_and_a_resume_with_other_settings_is_refused(inputs, tmp_path, capsys):
+    """With --spread every trial flies the spread's draws (4-5 x the sensor noise here: the
+    start costs more than on the nominal scenario); resuming the study with another --runs-per-trial
+    or spread is one error line naming the setting, exit 2, and the study is unchanged."""
+    spread = tmp_path / "spread.yaml"
+    noise = {"distribution": "uniform", "low": 4.0, "high": 5.0}
+    spread.write_text(yaml.safe_dump({"seed": 5, "sensor_noise_scale": noise}))
+    good = tmp_path / "space.yaml"  # the start: se3_realistic's x/y gains, which fly
+    start = {"controller.se3.kx[0,1]": 75.0, "controller.se3.kv[0,1]": 15.0}
+    good.write_text(yaml.safe_dump({**SPACE, "start": start}))
+    inputs = {**inputs, "space": good}
+    out = tmp_path / "out"
+    argv = tune_argv(inputs, out, 1, "--runs-per-trial", "2")
+    assert main([*argv, "--spread", str(spread)]) == 0
+    spread_cost = json.loads((out / "summary.json").read_text())["start"]["cost_mm"]
+    assert main(tune_argv(inputs, tmp_path / "nominal", 1, "--runs-per-trial", "2")) == 0
+    nominal_cost = json.loads((tmp_path / "nominal" / "summary.json").read_text())["start"][
+        "cost_mm"
+    ]
+    assert spread_cost > nominal_cost + 2.0  # mm
+    capsys.readouterr()
+    with_spread = [*argv, "--spread", str(spread)]
+    for again, key in (
+        ([*with_spread, "--runs-per-trial", "3"], "runs_per_trial"),
+        (argv, "spread"),
+    ):
+        assert main(again) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and f"--study space: {key}: the study was made with" in err
+    assert json.loads((out / "summary.json").read_text())["trials"]["COMPLETE"] == 1

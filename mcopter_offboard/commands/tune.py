@@ -1,17 +1,19 @@
 """``mcopter-offboard tune``: search a controller's gains with Optuna (ask/tell, batched).
 
     mcopter-offboard tune --config V.yaml --scenario S.yaml --space SPACE.yaml --trials N
-        [--runs-per-trial K] [--storage URL] [--study NAME] [--jobs J] [--batch B]
-        --out DIR
+        [--spread SPREAD.yaml] [--runs-per-trial K] [--storage URL] [--study NAME]
+        [--jobs J] [--batch B] --out DIR
 
-Each trial sets the SPACE file's gains in the vehicle YAML and flies K draws (seeds
-``--seed`` .. ``--seed + K - 1``, the same for every trial); its value is the cost of
-:mod:`mcopter_offboard.tune.cost` [mm]. The study lives in ``--storage`` (default: the
-SQLite file ``DIR/study.sqlite3``), so it can be stopped (Ctrl-C keeps every finished
-trial) and resumed by the same command; ``--trials`` is the study's total. Many machines
-share one study through a server storage, each running the same command with the same
-``--storage`` and ``--study`` (README). ``--jobs J`` runs J worker processes here. The
-report (:mod:`mcopter_offboard.tune.report`) is written when the study has its N trials.
+Each trial sets the SPACE file's gains in the vehicle YAML and flies K draws, the same for
+every trial (the SPREAD file's draws ``--seed`` .. ``--seed + K - 1``, or without one the
+nominal scenario on those seeds); a batch of B trials x K draws is one fleet. A trial's
+value is the cost of :mod:`mcopter_offboard.tune.cost` [mm]. The study lives in
+``--storage`` (default: the SQLite file ``DIR/study.sqlite3``), so it can be stopped
+(Ctrl-C keeps every finished trial) and resumed by the same command; ``--trials`` is the
+study's total. Many machines share one study through a server storage, each running the
+same command with the same ``--storage`` and ``--study`` (README). ``--jobs J`` runs J
+worker processes here. When the workers stop, the report of the finished trials
+(:mod:`mcopter_offboard.tune.report`) is written into ``--out``.
 
 Exit codes: 0 done; 1 a worker failed; 2 bad input (one line: file, key, reason);
 130 interrupted (finished trials kept).
@@ -33,6 +35,8 @@ from ..cli import nonempty_path, seed
 if TYPE_CHECKING:
     import optuna
 
+    from ..config import ScenarioConfig
+    from ..fleet import Spread
     from ..tune.space import SearchSpace
     from ..tune.study import BatchDone
 
@@ -42,18 +46,20 @@ MAX_TRIALS = 100_000
 MAX_JOBS = 64
 MAX_RUNS_PER_TRIAL = 10_000
 MAX_BATCH = 1024
+#: Largest --sampler-seed: numpy's RandomState takes seeds below 2^32 (+ the worker index).
+MAX_SAMPLER_SEED = 2**32 - 1 - MAX_JOBS
 #: Default file of the embedded storage in --out.
 SQLITE_NAME = "study.sqlite3"
 
 
-def _count(name: str, high: int) -> type:
+def _count(name: str, high: int, low: int = 1) -> type:
     def parse(text: str) -> int:
         try:
             value = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-        if not 1 <= value <= high:
-            raise argparse.ArgumentTypeError(f"{name} is 1 .. {high} (got {value})")
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"{name} is {low} .. {high} (got {value})")
         return value
 
     return parse  # type: ignore[return-value]
@@ -71,13 +77,19 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--scenario", required=True, type=nonempty_path, help="scenario YAML")
     p.add_argument("--space", required=True, type=nonempty_path, help="SPACE YAML (gains)")
     p.add_argument("--trials", required=True, type=_count("--trials", MAX_TRIALS))
+    p.add_argument("--spread", type=nonempty_path, help="SPREAD YAML: what each draw perturbs")
     p.add_argument(
         "--runs-per-trial",
         type=_count("--runs-per-trial", MAX_RUNS_PER_TRIAL),
         default=1,
-        help="K: flights per trial (seeds --seed .. --seed + K - 1), default 1",
+        help="K: flights per trial (draws --seed .. --seed + K - 1), default 1",
     )
-    p.add_argument("--seed", type=seed, default=0, help="seed of the first draw (default 0)")
+    p.add_argument("--seed", type=seed, default=0, help="first draw (default 0)")
+    p.add_argument(
+        "--sampler-seed",
+        type=_count("--sampler-seed", MAX_SAMPLER_SEED, low=0),
+        help="seed of the TPE sampler (worker j: + j); default: fresh entropy per worker",
+    )
     p.add_argument("--storage", help=f"Optuna storage URL (default sqlite in --out/{SQLITE_NAME})")
     p.add_argument("--study", help="study name (default: the SPACE file's stem)")
     p.add_argument("--jobs", type=_count("--jobs", MAX_JOBS), default=1, help="worker processes")
@@ -98,6 +110,7 @@ class WorkerSpec:
     config: Path
     scenario: Path
     space: Path
+    spread: Path | None
     storage: str
     study: str
     trials: int
@@ -105,22 +118,28 @@ class WorkerSpec:
     seed: int
     batch: int
     worker: int
+    sampler_seed: int | None = None
 
     def command(self) -> str:
         """The command line of this tune (the storage left out: its URL may hold a password)."""
         return (
             f"mcopter-offboard tune --config {self.config} --scenario {self.scenario} "
-            f"--space {self.space} --trials {self.trials} --runs-per-trial "
-            f"{self.runs_per_trial} --seed {self.seed} --study {self.study} --out DIR"
+            f"--space {self.space}{'' if self.spread is None else f' --spread {self.spread}'} "
+            f"--trials {self.trials} --runs-per-trial {self.runs_per_trial} --seed {self.seed} "
+            f"--study {self.study} --out DIR"
         )
 
 
-def _problem(spec: WorkerSpec, space: SearchSpace, scenario_name: str) -> dict:
+def _problem(
+    spec: WorkerSpec, space: SearchSpace, scenario: ScenarioConfig, spread: Spread | None
+) -> dict:
     """What a resumed study must share with the one that made it."""
     return {
         "controller": space.controller,
         "parameters": {p.name: p.range.model_dump() for p in space.parameters},
-        "scenario": scenario_name,
+        "cost": space.cost.model_dump(),
+        "scenario": scenario.model_dump(mode="json"),
+        "spread": None if spread is None else spread.model_dump(mode="json"),
         "runs_per_trial": spec.runs_per_trial,
         "seed": spec.seed,
     }
@@ -130,23 +149,27 @@ def _load(spec: WorkerSpec) -> tuple:
     """Inputs, study and evaluator of a worker; ConfigError on any bad input."""
     from ..config import ConfigError, load_scenario, load_vehicle_file, read_yaml
     from ..control.registry import unknown_controller
-    from ..tune.evaluate import SerialEvaluator
+    from ..fleet import load_spread
+    from ..tune.evaluate import FleetEvaluator, trial_draws
     from ..tune.space import load_space
     from ..tune.study import make_storage, open_study
 
     vehicle = load_vehicle_file(spec.config)
     scenario = load_scenario(spec.scenario)
+    spread = None if spec.spread is None else load_spread(spec.spread)
     space = load_space(spec.space, read_yaml(spec.config))
     if (unknown := unknown_controller(space.controller)) is not None:
         raise ConfigError(f"{spec.space}: controller: {unknown}")
     study = open_study(
         make_storage(spec.storage),
         spec.study,
-        _problem(spec, space, scenario.name),
+        _problem(spec, space, scenario, spread),
         space.start(),
         spec.trials,
+        None if spec.sampler_seed is None else spec.sampler_seed + spec.worker,
     )
-    evaluate = SerialEvaluator(scenario, space.controller, spec.runs_per_trial, spec.seed)
+    draws = trial_draws(spec.runs_per_trial, spec.seed, spread)
+    evaluate = FleetEvaluator(scenario, space.controller, draws)
     return vehicle, scenario, space, study, evaluate
 
 
@@ -234,6 +257,7 @@ def run(args: argparse.Namespace) -> int:
         config=Path(args.config),
         scenario=Path(args.scenario),
         space=Path(args.space),
+        spread=args.spread,
         storage=storage,
         study=args.study or Path(args.space).stem,
         trials=args.trials,
@@ -241,6 +265,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         batch=args.batch,
         worker=0,
+        sampler_seed=args.sampler_seed,
     )
     try:
         _load(spec)  # bad input: one line before any worker starts; creates the study

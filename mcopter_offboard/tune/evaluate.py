@@ -3,8 +3,11 @@
 An :data:`Evaluator` takes the M vehicle files of a batch and returns, per file, the
 metrics of its K draws (name -> (K,) array, the fields of
 :class:`~mcopter_offboard.metrics.Metrics`). Every trial flies the same K draws (common
-random numbers: trials differ only by their gains). Draw k is the scenario flown with seed
-``seed + k`` (turbulence and sensor noise).
+random numbers: trials differ only by their gains): with a SPREAD file its draws
+``first`` .. ``first + K - 1`` (seeds and plant / sensor perturbations), without one the
+nominal scenario on seeds ``first`` .. ``first + K - 1``. The M x K flights are one batch
+of :func:`mcopter_offboard.fleet.fly_fleet`; a member that crashed or diverged (the law
+went non-finite or the error passed 1 m) counts as ``crashed``.
 """
 
 from __future__ import annotations
@@ -15,56 +18,39 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from ..config import ScenarioConfig, VehicleFile
+from ..fleet import Draw, Spread, fly_fleet
 from ..metrics import Metrics
 
 #: M vehicle files -> per file, metric name -> (K,) values.
 Evaluator = Callable[[Sequence[VehicleFile]], list[dict[str, np.ndarray]]]
 
-#: The metrics of a draw whose controller faulted (refused a state): failed, no numbers.
-FAULTED = Metrics(
-    rmse_position_m=np.nan,
-    max_error_after_perturbation_m=np.nan,
-    recovery_time_s=np.nan,
-    recovered=False,
-    rmse_yaw_rad=np.nan,
-    mean_offset_m=np.nan,
-    max_rotor_speed_rad_s=np.nan,
-    saturation_fraction=np.nan,
-    control_total_variation=np.nan,
-    crashed=True,
-)
 
-
-def stack(draws: Sequence[Metrics]) -> dict[str, np.ndarray]:
-    """K per-draw metrics -> name -> (K,) array."""
-    return {f.name: np.array([getattr(m, f.name) for m in draws]) for f in fields(Metrics)}
+def trial_draws(runs: int, first: int, spread: Spread | None) -> tuple[Draw, ...]:
+    """The K draws every trial flies (see the module docstring)."""
+    if spread is None:
+        return tuple(Draw.nominal_draws(runs, seed=first))
+    return tuple(spread.draws(runs, first=first))
 
 
 @dataclass(frozen=True)
-class SerialEvaluator:
-    """Flies every (trial, draw) one after the other with the single-flight harness."""
+class FleetEvaluator:
+    """Flies the M x K members of a batch at once (member m K + k: trial m, draw k)."""
 
     scenario: ScenarioConfig
     controller: str
-    runs_per_trial: int
-    seed: int = 0
+    draws: tuple[Draw, ...]
 
     def __call__(self, vehicles: Sequence[VehicleFile]) -> list[dict[str, np.ndarray]]:
-        from ..control.registry import make_controller
-        from ..harness import run_closed_loop
-        from ..metrics import compute_metrics
-
-        rate = self.scenario.controller_rate_hz
+        k = len(self.draws)
+        files = [vf for vf in vehicles for _ in range(k)]
+        results = fly_fleet(self.controller, files, self.scenario, list(self.draws) * len(vehicles))
         out = []
-        for vf in vehicles:
-            draws = []
-            for k in range(self.runs_per_trial):
-                ctrl = make_controller(self.controller, vf, rate)
-                try:
-                    log = run_closed_loop(vf, self.scenario, ctrl, seed=self.seed + k)
-                except ValueError:  # the controller refused a state: a fault of these gains
-                    draws.append(FAULTED)
-                    continue
-                draws.append(compute_metrics(log))
-            out.append(stack(draws))
+        for m in range(len(vehicles)):
+            runs = results[m * k : (m + 1) * k]
+            metrics = {
+                f.name: np.array([getattr(r.metrics, f.name) for r in runs])
+                for f in fields(Metrics)
+            }
+            metrics["crashed"] = np.array([r.failed for r in runs])
+            out.append(metrics)
         return out
