@@ -186,3 +186,10 @@ def test_spread_draws_and_a_resume_with_other_settings_is_refused(inputs, tmp_pa
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and f"--study space: {key}: the study was made with" in err
     assert json.loads((out / "summary.json").read_text())["trials"]["COMPLETE"] == 1
+
+
+def test_an_unusable_storage_is_one_line_exit_2(inputs, tmp_path, capsys):
+    code = main([*tune_argv(inputs, tmp_path / "out", 2), "--storage", "nope://x"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.count("\n") == 1 and "--storage nope://x: cannot open" in err

@@ -40,6 +40,15 @@ if TYPE_CHECKING:
     from ..tune.space import SearchSpace
     from ..tune.study import BatchDone
 
+EPILOG = """\
+exit codes:
+  0    the study has its N trials (or every one is running elsewhere); the report
+       (best_vehicle.yaml, summary.json, PNGs) written into --out
+  1    a worker failed
+  2    bad input: unreadable or invalid YAML, bad SPACE file, unusable --storage,
+       a study made with other settings
+  130  interrupted (SIGINT): the finished trials kept; the same command continues
+"""
 EXIT_INTERRUPTED = 130
 #: Largest --trials, --jobs, --runs-per-trial, --batch.
 MAX_TRIALS = 100_000
@@ -72,11 +81,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description="Search the gains named in a SPACE file with Optuna (TPE, ask/tell, a "
         "batch of trials at a time) on a documented cost over K seeded flights per trial; "
         "write the best gains as a vehicle YAML and Optuna's plots into --out.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--config", required=True, type=nonempty_path, help="vehicle YAML (start)")
     p.add_argument("--scenario", required=True, type=nonempty_path, help="scenario YAML")
     p.add_argument("--space", required=True, type=nonempty_path, help="SPACE YAML (gains)")
-    p.add_argument("--trials", required=True, type=_count("--trials", MAX_TRIALS))
+    p.add_argument(
+        "--trials",
+        required=True,
+        type=_count("--trials", MAX_TRIALS),
+        help="N: the study's total of finished trials (a rerun continues up to N)",
+    )
     p.add_argument("--spread", type=nonempty_path, help="SPREAD YAML: what each draw perturbs")
     p.add_argument(
         "--runs-per-trial",
@@ -90,9 +106,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         type=_count("--sampler-seed", MAX_SAMPLER_SEED, low=0),
         help="seed of the TPE sampler (worker j: + j); default: fresh entropy per worker",
     )
-    p.add_argument("--storage", help=f"Optuna storage URL (default sqlite in --out/{SQLITE_NAME})")
+    p.add_argument(
+        "--storage",
+        help="Optuna storage: an SQLAlchemy URL (postgresql+psycopg2://USER@HOST/DB, "
+        f"mysql+pymysql://..., sqlite:///FILE) or journal:FILE; default --out/{SQLITE_NAME}",
+    )
     p.add_argument("--study", help="study name (default: the SPACE file's stem)")
-    p.add_argument("--jobs", type=_count("--jobs", MAX_JOBS), default=1, help="worker processes")
+    p.add_argument(
+        "--jobs",
+        type=_count("--jobs", MAX_JOBS),
+        default=1,
+        help="worker processes here on the storage (default 1)",
+    )
     p.add_argument(
         "--batch",
         type=_count("--batch", MAX_BATCH),

@@ -43,7 +43,9 @@ class FleetEvaluator:
     def __call__(self, vehicles: Sequence[VehicleFile]) -> list[dict[str, np.ndarray]]:
         k = len(self.draws)
         files = [vf for vf in vehicles for _ in range(k)]
-        results = fly_fleet(self.controller, files, self.scenario, list(self.draws) * len(vehicles))
+        draws = list(self.draws) * len(vehicles)
+        rate = self.scenario.controller_rate_hz  # as simulate and montecarlo
+        results = fly_fleet(self.controller, files, self.scenario, draws, rate_hz=rate)
         out = []
         for m in range(len(vehicles)):
             runs = results[m * k : (m + 1) * k]
