@@ -1,6 +1,9 @@
-"""Speed of one controller step: state in, setpoint out, trajectory reference included.
+"""Speed of one controller step: state in, setpoint out, trajectory reference included;
+and of the batched step of N vehicles at once.
 
     .venv/bin/python bench/controller.py [--controllers se3,pid] [--steps 2500] [--repeat 5]
+                                         [--batch 1,10,100,1000] [--batch-steps 500]
+                                         [--batch-controllers motor_sta,se3,pid]
                                          [--write docs/benchmarks.md]
 
 For each controller the states come from its own closed-loop flight of the paper scenario
@@ -8,8 +11,14 @@ For each controller the states come from its own closed-loop flight of the paper
 states and the law's internal state are realistic); the timed call is
 ``ctrl.update(state, trajectory.reference(t))`` for that sequence, replayed ``--repeat``
 times after a reset. Figures: median and 90th percentile of the per-call times [us] (each
-call timed with ``perf_counter_ns``). ``--write`` replaces the ``## Controller`` section
-of the given markdown file (the rest is left as it is).
+call timed with ``perf_counter_ns``).
+
+Batched: ``make_batch_controller(name, [vehicle file] * N)`` stepped through the first
+``--batch-steps`` of those states, each member's position offset by its own fixed 1 cm
+draw (so the members differ); figure: the median per-call time divided by N [us per
+vehicle-step] (the reference is computed once per call, as a fleet does). ``--write``
+replaces the ``## Controller`` section of the given markdown file (the rest is left as it
+is).
 """
 
 from __future__ import annotations
@@ -29,8 +38,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from sections import write_section  # bench/sections.py, beside this script
 
 from mcopter_offboard.config import load_scenario, load_vehicle_file
-from mcopter_offboard.control.interface import VehicleState
-from mcopter_offboard.control.registry import controller_names, make_controller
+from mcopter_offboard.control.interface import BatchVehicleState, VehicleState
+from mcopter_offboard.control.registry import (
+    controller_names,
+    make_batch_controller,
+    make_controller,
+)
 from mcopter_offboard.harness import run_closed_loop
 from mcopter_offboard.trajectory import make_trajectory
 
@@ -70,7 +83,39 @@ def time_steps(name: str, states: list[VehicleState], repeat: int) -> np.ndarray
     return np.array(out) / 1000.0
 
 
-def report(rows: list[tuple[str, float, float]], steps: int, repeat: int) -> str:
+def batch_cost(name: str, states: list[VehicleState], n: int, steps: int) -> float:
+    """Median time of one batched step of ``n`` members divided by n [us per vehicle-step]."""
+    vf = load_vehicle_file(VEHICLE)
+    trajectory = make_trajectory(load_scenario(SCENARIO).trajectory)
+    offsets = 0.01 * np.random.default_rng(0).standard_normal((n, 3))
+    batch = [
+        BatchVehicleState(
+            s.t_s,
+            s.p_enu + offsets,
+            np.tile(s.v_enu, (n, 1)),
+            np.tile(s.q_enu_flu, (n, 1)),
+            np.tile(s.w_flu, (n, 1)),
+        )
+        for s in states[:steps]
+    ]
+    ctrl = make_batch_controller(name, [vf] * n)
+    clock = time.perf_counter_ns
+    out = []
+    for state in batch:
+        t0 = clock()
+        ctrl.update(state, trajectory.reference(state.t_s))
+        out.append(clock() - t0)
+    return float(statistics.median(out)) / 1000.0 / n
+
+
+def report(
+    rows: list[tuple[str, float, float]],
+    batch_rows: list[tuple[str, list[float]]],
+    sizes: list[int],
+    steps: int,
+    repeat: int,
+    batch_steps: int,
+) -> str:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     lines = [
         SECTION,
@@ -86,6 +131,20 @@ def report(rows: list[tuple[str, float, float]], steps: int, repeat: int) -> str
         "|---|---:|---:|",
     ]
     lines += [f"| {name} | {med:.1f} | {p90:.1f} |" for name, med, p90 in rows]
+    if batch_rows:
+        lines += [
+            "",
+            f"Batched (``make_batch_controller``, N members stepped at once, {batch_steps} of",
+            "the same states, each member's position offset by its own 1 cm draw): median",
+            "time of one batched step / N [us per vehicle-step]; N = 1 runs the float law.",
+            "",
+            "| controller | " + " | ".join(f"N = {n}" for n in sizes) + " |",
+            "|---|" + "---:|" * len(sizes),
+        ]
+        lines += [
+            f"| {name} | " + " | ".join(f"{c:.2f}" for c in costs) + " |"
+            for name, costs in batch_rows
+        ]
     lines += [
         "",
         f"Python {platform.python_version()}, numpy {np.__version__}, "
@@ -99,16 +158,29 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--controllers", default=",".join(controller_names()), help="comma list")
     p.add_argument("--steps", type=int, default=2500, help="states per replay")
     p.add_argument("--repeat", type=int, default=5, help="replays per controller")
+    p.add_argument("--batch", default="1,10,100,1000", help="batch sizes N ('' for none)")
+    p.add_argument("--batch-steps", type=int, default=500, help="batched steps per N")
+    p.add_argument("--batch-controllers", default="motor_sta,se3,pid", help="comma list")
     p.add_argument(
         "--write", type=Path, help="markdown file whose ## Controller section to replace"
     )
     args = p.parse_args(argv)
     rows = []
+    states: dict[str, list[VehicleState]] = {}
     for name in args.controllers.split(","):
-        times = time_steps(name, recorded_states(name, args.steps), args.repeat)
+        states[name] = recorded_states(name, args.steps)
+        times = time_steps(name, states[name], args.repeat)
         rows.append((name, float(statistics.median(times)), float(np.percentile(times, 90))))
         print(f"{name}: median {rows[-1][1]:.1f} us, p90 {rows[-1][2]:.1f} us", file=sys.stderr)
-    text = report(rows, args.steps, args.repeat)
+    sizes = [int(n) for n in args.batch.split(",") if n]
+    batch_rows = []
+    for name in args.batch_controllers.split(",") if sizes else []:
+        seq = states.get(name) or recorded_states(name, max(args.steps, args.batch_steps))
+        costs = [batch_cost(name, seq, n, args.batch_steps) for n in sizes]
+        batch_rows.append((name, costs))
+        shown = ", ".join(f"N={n} {c:.2f} us" for n, c in zip(sizes, costs, strict=True))
+        print(f"{name} batched: {shown}", file=sys.stderr)
+    text = report(rows, batch_rows, sizes, args.steps, args.repeat, args.batch_steps)
     print(text)
     if args.write:
         write_section(args.write, SECTION, text)

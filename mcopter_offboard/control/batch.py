@@ -141,13 +141,12 @@ class SingleLaw:
 
 
 def _batch_inputs(state: BatchVehicleState) -> Inputs:
-    return Inputs(
-        float(state.t_s),
-        tuple(np.asarray(state.p_enu, dtype=float).T),
-        tuple(np.asarray(state.v_enu, dtype=float).T),
-        tuple(np.asarray(state.q_enu_flu, dtype=float).T),
-        tuple(np.asarray(state.w_flu, dtype=float).T),
-    )
+    """N states as (N,) components (contiguous rows of (k, N) arrays)."""
+    rows = [
+        tuple(np.ascontiguousarray(np.asarray(a, dtype=float).T))
+        for a in (state.p_enu, state.v_enu, state.q_enu_flu, state.w_flu)
+    ]
+    return Inputs(float(state.t_s), *rows)
 
 
 def _columns(comps: Sequence[Scalar], n: int) -> np.ndarray:
@@ -207,24 +206,51 @@ class BatchLawController:
         if len(state) != self.n:
             raise ValueError(f"batch of {self.n} members stepped with {len(state)} states")
         act = _active(active, self._started)
+        if self._ops is FLOATS:
+            return self._update_one(state, ref, bool(act[0]))
         if not act.any():
             return _idle_setpoint(self._idle_speeds, self.law.n_rotors)
         x = _batch_inputs(state)
-        if self._ops is FLOATS:
-            x = Inputs(x.t_s, *(tuple(float(c[0]) for c in f) for f in (x.p, x.v, x.q, x.w)))
         with np.errstate(all="ignore"):
-            if self._ops is FLOATS and (self._diverged[0] or not _finite(x.p, x.v, x.q, x.w)):
-                out, nxt, diag = None, self.state, None
-            else:
-                out, nxt, diag = self._advance(self.state, x, ref)
-                fresh = act & ~self._started
-                if out is not None and fresh.any() and self._started.any():
-                    # members starting now take the first step of the law, the others go on
-                    first = self._advance(self.law.initial(), x, ref)
-                    out, nxt, diag = _merge(fresh, first, (out, nxt, diag))
+            out, nxt, diag = self._advance(self.state, x, ref)
+            fresh = act & ~self._started
+            if fresh.any() and self._started.any():
+                # members starting now take the first step of the law, the others go on
+                first = self._advance(self.law.initial(), x, ref)
+                out, nxt, diag = _merge(fresh, first, (out, nxt, diag))
         self._started |= act
         self.state, self._diagnostics = nxt, diag
         return self._setpoint(out, x, act)
+
+    def _update_one(self, state: BatchVehicleState, ref: Reference, act: bool) -> BatchSetpoint:
+        """A batch of one: the float law, its outputs as (1, ...) arrays (few numpy calls:
+        this is the single law's cost plus a few microseconds)."""
+        if not act or self._diverged[0]:
+            return _idle_setpoint(self._idle_speeds, self.law.n_rotors)
+        self._started[0] = True
+        x = inputs_of(state[0])
+        out = None
+        if _finite(x.p, x.v, x.q, x.w):
+            out, nxt, diag = self._advance(self.state, x, ref)
+        if out is not None:
+            q = x.q
+            norm2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
+            scalars = (out.thrust, out.collective_thrust)
+            if 0.25 < norm2 < 4.0 and _finite(
+                out.rotor_speeds, out.torque, out.q_d, out.w_d, scalars
+            ):
+                self.state, self._diagnostics = nxt, diag
+                return BatchSetpoint(
+                    np.array([out.rotor_speeds], dtype=float),
+                    np.array([float(out.thrust)]),
+                    np.array([out.torque], dtype=float),
+                    np.array([out.q_d], dtype=float),
+                    np.array([out.w_d], dtype=float),
+                    np.array([bool(out.saturated)]),
+                    np.array([float(out.collective_thrust)]),
+                )
+        self._diverged[0] = True
+        return _idle_setpoint(self._idle_speeds, self.law.n_rotors)
 
     def _advance(self, law: Any, x: Inputs, ref: Reference) -> tuple[Outputs | None, Any, Any]:
         if self._ops is not FLOATS:  # arrays carry nan and inf per member
@@ -234,11 +260,8 @@ class BatchLawController:
         except (ValueError, ZeroDivisionError, OverflowError):  # a non-finite float step
             return None, law, None
 
-    def _setpoint(self, out: Outputs | None, x: Inputs, act: np.ndarray) -> BatchSetpoint:
+    def _setpoint(self, out: Outputs, x: Inputs, act: np.ndarray) -> BatchSetpoint:
         n, idle = self.n, self._idle_speeds
-        if out is None:
-            self._diverged[:] = True
-            return _idle_setpoint(idle, self.law.n_rotors)
         q = x.q
         norm2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
         ok = _finite(x.p, x.v, x.w, out.rotor_speeds, out.torque, out.q_d, out.w_d)

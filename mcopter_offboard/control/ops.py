@@ -77,10 +77,10 @@ class FloatOps:
         """``M + a x^T`` of a matrix given as rows."""
         if len(x) == 5:
             p0, p1, p2, p3, p4 = x
-            return tuple(
+            return tuple([
                 (r0 + k * p0, r1 + k * p1, r2 + k * p2, r3 + k * p3, r4 + k * p4)
                 for (r0, r1, r2, r3, r4), k in zip(rows, a, strict=True)
-            )
+            ])  # fmt: skip
         return tuple(
             tuple(map(add, row, [ai * xk for xk in x])) for row, ai in zip(rows, a, strict=True)
         )
