@@ -147,10 +147,12 @@ class WorkerSpec:
 
     def command(self) -> str:
         """The command line of this tune (the storage left out: its URL may hold a password)."""
+        spread = "" if self.spread is None else f" --spread {self.spread}"
+        sampler = "" if self.sampler_seed is None else f" --sampler-seed {self.sampler_seed}"
         return (
             f"mcopter-offboard tune --config {self.config} --scenario {self.scenario} "
-            f"--space {self.space}{'' if self.spread is None else f' --spread {self.spread}'} "
-            f"--trials {self.trials} --runs-per-trial {self.runs_per_trial} --seed {self.seed} "
+            f"--space {self.space}{spread} --trials {self.trials} --runs-per-trial "
+            f"{self.runs_per_trial} --seed {self.seed}{sampler} --batch {self.batch} "
             f"--study {self.study} --out DIR"
         )
 

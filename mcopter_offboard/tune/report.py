@@ -42,7 +42,7 @@ def start_trial(study: optuna.Study) -> FrozenTrial | None:
 
 def write_best_vehicle(space: SearchSpace, best: FrozenTrial, path: Path, header: str) -> Path:
     """The input vehicle YAML with ``best``'s gains, checked by loading it back."""
-    text = yaml.safe_dump(space.vehicle_data(best.params), sort_keys=False)
+    text = yaml.safe_dump(space.vehicle_data(best.params), sort_keys=False, default_flow_style=None)
     comment = "".join(f"# {line}\n" for line in header.splitlines())
     path.write_text(comment + text, encoding="utf-8")
     load_vehicle_file(path)
