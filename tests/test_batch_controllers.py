@@ -246,3 +246,19 @@ def test_members_that_cannot_share_a_batch_are_refused():
                               np.tile([1.0, 0, 0, 0], (3, 1)), np.zeros((3, 3))),
             Reference(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), 0.0),
         )  # fmt: skip
+
+
+def test_make_batch_controller_names_rates_and_sizes():
+    """Unknown names list the known ones; rate_hz reaches every member (the integral of
+    motor_sta grows by dt alpha sign z per step: 0.01 s at 100 Hz); an empty batch is refused."""
+    with pytest.raises(KeyError, match="known: motor_sta"):
+        make_batch_controller("lqr", [VF])
+    with pytest.raises(ValueError, match="at least one"):
+        make_batch_controller("motor_sta", [])
+    ctrl = make_batch_controller("motor_sta", [VF, VF], rate_hz=100.0)
+    state = BatchVehicleState(0.0, np.zeros((2, 3)), np.tile([1.0, -1.0, 1.0], (2, 1)),
+                              np.tile([1.0, 0, 0, 0], (2, 1)), np.zeros((2, 3)))  # fmt: skip
+    ctrl.update(state, Reference(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), 0.0))
+    alpha = np.array(VF.controller.motor_sta.alpha_translation)
+    nu = np.array(ctrl.state.nu_translation)  # (3, N)
+    np.testing.assert_allclose(nu.T, [0.01 * alpha * [-1.0, 1.0, -1.0]] * 2, rtol=1e-12)
