@@ -9,7 +9,9 @@ Each scenario is one batch (:func:`mcopter_offboard.fleet.fly_fleet`): every row
 default spread, run i is ``simulate --seed i``). A cell gives the median and, in brackets,
 the 95th percentile over the runs (:mod:`mcopter_offboard.fleet.summary`), and the row the
 number of failed runs (crashed, or the law went non-finite, or the error exceeded 1 m).
-``out/results/<scenario>/runs.csv`` and ``summary.json`` keep every run. ``--write``
+``out/results/<scenario>/<row>.csv`` keeps every run of a cell; the tables are made from
+those files, so ``--rows a,b`` flies only rows a and b (on the same draws) and rewrites the
+tables with the other rows' saved runs (``--table-only`` flies nothing). ``--write``
 replaces the text between the ``<!-- results:begin -->`` / ``<!-- results:end -->``
 markers (and ``--scan`` the ``scan`` markers) of the markdown file.
 
@@ -25,18 +27,20 @@ files and ablations to :data:`ROWS`.
 from __future__ import annotations
 
 import argparse
-import json
+import csv
+import math
 import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from mcopter_offboard.config import VehicleFile, load_scenario, load_vehicle_file
-from mcopter_offboard.fleet import RunResult, fly_fleet, load_spread
-from mcopter_offboard.fleet.summary import percentile, summarize, write_csv
-from mcopter_offboard.metrics import json_safe
+from mcopter_offboard.fleet import fly_fleet, load_spread
+from mcopter_offboard.fleet.summary import percentile, write_csv
 
 VEHICLE = "configs/paper_quad.yaml"
 SCENARIOS = (
@@ -73,10 +77,9 @@ ROWS: list[Row] = [
 ]
 
 
-def fleet(
-    scenario: str, rows: list[Row], files: list[VehicleFile], draws: list, out: Path
-) -> dict[str, list[RunResult]]:
-    """Every row on the scenario's draws in one batch; results by row label."""
+def fleet(scenario: str, rows: list[Row], files: list[VehicleFile], draws: list, out: Path) -> None:
+    """Every row on the scenario's draws in one batch; each row's runs to
+    ``out/<scenario>/<label>.csv``."""
     sc = load_scenario(f"configs/scenarios/{scenario}.yaml")
     k = len(draws)
     names = [r.controller for r in rows for _ in range(k)]
@@ -85,25 +88,32 @@ def fleet(
     results = fly_fleet(names, vfs, sc, draws * len(rows), rate_hz=sc.controller_rate_hz)
     wall = time.perf_counter() - t0
     print(f"{scenario}: {len(results)} flights in {wall:.0f} s", file=sys.stderr)
-    by_row = {r.label: results[i * k : (i + 1) * k] for i, r in enumerate(rows)}
-    cell = out / scenario
-    cell.mkdir(parents=True, exist_ok=True)
-    write_csv(cell / "runs.csv", results)
-    summary = {label: summarize(rs)[rs[0].controller] for label, rs in by_row.items()}
-    (cell / "summary.json").write_text(json.dumps(json_safe(summary), indent=2) + "\n")
-    return by_row
+    (out / scenario).mkdir(parents=True, exist_ok=True)
+    for i, r in enumerate(rows):
+        write_csv(out / scenario / f"{r.label}.csv", results[i * k : (i + 1) * k])
+
+
+def cells(out: Path, scenario: str, rows: list[Row]) -> dict[str, list[dict[str, str]]]:
+    """The saved runs of each row (a row not flown yet is left out, with a warning)."""
+    got = {}
+    for r in rows:
+        path = out / scenario / f"{r.label}.csv"
+        if not path.exists():
+            print(f"{scenario}: no runs of {r.label} in {path}: row left out", file=sys.stderr)
+            continue
+        with path.open() as f:
+            got[r.label] = list(csv.DictReader(f))
+    return got
 
 
 def _cell(values: list[float], scale: float, digits: int) -> str:
-    import numpy as np
-
     x = np.array(values, dtype=float)
     x = x[~np.isnan(x)]
     if not x.size:
         return "-"
 
     def fmt(v: float) -> str:
-        return "never" if v == float("inf") else f"{scale * v:.{digits}f}"
+        return "never" if v == math.inf else f"{scale * v:.{digits}f}"
 
     return f"{fmt(percentile(x, 50))} ({fmt(percentile(x, 95))})"
 
@@ -120,7 +130,7 @@ COLUMNS = (
 )
 
 
-def table(scenario: str, by_row: dict[str, list[RunResult]]) -> str:
+def table(scenario: str, by_row: dict[str, list[dict[str, str]]]) -> str:
     """One markdown table: median (p95) per metric, failed runs per row."""
     lines = [
         f"**{scenario}**",
@@ -128,12 +138,12 @@ def table(scenario: str, by_row: dict[str, list[RunResult]]) -> str:
         "| controller | failed / runs | " + " | ".join(c[0] for c in COLUMNS) + " |",
         "|---|---:|" + "---:|" * len(COLUMNS),
     ]
-    for label, rs in by_row.items():
-        failed = sum(r.failed for r in rs)
-        crashed = sum(r.metrics.crashed for r in rs)
-        fail = f"{failed} / {len(rs)}" + (f" ({crashed} crashed)" if crashed else "")
-        cells = [_cell([getattr(r.metrics, m) for r in rs], s, d) for _, m, s, d in COLUMNS]
-        lines.append(f"| {label} | {fail} | " + " | ".join(cells) + " |")
+    for label, runs in by_row.items():
+        failed = sum(r["failed"] == "True" for r in runs)
+        crashed = sum(r["crashed"] == "True" for r in runs)
+        fail = f"{failed} / {len(runs)}" + (f" ({crashed} crashed)" if crashed else "")
+        cols = [_cell([float(r[m]) for r in runs], s, d) for _, m, s, d in COLUMNS]
+        lines.append(f"| {label} | {fail} | " + " | ".join(cols) + " |")
     lines.append("")
     return "\n".join(lines)
 
@@ -157,7 +167,8 @@ def scan(draws: list, out: Path) -> str:
         for w, a in grid:
             rows.append(Row(f"{kind} w={w:g} a={a:g}", kind))
             files.append(_with_gains(vf, kind, make(w, a, SCAN_YAW)))
-    by_row = fleet("paper_square_realistic", rows, files, draws, out / "scan")
+    fleet("paper_square_realistic", rows, files, draws, out / "scan")
+    by_row = cells(out / "scan", "paper_square_realistic", rows)
     lines = []
     for kind in ("se3", "pid"):
         lines += [
@@ -169,14 +180,14 @@ def scan(draws: list, out: Path) -> str:
             "|---|" + "---:|" * len(SCAN_ATTITUDE),
         ]
         for w in SCAN_POSITION:
-            cells = []
+            texts = []
             for a in SCAN_ATTITUDE:
-                rs = by_row[f"{kind} w={w:g} a={a:g}"]
-                med = percentile([r.metrics.rmse_position_m for r in rs], 50)
-                failed = sum(r.failed for r in rs)
+                runs = by_row[f"{kind} w={w:g} a={a:g}"]
+                med = percentile(np.array([float(r["rmse_position_m"]) for r in runs]), 50)
+                failed = sum(r["failed"] == "True" for r in runs)
                 text = "-" if not med < 1.0 else f"{1000.0 * med:.1f}"
-                cells.append(text + (f" ({failed})" if failed else ""))
-            lines.append(f"| {w:g} | " + " | ".join(cells) + " |")
+                texts.append(text + (f" ({failed})" if failed else ""))
+            lines.append(f"| {w:g} | " + " | ".join(texts) + " |")
         lines.append("")
     return "\n".join(lines)
 
@@ -198,6 +209,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=Path("out/results"), help="runs.csv per scenario")
     p.add_argument("--write", type=Path, help="markdown file with the results markers")
     p.add_argument("--scan", action="store_true", help="run the baselines' bandwidth grid")
+    p.add_argument(
+        "--table-only", action="store_true", help="fly nothing: the tables from the saved runs"
+    )
     args = p.parse_args(argv)
     draws = load_spread(args.spread).draws(args.runs)
     if args.scan:
@@ -206,11 +220,13 @@ def main(argv: list[str] | None = None) -> int:
         if args.write:
             write_between_markers(args.write, text, "scan")
         return 0
+    scenarios = args.scenarios.split(",")
     rows = ROWS if not args.rows else [r for r in ROWS if r.label in args.rows.split(",")]
-    files = [load_vehicle_file(r.config) for r in rows]
-    text = "\n".join(
-        table(s, fleet(s, rows, files, draws, args.out)) for s in args.scenarios.split(",")
-    )
+    if not args.table_only:
+        files = [load_vehicle_file(r.config) for r in rows]
+        for s in scenarios:
+            fleet(s, rows, files, draws, args.out)
+    text = "\n".join(table(s, cells(args.out, s, ROWS)) for s in scenarios)
     print(text)
     if args.write:
         write_between_markers(args.write, text)

@@ -3,7 +3,8 @@
 # capture). Each error per axis is white + first-order Gauss-Markov (tau in *_markov_tau_s)
 # + a bias drawn per flight (*_bias_sigma_*), see mcopter_sim/sensors.py. Total 1-sigma per
 # axis: position 3.6 mm, velocity 0.71 cm/s, attitude 0.07 deg, rates 0.005 rad/s; latency 5
-# / 5 ms, motor lag 20 ms. The family: sensing_mild, sensing_moderate, sensing_severe. World
+# / 5 ms, motor lag 20 ms. The family: sensing_mild, sensing_moderate, sensing_severe;
+# configs/spreads/sensing.yaml draws across the same ranges around sensing_moderate. World
 # ENU, SI units.
 name: sensing_mild
 description: >-

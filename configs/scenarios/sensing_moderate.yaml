@@ -3,7 +3,8 @@
 # Each error per axis is white + first-order Gauss-Markov (tau in *_markov_tau_s) + a bias
 # drawn per flight (*_bias_sigma_*), see mcopter_sim/sensors.py. Total 1-sigma per axis:
 # position 9.1 mm, velocity 1.87 cm/s, attitude 0.23 deg, rates 0.022 rad/s; latency 10 / 10
-# ms, motor lag 35 ms. The family: sensing_mild, sensing_moderate, sensing_severe. World
+# ms, motor lag 35 ms. The family: sensing_mild, sensing_moderate, sensing_severe;
+# configs/spreads/sensing.yaml draws across the same ranges around sensing_moderate. World
 # ENU, SI units.
 name: sensing_moderate
 description: >-

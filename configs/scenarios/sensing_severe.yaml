@@ -3,7 +3,8 @@
 # Each error per axis is white + first-order Gauss-Markov (tau in *_markov_tau_s) + a bias
 # drawn per flight (*_bias_sigma_*), see mcopter_sim/sensors.py. Total 1-sigma per axis:
 # position 19.3 mm, velocity 5.00 cm/s, attitude 0.47 deg, rates 0.050 rad/s; latency 20 /
-# 20 ms, motor lag 50 ms. The family: sensing_mild, sensing_moderate, sensing_severe. World
+# 20 ms, motor lag 50 ms. The family: sensing_mild, sensing_moderate, sensing_severe;
+# configs/spreads/sensing.yaml draws across the same ranges around sensing_moderate. World
 # ENU, SI units.
 name: sensing_severe
 description: >-

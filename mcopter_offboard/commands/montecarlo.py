@@ -4,7 +4,7 @@ Run i of every controller flies the same draw (common random numbers: seed, mode
 sensing, start; :mod:`mcopter_offboard.fleet.spread`). Writes into ``--out DIR``:
 
 - ``runs.csv``: one row per (controller, run): every metric, the draw, crashed / diverged /
-  failed (an undefined or infinite metric is an empty cell);
+  failed (an undefined metric is nan, a recovery that never happens inf);
 - ``summary.json``: per controller the crash, divergence and failure counts with the failing
   draws, and p5 / p50 / p95 / max of every metric; the command line;
 - ``figures/<metric>.png``: the empirical CDF of each metric, controllers side by side.

@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Sequence
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +27,7 @@ PERCENTILES = (5.0, 50.0, 95.0)
 def row(result: RunResult) -> dict[str, object]:
     """One run as flat columns: controller, run, every metric, the draw, the flags."""
     out: dict[str, object] = {"controller": result.controller, "run": result.draw.index}
-    out.update(result.metrics.to_json_dict())
+    out.update(asdict(result.metrics))
     out.update(result.draw.row())
     out["diverged"] = result.diverged
     out["failed"] = result.failed
@@ -34,7 +35,8 @@ def row(result: RunResult) -> dict[str, object]:
 
 
 def write_csv(path: Path, results: Sequence[RunResult]) -> Path:
-    """One row per run (``row``); an undefined or infinite metric is an empty cell."""
+    """One row per run (``row``); an undefined metric is ``nan``, a recovery that never
+    happens ``inf`` (what ``float()`` and pandas read back)."""
     rows = [row(r) for r in results]
     with path.open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
