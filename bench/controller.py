@@ -11,7 +11,8 @@ For each controller the states come from its own closed-loop flight of the paper
 states and the law's internal state are realistic); the timed call is
 ``ctrl.update(state, trajectory.reference(t))`` for that sequence, replayed ``--repeat``
 times after a reset. Figures: median and 90th percentile of the per-call times [us] (each
-call timed with ``perf_counter_ns``).
+call timed with ``--clock``: ``process`` (default) the CPU time of this process, which a
+loaded machine's other processes do not inflate, or ``wall``).
 
 Batched: ``make_batch_controller(name, [vehicle file] * N)`` stepped through the first
 ``--batch-steps`` of those states, each member's position offset by its own fixed 1 cm
@@ -67,12 +68,18 @@ def recorded_states(name: str, steps: int) -> list[VehicleState]:
     ]
 
 
+#: ``--clock``: CPU time of this process (robust to the other processes on a loaded
+#: machine: a preempted call is not charged their time) or the wall clock.
+CLOCKS = {"process": time.process_time_ns, "wall": time.perf_counter_ns}
+CLOCK = CLOCKS["process"]
+
+
 def time_steps(name: str, states: list[VehicleState], repeat: int) -> np.ndarray:
     """Per-call times [us] of update(state, reference(t)) over ``repeat`` replays."""
     vf = load_vehicle_file(VEHICLE)
     trajectory = make_trajectory(load_scenario(SCENARIO).trajectory)
     ctrl = make_controller(name, vf)
-    clock = time.perf_counter_ns
+    clock = CLOCK
     out = []
     for _ in range(repeat):
         ctrl.reset()
@@ -99,7 +106,7 @@ def batch_cost(name: str, states: list[VehicleState], n: int, steps: int) -> flo
         for s in states[:steps]
     ]
     ctrl = make_batch_controller(name, [vf] * n)
-    clock = time.perf_counter_ns
+    clock = CLOCK
     out = []
     for state in batch:
         t0 = clock()
@@ -115,6 +122,7 @@ def report(
     steps: int,
     repeat: int,
     batch_steps: int,
+    clock: str,
 ) -> str:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     lines = [
@@ -122,8 +130,10 @@ def report(
         "",
         "One controller step in CPython (state in, setpoint out, trajectory reference",
         f"included): {steps} states of each controller's own paper_square flight replayed",
-        f"{repeat} times; median and 90th percentile per call. Target for motor_sta:",
-        f"<= {TARGET_US:g} us median (RotorPy's SE(3) controller + trajectory: ~190 us here).",
+        f"{repeat} times; median and 90th percentile per call ({clock} clock: "
+        + ("the CPU time of this process)." if clock == "process" else "wall time)."),
+        f"Target for motor_sta: <= {TARGET_US:g} us median (RotorPy's SE(3) controller +",
+        "trajectory: ~190 us here).",
         "",
         "    .venv/bin/python bench/controller.py --write docs/benchmarks.md",
         "",
@@ -158,6 +168,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--controllers", default=",".join(controller_names()), help="comma list")
     p.add_argument("--steps", type=int, default=2500, help="states per replay")
     p.add_argument("--repeat", type=int, default=5, help="replays per controller")
+    p.add_argument("--clock", choices=sorted(CLOCKS), default="process", help="timer per call")
     p.add_argument("--batch", default="1,10,100,1000", help="batch sizes N ('' for none)")
     p.add_argument("--batch-steps", type=int, default=500, help="batched steps per N")
     p.add_argument("--batch-controllers", default="motor_sta,se3,pid", help="comma list")
@@ -165,6 +176,8 @@ def main(argv: list[str] | None = None) -> int:
         "--write", type=Path, help="markdown file whose ## Controller section to replace"
     )
     args = p.parse_args(argv)
+    global CLOCK
+    CLOCK = CLOCKS[args.clock]
     rows = []
     states: dict[str, list[VehicleState]] = {}
     for name in args.controllers.split(","):
@@ -180,7 +193,7 @@ def main(argv: list[str] | None = None) -> int:
         batch_rows.append((name, costs))
         shown = ", ".join(f"N={n} {c:.2f} us" for n, c in zip(sizes, costs, strict=True))
         print(f"{name} batched: {shown}", file=sys.stderr)
-    text = report(rows, batch_rows, sizes, args.steps, args.repeat, args.batch_steps)
+    text = report(rows, batch_rows, sizes, args.steps, args.repeat, args.batch_steps, args.clock)
     print(text)
     if args.write:
         write_section(args.write, SECTION, text)
