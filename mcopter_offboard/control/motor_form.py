@@ -1,0 +1,158 @@
+"""The motor form of sec. 4 computed with the algebra: M_r, M_e, log M_e and the moment point.
+
+World ENU, body FLU, SI units; 6-bivectors ``(e23, e31, e12 | e41, e42, e43)`` as components
+(one vehicle's floats or a batch's (N,) arrays, :mod:`.ops`).
+
+- :func:`tracking_error_log`, :func:`tracking_error`: ``M_r = T(t_r) R_d`` (eq. 48, factor
+  order of ``M = T R``),
+  ``M = T(t) R_s``, ``M_e = M_r ~M`` and ``z1 = log M_e`` (six components, the half-angle
+  convention of eq. 33: a pure translation error ``d`` has dual part ``d / 2``). With the
+  moment point at the world origin this is the printed error; at the centre of mass it is
+  ``log(~T M_e T) = log(T(t_r - t) R_d ~R_s)``. The rotation parts are equal in both; the
+  dual parts are equal when the vehicle is at the origin or when ``R_d = R_s``. The law's
+  translational error is the translation ``d`` of ``M_e = T(d) R_e`` (:func:`tracking_error`).
+- :func:`twisting_term`: the super-twisting term of eq. (56) on the sliding twist
+  ``z2 = V_d - V``. Given about the centre of mass, ``z2_C``; the printed ``V_S`` takes
+  moments about the world origin, ``z2_O = T z2_C ~T`` (``u = v - omega x t``). The law
+  written about the origin, ``U_O = V_d' - F + STA(z2_O)``, is in centre-of-mass
+  coordinates ``~T STA(z2_O) T + [I_m v, z2_C]`` plus the same feed-forward, where the
+  commutator (``(ab - ba) / 2``) is the rate of the transport (``T' ~T = I_m v / 2``); it
+  closes ``z2_O' = -STA(z2_O) - w_O`` exactly. With the moment point at the centre of mass
+  it is ``STA(z2_C)``. The two agree when the vehicle is at the origin at rest (``t = 0``,
+  ``v = 0``); elsewhere the origin form feeds ``t x`` the rotational sliding error into the
+  translational part, scaled by the translational gains (docs/derivation.md, "Moment
+  point").
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Literal
+
+from mcopter_offboard.algebra import Motor, commutator
+
+from .ops import Ops, Scalar
+
+__all__ = [
+    "MomentPoint",
+    "from_origin",
+    "tracking_error",
+    "tracking_error_log",
+    "transport",
+    "twisting_term",
+]
+
+MomentPoint = Literal["centre_of_mass", "world_origin"]
+Six = tuple[Scalar, Scalar, Scalar, Scalar, Scalar, Scalar]
+#: The super-twisting of one 6-bivector (rotation part first), components in, out.
+Twisting = Callable[[Sequence[Scalar]], Sequence[Scalar]]
+
+
+def _translator(t: Sequence[Scalar], ops: Ops, sign: float = 1.0) -> Motor:
+    h = 0.5 * sign
+    return ops.motor((1.0, 0.0, 0.0, 0.0, h * t[0], h * t[1], h * t[2], 0.0))
+
+
+def _rotor(q: Sequence[Scalar], ops: Ops) -> Motor:
+    return ops.motor((q[0], -q[1], -q[2], -q[3], 0.0, 0.0, 0.0, 0.0))
+
+
+def _six(b: object, ops: Ops) -> Six:
+    c = ops.bivector(b)
+    return (c[0], c[1], c[2], c[3], c[4], c[5])
+
+
+def _error_motor(
+    q_d: Sequence[Scalar],
+    t_r: Sequence[Scalar],
+    q: Sequence[Scalar],
+    t: Sequence[Scalar],
+    moment_point: MomentPoint,
+    ops: Ops,
+) -> Motor:
+    m_r = _translator(t_r, ops) * _rotor(q_d, ops)  # eq. (48)
+    m = _translator(t, ops) * _rotor(q, ops)
+    m_e = m_r * m.reverse()
+    if moment_point == "centre_of_mass":
+        m_e = _translator(t, ops, -1.0) * m_e * _translator(t, ops)
+    return m_e
+
+
+def tracking_error_log(
+    q_d: Sequence[Scalar],
+    t_r: Sequence[Scalar],
+    q: Sequence[Scalar],
+    t: Sequence[Scalar],
+    moment_point: MomentPoint,
+    ops: Ops,
+) -> Six:
+    """``z1 = log M_e`` (six components) of the reference ``(q_d, t_r)`` and the vehicle
+    ``(q, t)`` (Hamilton (w, x, y, z), positions [m])."""
+    return _six(_error_motor(q_d, t_r, q, t, moment_point, ops).log(), ops)
+
+
+def tracking_error(
+    q_d: Sequence[Scalar],
+    t_r: Sequence[Scalar],
+    q: Sequence[Scalar],
+    t: Sequence[Scalar],
+    moment_point: MomentPoint,
+    ops: Ops,
+) -> tuple[Six, tuple[Scalar, Scalar, Scalar]]:
+    """``log M_e`` (six components) and the translation ``d`` of ``M_e = T(d) R_e`` [m]:
+    ``t_r - t`` about the centre of mass, ``t_r - R_e t`` about the world origin. ``d`` is
+    the paper's dual part ``t_r - t_S`` of its ``z1 = log(R_d ~R_s) + (t_r - t_S) I_m``;
+    the exact logarithm's dual part equals ``d / 2`` only to first order in the rotation
+    error (a screw mixes in the rotation)."""
+    m_e = _error_motor(q_d, t_r, q, t, moment_point, ops)
+    d = ops.bivector(m_e.translation())
+    return _six(m_e.log(), ops), (d[0], d[1], d[2])
+
+
+def transport(b: Sequence[Scalar], t: Sequence[Scalar], ops: Ops, sign: float = 1.0) -> Six:
+    """``T(t) b ~T(t)`` (``sign = -1``: ``~T b T``): a twist or wrench about the point ``t``
+    re-expressed about the world origin (and back)."""
+    return _six(_translator(t, ops, sign).apply_lines(ops.bivector_array(b)), ops)
+
+
+def from_origin(
+    u_o: Sequence[Scalar],
+    z2_c: Sequence[Scalar],
+    t: Sequence[Scalar],
+    v: Sequence[Scalar],
+    ops: Ops,
+) -> Six:
+    """The STA term ``u_o`` computed on ``z2_O = transport(z2_c, t)`` in centre-of-mass
+    coordinates: ``~T u_o T + [I_m v, z2_c]`` (module docstring)."""
+    back = transport(u_o, t, ops, -1.0)
+    zero = 0.0 * v[0]
+    rate = _six(
+        commutator(
+            ops.bivector_array((zero, zero, zero, v[0], v[1], v[2])), ops.bivector_array(z2_c)
+        ),
+        ops,
+    )
+    return (
+        back[0] + rate[0],
+        back[1] + rate[1],
+        back[2] + rate[2],
+        back[3] + rate[3],
+        back[4] + rate[4],
+        back[5] + rate[5],
+    )
+
+
+def twisting_term(
+    z2_c: Sequence[Scalar],
+    t: Sequence[Scalar],
+    v: Sequence[Scalar],
+    sta: Twisting,
+    moment_point: MomentPoint,
+    ops: Ops,
+) -> Six:
+    """The STA term of eq. (56) in centre-of-mass coordinates (module docstring), for the
+    sliding twist ``z2_c`` about the centre of mass at ``t`` [m] moving with ``v`` [m/s]."""
+    if moment_point == "centre_of_mass":
+        u = sta(z2_c)
+        return (u[0], u[1], u[2], u[3], u[4], u[5])
+    return from_origin(sta(transport(z2_c, t, ops)), z2_c, t, v, ops)
