@@ -144,3 +144,16 @@ def test_offboard_rooms_import_downward_only() -> None:
         if t in rooms and rank[rooms[t]] > rank[room]
     ]
     assert upward == []
+
+
+def test_every_package_is_listed_for_installation() -> None:
+    """pyproject.toml lists its packages by name: a non-editable install (the Dockerfile's
+    ``pip install .``) carries only those, so every package directory must be listed."""
+    import tomllib
+
+    listed = set(
+        tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
+    )
+    found = {module_name(ROOT, p.parent / "__init__.py") for top in ("mcopter_offboard", "sim")
+             for p in (ROOT / top).rglob("__init__.py")}  # fmt: skip
+    assert found == listed
