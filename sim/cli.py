@@ -22,6 +22,8 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from mcopter_offboard.connection import check_connection
+
 if TYPE_CHECKING:
     from mcopter_offboard.config import ScenarioConfig, VehicleFile
 
@@ -32,35 +34,6 @@ MAX_SPEED = 1000.0
 PHYSICS_RATE_HZ = (100.0, 20000.0)
 #: The vehicle file flown without --config (relative to the repository / package data).
 DEFAULT_VEHICLE = "configs/paper_quad.yaml"
-
-_HOST = re.compile(r"[A-Za-z0-9_.\-]+")
-_FORMS = (
-    "udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, tcpin:HOST:PORT or a serial device "
-    "/dev/NAME[,BAUD]"
-)
-
-
-def check_connection(text: str) -> str | None:
-    """Why pymavlink cannot open ``text`` as the simulator's link (None: it can).
-
-    ``udpin``/``udp``/``tcpin`` listen (port 0: any free one), ``udpout``/``tcp`` send to
-    a port 1-65535; a serial device is ``/dev/NAME[,BAUD]``.
-    """
-    what = f"--mavlink {text!r}"
-    scheme, sep, rest = text.partition(":")
-    if sep and scheme in ("udpin", "udp", "tcpin", "udpout", "tcp"):
-        host, sep, port = rest.rpartition(":")
-        if not (sep and _HOST.fullmatch(host) and re.fullmatch(r"[0-9]+", port)):
-            return f"{what}: expected {scheme}:HOST:PORT"
-        if int(port) > 65535:
-            return f"{what}: port {int(port)} out of range 0-65535"
-        if int(port) == 0 and scheme in ("udpout", "tcp"):
-            return f"{what}: port 0 only listens (udpin/tcpin); {scheme} needs 1-65535"
-        return None
-    device, sep, baud = text.partition(",")
-    if re.fullmatch(r"/dev/[^:,]+", device) and (not sep or re.fullmatch(r"[1-9][0-9]*", baud)):
-        return None
-    return f"{what}: expected {_FORMS}"
 
 
 def default_vehicle() -> Path | str:

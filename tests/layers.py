@@ -21,10 +21,12 @@ from pathlib import Path
 
 #: (module prefix, group, rank); the first prefix that matches a module wins.
 GROUPS: tuple[tuple[str, str, int], ...] = (
-    # 0: shared by both packages: the typed YAML schema, frame conversion, MAVLink signing
+    # 0: shared by both packages: the typed YAML schema, frame conversion, MAVLink signing,
+    #    the connection-string grammar
     ("mcopter_offboard.config", "shared", 0),
     ("mcopter_offboard.frames", "shared", 0),
     ("mcopter_offboard.signing", "shared", 0),
+    ("mcopter_offboard.connection", "shared", 0),
     # 1-4: the algebra, the paper's model, the laws, the reference trajectories
     ("mcopter_offboard.algebra", "algebra", 1),
     ("mcopter_offboard.model", "model", 2),

@@ -329,7 +329,7 @@ def test_plausibility_gate_reanchors_after_max_rejected() -> None:
 
 def test_monitor_checks_numbers() -> None:
     safety = mission().safety
-    mon = SafetyMonitor(safety, 100.0)
+    mon = SafetyMonitor(safety)
     st = lambda t, x: VehicleState(  # noqa: E731
         t_s=t, p_enu=np.array([x, 0.0, 1.0]), v_enu=np.zeros(3),
         q_enu_flu=np.array([1.0, 0, 0, 0]), w_flu=np.zeros(3),

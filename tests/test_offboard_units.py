@@ -20,11 +20,8 @@ from mcopter_offboard.offboard.link.mav import mavlink
 from mcopter_offboard.offboard.link.timesync import Timesync, TimesyncSample
 from mcopter_offboard.offboard.mission.ground import GroundSequence
 from mcopter_offboard.offboard.mission.plan import Plan
-from mcopter_offboard.offboard.mission.safety import (
-    SafetyMonitor,
-    clamp_into_fence,
-    setpoint_is_finite,
-)
+from mcopter_offboard.offboard.mission.safety import SafetyMonitor, clamp_into_fence
+from mcopter_offboard.offboard.output.limits import OutputLimits, setpoint_is_finite
 from mcopter_offboard.offboard.output.outputs import (
     MASK_IGNORE_ATTITUDE,
     MASK_IGNORE_RATES,
@@ -307,7 +304,7 @@ def _state(p=(0.0, 0.0, 1.0), q=(1.0, 0.0, 0.0, 0.0), w=(0.0, 0.0, 0.0)) -> Vehi
 
 def test_safety_limits() -> None:
     cfg = _mission().safety
-    mon = SafetyMonitor(cfg, 96.552)
+    mon = SafetyMonitor(cfg)
     assert mon.check_state(_state()) is None
     tilt = math.radians(46)
     assert mon.check_state(_state(q=(math.cos(tilt / 2), math.sin(tilt / 2), 0, 0))).kind == "tilt"
@@ -318,13 +315,17 @@ def test_safety_limits() -> None:
 
 
 def test_thrust_is_clipped_and_faults_only_when_it_persists() -> None:
-    mon = SafetyMonitor(_mission().safety, 100.0)  # cap 95 N, 0.25 s
-    assert mon.limit_thrust(50.0, 0.0) == (50.0, None)
-    assert mon.limit_thrust(120.0, 1.0) == (95.0, None)
-    assert mon.limit_thrust(120.0, 1.2) == (95.0, None)
-    assert mon.limit_thrust(50.0, 1.21) == (50.0, None)  # a break restarts the timer
-    assert mon.limit_thrust(120.0, 1.3)[1] is None
-    thrust, fault = mon.limit_thrust(120.0, 1.56)
+    mon = OutputLimits(_mission().safety, 100.0)  # cap 95 N, 0.25 s
+    level = _sp(np.array([1.0, 0, 0, 0]))
+    assert mon.check(level, 50.0, 0.0) == (50.0, None)
+    assert mon.check(level, 120.0, 1.0) == (95.0, None)
+    assert mon.check(level, 120.0, 1.2) == (95.0, None)
+    assert mon.check(level, 50.0, 1.21) == (
+        50.0,
+        None,
+    )  # a break restarts the timer
+    assert mon.check(level, 120.0, 1.3)[1] is None
+    thrust, fault = mon.check(level, 120.0, 1.56)
     assert thrust == 95.0 and fault.kind == "thrust"
 
 
@@ -332,6 +333,8 @@ def test_nan_setpoint_and_fence_clamp() -> None:
     q = np.array([1.0, 0, 0, 0])
     assert setpoint_is_finite(_sp(q))
     assert not setpoint_is_finite(_sp(q, thrust=math.nan))
+    thrust, fault = OutputLimits(_mission().safety, 100.0).check(_sp(q, thrust=math.nan), 1.0, 0.0)
+    assert math.isnan(thrust) and str(fault) == "controller: non-finite setpoint"
     fence = _mission().safety.geofence
     np.testing.assert_allclose(clamp_into_fence([5.0, -0.5, -3.0], fence, 0.2), [2.8, -0.5, -0.8])
 

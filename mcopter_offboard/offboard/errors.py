@@ -30,6 +30,8 @@ autopilot's landing, 5, overrides it).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 EXIT_OK = 0
 EXIT_SETUP = 2
 EXIT_LINK_LOST = 3
@@ -91,3 +93,15 @@ class VehicleRefusedError(OffboardError):
 
 class ArmingNotConfirmedError(OffboardError):
     """Neither ``--arm`` nor an interactive confirmation allowed arming."""
+
+
+@dataclass(frozen=True, slots=True)
+class Fault:
+    """What went wrong: ``kind`` (stale, tilt, rate, geofence, controller, thrust, tracking,
+    ground, latency, implausible) and a one-line ``detail`` with the numbers."""
+
+    kind: str
+    detail: str
+
+    def __str__(self) -> str:
+        return f"{self.kind}: {self.detail}"

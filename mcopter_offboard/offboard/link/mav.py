@@ -14,7 +14,6 @@ from __future__ import annotations
 import contextlib
 import errno
 import os
-import re
 import select
 import socket
 import struct
@@ -29,7 +28,8 @@ from pymavlink import mavutil
 if mavutil.mavlink.WIRE_PROTOCOL_VERSION != "2.0":  # imported before us, as MAVLink 1
     mavutil.set_dialect("ardupilotmega")
 
-from ... import signing
+from ... import connection, signing
+from ...connection import ConnectionSpec
 from ..errors import ConnectionStringError, LinkError
 from .tlog import TlogWriter
 
@@ -42,69 +42,16 @@ SO_TIMESTAMPNS = 35
 DEFAULT_SOURCE_SYSTEM = 255
 DEFAULT_SOURCE_COMPONENT = 191
 
-_HOST_PORT = re.compile(r"^(?P<host>[A-Za-z0-9_.\-]+):(?P<port>\d{1,5})$")
-_FORMS = (
-    "udpin:HOST:PORT (listen), udpout:HOST:PORT, udp:HOST:PORT (= udpin), tcp:HOST:PORT, "
-    "tcpin:HOST:PORT, or a serial device /dev/ttyX[,BAUD] / serial:/dev/ttyX:BAUD"
-)
-
-
-@dataclass(frozen=True, slots=True)
-class ConnectionSpec:
-    """A validated connection string: ``kind`` and either host/port or device/baud."""
-
-    kind: str
-    host: str = ""
-    port: int = 0
-    device: str = ""
-    baud: int = 0
-
-    @property
-    def url(self) -> str:
-        """The string handed to ``mavutil.mavlink_connection``."""
-        if self.kind == "serial":
-            return self.device
-        return f"{self.kind}:{self.host}:{self.port}"
-
 
 def parse_connection(text: str) -> ConnectionSpec:
-    """Validate a pymavlink connection string; raise :class:`ConnectionStringError` if bad."""
+    """A connection string of :mod:`mcopter_offboard.connection`'s grammar (blanks around it
+    ignored); raise :class:`ConnectionStringError` (exit 2) if bad."""
     text = text.strip()
-    for prefix in ("udpin", "udpout", "udp", "tcpin", "tcp"):
-        if text.startswith(prefix + ":"):
-            rest = text[len(prefix) + 1 :]
-            match = _HOST_PORT.match(rest)
-            if match is None:
-                raise ConnectionStringError(
-                    f"bad connection string {text!r}: expected {prefix}:HOST:PORT"
-                )
-            port = int(match["port"])
-            if port > 65535 or (port == 0 and prefix not in ("udpin", "udp")):
-                raise ConnectionStringError(
-                    f"bad connection string {text!r}: port {port} out of range"
-                )
-            kind = "udpin" if prefix == "udp" else prefix
-            return ConnectionSpec(kind, host=match["host"], port=port)
-    device, baud = _split_serial(text)
-    if device is None:
-        raise ConnectionStringError(f"bad connection string {text!r}: expected {_FORMS}")
-    return ConnectionSpec("serial", device=device, baud=baud)
-
-
-def _split_serial(text: str) -> tuple[str | None, int]:
-    """``/dev/ttyX``, ``/dev/ttyX,BAUD``, ``serial:/dev/ttyX:BAUD``, ``COMn[,BAUD]``."""
-    body = text.removeprefix("serial:")
-    baud = 115200
-    for sep in (",", ":"):
-        head, _, tail = body.rpartition(sep)
-        if head and tail.isdigit():
-            body, baud = head, int(tail)
-            break
-    if not (body.startswith("/dev/") or re.fullmatch(r"COM\d+", body)):
-        return None, 0
-    if baud <= 0:
-        return None, 0
-    return body, baud
+    try:
+        return connection.parse_connection(text)
+    except connection.ConnectionStringError as exc:
+        more = f" (or {connection.MORE_SERIAL_FORMS})" if "serial" in str(exc) else ""
+        raise ConnectionStringError(f"bad connection string {text!r}: {exc}{more}") from None
 
 
 def load_signing_key(*, key_file: str | None = None, key_env: str | None = None) -> bytes | None:

@@ -1,22 +1,31 @@
 """The control step of an airborne cycle on a fresh state sample (world ENU, body FLU, SI).
 
-Before the plan starts (the autopilot's arming delay and spool-up): idle setpoints. Until
-lift-off (``LIFTOFF_HEIGHT_M`` above the take-off point, or the autopilot's landed state
-IN_AIR) the law is reset every step: nothing winds up on the ground. Then: phase and
-reference from the :class:`~.plan.Plan` at the state's vehicle time -> in a landing phase,
-touchdown detection (below ``land.touchdown_height_m`` above the take-off point and slower
-than ``land.touchdown_speed_m_s`` vertically, or the autopilot's landed state, for
-``land.touchdown_s``: reported, the loop disarms; none ``land.timeout_s`` into the current
-landing segment, or the vehicle ``land.max_height_error_m`` above the descent reference and
-not descending for ``NOT_DESCENDING_GRACE_S``: the autopilot lands) -> tilt / rate /
-geofence check -> the flight-quality monitors (tracking error after lift-off, ground
-proximity while settling or on the trajectory, link latency, an implausible state
-re-anchored: on the mission as planned, hold then land) -> the control law (on an
-exception or a non-finite setpoint: reset, hold-then-land and one retry, then the
-autopilot lands) -> thrust [N] (the law's collective
-thrust for an output the autopilot stabilises, what the rotor allocation leaves for the
-actuator outputs) clipped by the safety monitor and corrected by the hover-thrust estimate
--> the setpoint sent.
+One sample goes down once, each room entered once on the nominal path:
+
+1. the :class:`~.plan.Plan` at the state's vehicle time (:meth:`~.plan.Plan.at`: phase,
+   reference, segment start); before the plan starts (the autopilot's arming delay and
+   spool-up): idle setpoints;
+2. in a landing phase, touchdown detection (below ``land.touchdown_height_m`` above the
+   take-off point and slower than ``land.touchdown_speed_m_s`` vertically, or the
+   autopilot's landed state, for ``land.touchdown_s``: reported, the loop disarms; none
+   ``land.timeout_s`` into the current landing segment, or the vehicle
+   ``land.max_height_error_m`` above the descent reference and not descending for
+   ``NOT_DESCENDING_GRACE_S``: the autopilot lands); until lift-off (``LIFTOFF_HEIGHT_M``
+   above the take-off point, or the autopilot's landed state IN_AIR) the law is reset every
+   step: nothing winds up on the ground;
+3. the checks (:meth:`~.safety.SafetyMonitor.check_sample`: tilt / rate / geofence, then
+   the flight-quality monitors, judged in the phase the sample started in);
+4. the reactions (:meth:`~.reactions.Reactions.respond`: on the mission as planned, hold
+   then land; the re-planned reference comes back from them);
+5. the control law (on an exception or a non-finite setpoint: reset, hold-then-land and
+   one retry, then the autopilot lands);
+6. the output: thrust [N] (the law's collective thrust for an output the autopilot
+   stabilises, what the rotor allocation leaves for the actuator outputs) clipped by
+   :class:`~..output.limits.OutputLimits` (a persistent clip re-plans from the next sample)
+   and corrected by the hover-thrust estimate -> the setpoint sent.
+
+What happens on the way (the plan's phase, faults, hand-overs) is reported as events
+(:class:`~..phase.Events`); the flight's phase machine applies them.
 """
 
 from __future__ import annotations
@@ -26,14 +35,16 @@ from dataclasses import dataclass
 
 from ...config.mission import MissionConfig
 from ...control.interface import Controller, Reference, Setpoint, VehicleState
+from ..errors import Fault
+from ..output.limits import OutputLimits
 from ..output.setpoints import SetpointStream
 from ..output.thrust import HoverThrustEstimator
-from ..phase import AIRBORNE, LANDING, NOMINAL, Event, Events, Kind, Phase
+from ..phase import AIRBORNE, LANDING, Event, Events, Kind
 from ..vehicle.state import StateSample, tilt_cos
 from ..vehicle.view import VehicleView
-from .plan import Plan
+from .plan import Plan, PlanPoint
 from .reactions import Reactions
-from .safety import Fault, SafetyMonitor, setpoint_is_finite
+from .safety import SafetyMonitor
 
 #: height above the take-off point from which the hover-thrust estimator learns [m]
 HOVER_LEARN_HEIGHT_M = 0.15
@@ -77,6 +88,7 @@ class ControlStep:
         mission: MissionConfig,
         controller: Controller,
         safety: SafetyMonitor,
+        limits: OutputLimits,
         hover: HoverThrustEstimator,
         stream: SetpointStream,
         reactions: Reactions,
@@ -90,6 +102,7 @@ class ControlStep:
         self.mission = mission
         self.controller = controller
         self.safety = safety
+        self.limits = limits
         self.hover = hover
         self.stream = stream
         self.reactions = reactions
@@ -104,35 +117,39 @@ class ControlStep:
 
     def run(self, sample: StateSample, plan: Plan, events: Events) -> StepResult:
         """One step on ``sample``: what was sent, and whether the vehicle touched down; what
-        happened on the way (the plan's phase, faults, a hand-over) goes into ``events``."""
+        happened on the way (the plan's phase, faults, a hand-over) goes into ``events``.
+
+        The sample goes down once: the plan, the landing's end, the checks, the reactions
+        (which re-plan if they must), the law, the thrust, the stream."""
         st = sample.state
-        if st.t_s < plan.start_s:  # the motors are not producing thrust yet (arming delay)
+        point = plan.at(st.t_s, self.feedforward_lead_s)
+        if st.t_s < point.takeoff_s:  # the motors are not producing thrust yet (arming delay)
             self.stream.idle()
             return NOTHING_SENT
-        ref = self._reference(st, plan, events)
-        if events.phase in LANDING:
-            ended = self._landing_end(st, plan, events)
+        events.add(Event(Kind.PLAN, to=point.phase))
+        if point.phase in LANDING:
+            ended = self._landing_end(st, plan.ground_enu[2], point, events)
             if ended is not None:
                 return ended
-        fault = self.safety.check_state(st)
-        if fault is None:
-            self.reactions.within_limits()
-        elif self.reactions.react(fault, st, plan, events):
-            ref = self._reference(st, plan, events)
+        if not self._lifted_off:
+            self._lifted_off = self._lift_off(st, plan.ground_enu[2], point.takeoff_s)
+        checks = self.safety.check_sample(
+            st,
+            reanchored=sample.reanchored,
+            phase=point.phase,
+            ref_p_enu=point.ref.p_enu,
+            ground_z_m=float(plan.ground_enu[2]),
+            lifted_off=self._lifted_off,
+            latency_s=self.reactions.exchange.link_latency_s(),
+        )
+        point = self.reactions.respond(checks, st, plan, point, events)
         if events.phase not in AIRBORNE:
             return NOTHING_SENT
-        if not self._lifted_off:
-            self._lifted_off = self._lift_off(st, plan)
-        monitor = self._monitor(sample, ref, plan, events.phase)
-        if monitor is not None and self.reactions.monitor_fired(monitor, st, plan, events):
-            ref = self._reference(st, plan, events)
-        used = self._run_controller(st, ref, plan, events)
+        used = self._run_controller(st, point.ref, plan, events)
         if used is None:
             return NOTHING_SENT
-        sp, ref = used
-        demand = sp.demanded_thrust_n if self.stream.stabilised else sp.thrust_n
-        thrust, thrust_fault = self.safety.limit_thrust(demand, st.t_s)
-        if thrust_fault is not None:
+        sp, ref, thrust, thrust_fault = used
+        if thrust_fault is not None:  # the re-plan flies from the next sample
             self.reactions.react(thrust_fault, st, plan, events)
         self._hover_update(st, plan)
         cmd = self.hover.corrected_thrust_n(thrust) if self.hover_correction else thrust
@@ -140,43 +157,20 @@ class ControlStep:
         self.stream.setpoint(sp, cmd, st.q_enu_flu)
         return StepResult(Commanded(ref, sp, cmd))
 
-    def _reference(self, st: VehicleState, plan: Plan, events: Events) -> Reference:
-        """The plan's reference at the state's vehicle time; its phase reported (``PLAN``)."""
-        phase, ref = plan.reference(st.t_s, self.feedforward_lead_s)
-        events.add(Event(Kind.PLAN, to=phase))
-        return ref
-
-    def _monitor(
-        self, sample: StateSample, ref: Reference, plan: Plan, phase: Phase
-    ) -> Fault | None:
-        """The flight-quality monitors (:mod:`.safety`): an implausible state accepted as the
-        new reference, tracking error, ground proximity, link latency."""
-        st = sample.state
-        if sample.reanchored:
-            return Fault("implausible", sample.reanchored)
-        fault = None
-        if phase in NOMINAL and self._lifted_off:
-            fault = self.safety.check_tracking(st, ref.p_enu)
-        else:
-            self.safety.tracking_off()
-        if fault is None and phase in (Phase.SETTLE, Phase.TRAJECTORY):
-            ground_z = plan.ground_enu[2]
-            fault = self.safety.check_ground(st.p_enu[2] - ground_z, ref.p_enu[2] - ground_z)
-        if fault is None:
-            fault = self.safety.check_latency(self.reactions.exchange.link_latency_s())
-        return fault
-
     def _run_controller(
         self, st: VehicleState, ref: Reference, plan: Plan, events: Events
-    ) -> tuple[Setpoint, Reference] | None:
-        """The law's setpoint and the reference it tracked; on an exception or NaN: reset,
+    ) -> tuple[Setpoint, Reference, float, Fault | None] | None:
+        """The law's setpoint, the reference it tracked, the thrust [N] to send and a thrust
+        fault (:class:`~..output.limits.OutputLimits`); on an exception or NaN: reset,
         hold/land (a new reference), and try once more."""
         for attempt in range(2):
             try:
                 sp = self.controller.update(st, ref)
-                if setpoint_is_finite(sp):
-                    return sp, ref
-                problem = "non-finite setpoint"
+                demand = sp.demanded_thrust_n if self.stream.stabilised else sp.thrust_n
+                thrust, fault = self.limits.check(sp, demand, st.t_s)
+                if fault is None or fault.kind != "controller":
+                    return sp, ref, thrust, fault
+                problem = fault.detail
             except Exception as exc:  # a controller fault is a safety event, not a crash
                 problem = f"{type(exc).__name__}: {exc}"
             fault = Fault("controller", problem)
@@ -184,15 +178,16 @@ class ControlStep:
                 self.reactions.autopilot_land(f"controller fault after reset: {problem}", events)
                 return None
             self.controller.reset()
-            ref = self._reference(st, plan, events)
+            ref = self.reactions.replanned(st, plan, self.feedforward_lead_s, events).ref
         return None
 
-    def _lift_off(self, st: VehicleState, plan: Plan) -> bool:
-        """Whether the vehicle has left the ground; until it has, the law restarts from its
+    def _lift_off(self, st: VehicleState, ground_z_m: float, takeoff_s: float) -> bool:
+        """Whether the vehicle has left the ground (``ground_z_m``: the take-off point's height,
+        ``takeoff_s``: when the climb started); until it has, the law restarts from its
         initial state every step, so that no integral winds up against the ground."""
-        height = st.p_enu[2] - plan.ground_enu[2]
+        height = st.p_enu[2] - ground_z_m
         if height > LIFTOFF_HEIGHT_M or self.view.in_air:
-            self.echo(f"lift-off at {st.t_s - plan.start_s:.2f} s after the take-off start")
+            self.echo(f"lift-off at {st.t_s - takeoff_s:.2f} s after the take-off start")
             return True
         self.controller.reset()
         return False
@@ -203,12 +198,15 @@ class ControlStep:
             st.t_s, float(st.v_enu[2]), self._last_thrust_n, tilt_cos(st.q_enu_flu), airborne
         )
 
-    def _landing_end(self, st: VehicleState, plan: Plan, events: Events) -> StepResult | None:
+    def _landing_end(
+        self, st: VehicleState, ground_z_m: float, point: PlanPoint, events: Events
+    ) -> StepResult | None:
         """TOUCHDOWN for long enough, NOTHING_SENT if never detected in time (the autopilot
-        lands), else None (the landing goes on)."""
+        lands), else None (the landing goes on); heights above ``ground_z_m``, the take-off
+        point's."""
         land = self.mission.land
-        height = st.p_enu[2] - plan.ground_enu[2]
-        above = st.p_enu[2] - plan.reference(st.t_s)[1].p_enu[2]
+        height = st.p_enu[2] - ground_z_m
+        above = st.p_enu[2] - point.ref.p_enu[2]
         if above <= land.max_height_error_m or st.v_enu[2] < 0.0:
             self._high_since = None
         elif self._high_since is None:
@@ -227,7 +225,7 @@ class ControlStep:
         else:
             self._touchdown_since = None
         if self._touchdown_since is None or st.t_s - self._touchdown_since < land.touchdown_s:
-            if plan.segment_at(st.t_s).t0_s + land.timeout_s < st.t_s:
+            if point.segment_t0_s + land.timeout_s < st.t_s:
                 self.reactions.autopilot_land("touchdown not detected in time", events)
                 return NOTHING_SENT
             return None

@@ -51,6 +51,7 @@ from ..log.cyclelog import (
     state_columns,
 )
 from ..log.flightlog import FlightRecorder
+from ..output.limits import OutputLimits
 from ..output.setpoints import SetpointStream
 from ..output.thrust import HoverThrustEstimator, ThrustModel
 from ..phase import (
@@ -149,7 +150,8 @@ class Flight:
         self.timesync = Timesync()
         self.recorder = FlightRecorder()
         self.timing = Timing()
-        self.safety = SafetyMonitor(mission.safety, self.vehicle.max_thrust_n)
+        self.safety = SafetyMonitor(mission.safety)
+        self.limits = OutputLimits(mission.safety, self.vehicle.max_thrust_n)
         commander = Commander(link, self.view, self.cfg.command_timeout_s, self.cfg.command_retries)
         self.exchange = Exchange(link, self.view, commander, self.states, self.timesync)
         self._interrupts: list[int] = []
@@ -254,6 +256,7 @@ class Flight:
             mission=self.mission,
             controller=self.controller,
             safety=self.safety,
+            limits=self.limits,
             hover=self.hover,
             stream=self.stream,
             reactions=self.reactions,
@@ -350,6 +353,7 @@ class Flight:
         self.controller.reset()
         self.hover.reset()
         self.safety.reset()
+        self.limits.reset()
         start = self.options.trajectory_start_vehicle_s
         t0 = latest.stamp_s + self.spool_delay_s
         self.plan = Plan(self.mission, latest.state.p_enu, t0, start)

@@ -22,13 +22,13 @@ from __future__ import annotations
 import time
 
 from .. import errors
+from ..errors import Fault
 from ..link.mav import mavlink
 from ..output.setpoints import SetpointStream
 from ..phase import Event, Kind, Phase
 from ..vehicle.exchange import Exchange
 from ..vehicle.state import StateSample
 from ..vehicle.view import ACCEPTED, PENDING, PendingCommand
-from .safety import Fault
 
 GROUND_STALE_ABORT_S = 3.0
 #: the level prefixes of decoded PX4 EVENTs that name a failing check

@@ -47,6 +47,19 @@ class Segment:
         return self.t0_s + self.duration_s
 
 
+@dataclass(frozen=True, slots=True)
+class PlanPoint:
+    """The plan at one vehicle time: its phase, the reference, and when the segment began [s]."""
+
+    phase: Phase
+    ref: Reference
+    segment_t0_s: float
+    #: the feed-forward lead the reference was taken with [s] (:meth:`Plan.at`)
+    ref_lead_s: float
+    #: when the take-off climb starts [s] (:attr:`Plan.start_s`)
+    takeoff_s: float
+
+
 def _line(p0: np.ndarray, p1: np.ndarray, speed: float, yaw: float) -> tuple[Trajectory, float]:
     """Minimum-jerk straight line p0 -> p1 at mean ``speed``; (trajectory, duration)."""
     duration = max(float(np.linalg.norm(p1 - p0)) / speed, MIN_SEGMENT_S)
@@ -118,8 +131,9 @@ class Plan:
                 return seg
         return self.segments[-1]
 
-    def reference(self, t_s: float, lead_s: float = 0.0) -> tuple[Phase, Reference]:
-        """Phase and reference at vehicle time ``t_s``; the last segment holds forever.
+    def at(self, t_s: float, lead_s: float = 0.0) -> PlanPoint:
+        """Phase, reference and segment start at vehicle time ``t_s``; the last segment
+        holds forever.
 
         ``lead_s`` > 0: the acceleration and jerk are those of ``t_s + lead_s`` (the
         feed-forward of an outer loop whose tilt follows with that lag arrives on time);
@@ -131,7 +145,12 @@ class Plan:
             ahead = self.segment_at(t_s + lead_s)
             ff = ahead.trajectory.reference(t_s + lead_s - ahead.t0_s)
             ref = dataclasses.replace(ref, a_enu=ff.a_enu, j_enu=ff.j_enu)
-        return seg.phase, ref
+        return PlanPoint(seg.phase, ref, seg.t0_s, lead_s, self.segments[0].t0_s)
+
+    def reference(self, t_s: float, lead_s: float = 0.0) -> tuple[Phase, Reference]:
+        """Phase and reference at vehicle time ``t_s`` (:meth:`at`)."""
+        point = self.at(t_s, lead_s)
+        return point.phase, point.ref
 
     def trajectory_time(self, t_s: float) -> float:
         """Time since the mission trajectory started [s] (negative before)."""

@@ -31,15 +31,16 @@ from collections.abc import Callable
 from ...config.mission import MissionConfig
 from ...control.interface import Controller, VehicleState
 from .. import errors
+from ..errors import Fault
 from ..link.mav import mavlink
 from ..output.setpoints import SetpointStream
-from ..phase import IN_FLIGHT, LANDING, NOMINAL, TERMINAL, Event, Events, Kind, Phase
+from ..phase import AIRBORNE, IN_FLIGHT, LANDING, NOMINAL, TERMINAL, Event, Events, Kind, Phase
 from ..vehicle.autopilot import ARDUPILOT_LAND, PX4
 from ..vehicle.exchange import Exchange
 from ..vehicle.state import StateSample
 from ..vehicle.view import PendingCommand
-from .plan import Plan
-from .safety import Fault, clamp_into_fence
+from .plan import Plan, PlanPoint
+from .safety import Checks, clamp_into_fence
 
 FENCE_MARGIN_M = 0.2
 LIMIT_GRACE_S = 0.5
@@ -91,6 +92,28 @@ class Reactions:
         """The state check found nothing: a tilt / rate / geofence grace period ends."""
         self._limit_since = None
         self._fence_since = None
+
+    def respond(
+        self, checks: Checks, st: VehicleState, plan: Plan, point: PlanPoint, events: Events
+    ) -> PlanPoint:
+        """What a sample's checks call for: the state's fault first (:meth:`react`), then, still
+        airborne under our law, the monitor's (:meth:`monitor_fired`); the plan point to fly
+        (re-planned if they re-planned)."""
+        if checks.state is None:
+            self.within_limits()
+        elif self.react(checks.state, st, plan, events):
+            point = self.replanned(st, plan, point.ref_lead_s, events)
+        if events.phase not in AIRBORNE or checks.monitor is None:
+            return point
+        if self.monitor_fired(checks.monitor, st, plan, events):
+            point = self.replanned(st, plan, point.ref_lead_s, events)
+        return point
+
+    def replanned(self, st: VehicleState, plan: Plan, lead_s: float, events: Events) -> PlanPoint:
+        """The re-planned plan at the sample's vehicle time; its phase reported (``PLAN``)."""
+        point = plan.at(st.t_s, lead_s)
+        events.add(Event(Kind.PLAN, to=point.phase))
+        return point
 
     def react(self, fault: Fault, st: VehicleState, plan: Plan, events: Events) -> bool:
         """Turn a fault into a hold-then-land; True if the plan changed (re-evaluate)."""

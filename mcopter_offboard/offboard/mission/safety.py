@@ -5,9 +5,9 @@ Checks (limits from :class:`~mcopter_offboard.config.mission.SafetyConfig`):
 - state age > ``max_state_age_s`` -> ``stale``;
 - measured tilt > ``max_tilt_deg`` -> ``tilt``; any body rate > ``max_rate_rad_s`` -> ``rate``;
 - position outside the geofence box -> ``geofence``;
-- a setpoint with a non-finite value, or a controller exception -> ``controller``;
-- commanded thrust above ``max_thrust_fraction`` of the maximum (it is clipped) for longer
-  than ``thrust_limit_s`` -> ``thrust``.
+- (the law's output, :mod:`~..output.limits`: a setpoint with a non-finite value, or a
+  controller exception -> ``controller``; commanded thrust above ``max_thrust_fraction`` of
+  the maximum (it is clipped) for longer than ``thrust_limit_s`` -> ``thrust``).
 
 Flight-quality monitors (each with its own exit code, :data:`~.errors.FAULT_EXIT_CODES`):
 
@@ -33,32 +33,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...config.mission import GeofenceConfig, SafetyConfig
-from ...control.interface import Setpoint, VehicleState
+from ...control.interface import VehicleState
+from ..errors import Fault
+from ..phase import NOMINAL, Phase
 from ..vehicle.state import tilt_cos
-
-
-@dataclass(frozen=True, slots=True)
-class Fault:
-    """What went wrong: ``kind`` (stale, tilt, rate, geofence, controller, thrust, tracking,
-    ground, latency, implausible) and a one-line ``detail`` with the numbers."""
-
-    kind: str
-    detail: str
-
-    def __str__(self) -> str:
-        return f"{self.kind}: {self.detail}"
-
-
-def setpoint_is_finite(sp: Setpoint) -> bool:
-    """Every number of a setpoint is finite."""
-    values = [
-        sp.thrust_n,
-        *np.asarray(sp.rotor_speeds_rad_s, dtype=float).tolist(),
-        *np.asarray(sp.torque_flu_nm, dtype=float).tolist(),
-        *np.asarray(sp.q_enu_flu_d, dtype=float).tolist(),
-        *np.asarray(sp.w_flu_d, dtype=float).tolist(),
-    ]
-    return all(math.isfinite(v) for v in values)
 
 
 def clamp_into_fence(p_enu: np.ndarray, fence: GeofenceConfig, margin_m: float) -> np.ndarray:
@@ -69,20 +47,51 @@ def clamp_into_fence(p_enu: np.ndarray, fence: GeofenceConfig, margin_m: float) 
     return np.clip(np.asarray(p_enu, dtype=float), lo + m, hi - m)
 
 
-class SafetyMonitor:
-    """Stateful only for the thrust-clip and tracking timers; everything else is a pure
-    check."""
+@dataclass(frozen=True, slots=True)
+class Checks:
+    """What the checks of one state sample found: a fault of the state itself (tilt, rate,
+    geofence) and one of the flight-quality monitors (None: nothing)."""
 
-    def __init__(self, cfg: SafetyConfig, max_thrust_n: float) -> None:
+    state: Fault | None = None
+    monitor: Fault | None = None
+
+
+class SafetyMonitor:
+    """The checks of a state sample; stateful only for the tracking timer, everything else is
+    a pure check. (The law's output is checked by :class:`~..output.limits.OutputLimits`.)"""
+
+    def __init__(self, cfg: SafetyConfig) -> None:
         self.cfg = cfg
-        self.thrust_cap_n = cfg.max_thrust_fraction * max_thrust_n
         self._cos_tilt_max = math.cos(cfg.max_tilt_rad)
-        self._clipped_since: float | None = None
         self._tracking_since: float | None = None
 
     def reset(self) -> None:
-        self._clipped_since = None
         self._tracking_since = None
+
+    def check_sample(
+        self,
+        state: VehicleState,
+        *,
+        reanchored: str,
+        phase: Phase,
+        ref_p_enu: np.ndarray,
+        ground_z_m: float,
+        lifted_off: bool,
+        latency_s: float | None,
+    ) -> Checks:
+        """Every check of one sample flown in ``phase``: the state's own (:meth:`check_state`),
+        then the first monitor that fires: an implausible state accepted as the new reference
+        (``reanchored``, its reason), tracking on the mission as planned after lift-off,
+        ground proximity while settling or on the trajectory (heights above ``ground_z_m``,
+        the take-off point), the link latency [s]."""
+        fault = Fault("implausible", reanchored) if reanchored else None
+        if phase in NOMINAL and lifted_off:
+            fault = fault or self.check_tracking(state, ref_p_enu)
+        elif fault is None:
+            self.tracking_off()
+        if fault is None and phase in (Phase.SETTLE, Phase.TRAJECTORY):
+            fault = self.check_ground(state.p_enu[2] - ground_z_m, ref_p_enu[2] - ground_z_m)
+        return Checks(self.check_state(state), fault or self.check_latency(latency_s))
 
     def check_tracking(self, state: VehicleState, p_ref: np.ndarray) -> Fault | None:
         """``|p - p_ref|`` beyond ``max_tracking_error_m`` for ``tracking_error_s`` (vehicle
@@ -141,18 +150,3 @@ class SafetyMonitor:
             p = ", ".join(f"{c:.2f}" for c in state.p_enu)
             return Fault("geofence", f"position ({p}) m outside {fence.min_m} .. {fence.max_m}")
         return None
-
-    def limit_thrust(self, thrust_n: float, t_s: float) -> tuple[float, Fault | None]:
-        """Clip a commanded thrust [N] to the cap; a fault if clipped for too long."""
-        if thrust_n <= self.thrust_cap_n:
-            self._clipped_since = None
-            return max(thrust_n, 0.0), None
-        if self._clipped_since is None:
-            self._clipped_since = t_s
-        if t_s - self._clipped_since > self.cfg.thrust_limit_s:
-            return self.thrust_cap_n, Fault(
-                "thrust",
-                f"thrust demand {thrust_n:.1f} N above the {self.thrust_cap_n:.1f} N cap for "
-                f"{t_s - self._clipped_since:.2f} s",
-            )
-        return self.thrust_cap_n, None
