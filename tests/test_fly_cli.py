@@ -14,6 +14,8 @@ import numpy as np
 import pytest
 from test_offboard_support import FakeVehicle, free_udp_port
 
+from mcopter_offboard.offboard.log.flightlog import RENAMED
+
 ROOT = Path(__file__).resolve().parents[1]
 EXE = str(Path(sys.executable).with_name("mcopter-offboard"))
 VEHICLE = str(ROOT / "configs/paper_quad.yaml")
@@ -99,6 +101,10 @@ def test_without_arm_and_without_a_terminal_nothing_is_armed(tmp_path: Path) -> 
     assert fake.rec.setpoints == [] and not fake.armed
 
 
+#: today's setpoint columns -> their names before the shared log schema
+RENAMED_BACK = {new: old for old, new in RENAMED.items()}
+
+
 def test_fly_against_the_scripted_vehicle_then_plot(tmp_path: Path) -> None:
     port = free_udp_port()
     fake = FakeVehicle(port)
@@ -126,6 +132,18 @@ def test_fly_against_the_scripted_vehicle_then_plot(tmp_path: Path) -> None:
         err = np.linalg.norm(c["p_enu"][rows] - c["ref_p_enu"][rows], axis=1)
     assert metrics["rmse_position_m"] == pytest.approx(float(np.sqrt(np.mean(err**2))), rel=1e-9)
     assert metrics["rmse_position_m"] < 0.01
+    with np.load(log / "flight.npz") as c:  # the shared schema's setpoint and diagnostics
+        assert {"cmd_thrust_n", "cmd_rotor_speeds_rad_s", "saturated"} <= set(c.files)
+        assert not any(name.startswith("sp_") for name in c.files)
+        assert any(name.startswith("diag_") for name in c.files)
+        old = {RENAMED_BACK.get(name, name): c[name] for name in c.files}
+    legacy = tmp_path / "legacy"  # a log written before the shared schema: sp_* columns
+    legacy.mkdir()
+    np.savez_compressed(legacy / "flight.npz", **old)
+    (legacy / "meta.json").write_text((log / "meta.json").read_text())
+    plot = subprocess.run([EXE, "plot", str(legacy)], capture_output=True, text=True, timeout=120)
+    assert plot.returncode == 0, plot.stderr
+    assert json.loads((legacy / "metrics.json").read_text()) == metrics
     bad = tmp_path / "bad_scenario.yaml"
     bad.write_text("name: x\nduration_s: -1\n")
     p = subprocess.run([EXE, "plot", str(log), "--scenario", str(bad)], capture_output=True,
