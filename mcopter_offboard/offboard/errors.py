@@ -47,7 +47,7 @@ EXIT_SIGINT = 130
 EXIT_SIGTERM = 143
 
 
-#: the exit code of a fault by its kind (:class:`~.safety.Fault`); any other kind: 4
+#: the exit code of a fault by its kind (:class:`Fault`); any other kind: 4
 FAULT_EXIT_CODES = {
     "tracking": EXIT_TRACKING,
     "ground": EXIT_GROUND,

@@ -16,8 +16,8 @@ first state (all in :mod:`.handshake`) -> arming consent -> pre-stream idle setp
 take-off -> trajectory -> land (:mod:`.control_step` on each fresh state) -> disarm
 (:mod:`.ground`). The safety reactions are described in docs/offboard.md and in
 :mod:`.reactions`. Here: the loop, the deadline watchdog, take-off, signals, and each
-cycle's log row (:mod:`.cyclelog`); the messages go through :mod:`.exchange` and the
-setpoints through :mod:`.setpoints`.
+cycle's log row (:mod:`..log.cyclelog`); the messages go through :mod:`..vehicle.exchange` and the
+setpoints through :mod:`..output.setpoints`.
 """
 
 from __future__ import annotations
@@ -187,7 +187,7 @@ class Flight:
     # public
     # =========================================================================================
     def run(self) -> FlightResult:
-        """Fly; expected set-up failures raise :class:`~.errors.OffboardError`."""
+        """Fly; expected set-up failures raise :class:`~..errors.OffboardError`."""
         restore = self._install_signals()
         try:
             self.handshake.connect()

@@ -1,6 +1,6 @@
 """On the ground, streaming idle setpoints: pre-stream, mode and arming; the disarm.
 
-Before take-off (:data:`~.plan.GROUND`): PRESTREAM sends idle setpoints (level at the last
+Before take-off (:data:`~..phase.GROUND`): PRESTREAM sends idle setpoints (level at the last
 heading, no thrust) for ``offboard.prestream_s`` of vehicle time, then DO_SET_MODE
 (OFFBOARD / GUIDED_NOGPS) -> MODE; its COMMAND_ACK -> ARM (MAV_CMD_COMPONENT_ARM_DISARM);
 the arming ACK ends the sequence (the flight takes off; the next HEARTBEAT must confirm

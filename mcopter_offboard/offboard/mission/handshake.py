@@ -2,15 +2,15 @@
 
 Steps (each wait bounded in time, blocking is fine here): HEARTBEAT of a vehicle (the
 ``target_system`` if given) -> identify PX4 / ArduPilot -> PX4 without ``--px4-events``:
-its event metadata from the vehicle (:mod:`.metadata`, at most ``metadata.FETCH_TIMEOUT_S``;
-on failure one line and on) -> checks (output mode possible,
+its event metadata from the vehicle (:mod:`..vehicle.metadata`, at most
+``metadata.FETCH_TIMEOUT_S``; on failure one line and on) -> checks (output mode possible,
 not armed, ArduPilot's GUID_OPTIONS thrust bit, SET_ACTUATOR_CONTROL_TARGET support) ->
 thrust input (the hover thrust parameter, ArduPilot's angle boost) -> the autopilot's
 attitude P gains (rates output, and attitude output with ``autopilot.attitude_lead``) ->
 SET_MESSAGE_INTERVAL (ODOMETRY, else ATTITUDE_QUATERNION +
 LOCAL_POSITION_NED, at the loop rate; EXTENDED_SYS_STATE at 10 Hz; unused default streams
 off) -> first state sample. A SIGINT / SIGTERM during set-up raises
-:class:`SetupInterrupted`; every expected failure is an :class:`~.errors.OffboardError`.
+:class:`SetupInterrupted`; every expected failure is an :class:`~..errors.OffboardError`.
 Times are ``time.monotonic()`` [s].
 """
 
@@ -64,7 +64,7 @@ class SetupInterrupted(errors.OffboardError):
 
 
 class Handshake:
-    """The set-up steps over one :class:`~.exchange.Exchange`, for one output mode."""
+    """The set-up steps over one :class:`~..vehicle.exchange.Exchange`, for one output mode."""
 
     def __init__(
         self,

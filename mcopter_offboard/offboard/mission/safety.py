@@ -9,16 +9,16 @@ Checks (limits from :class:`~mcopter_offboard.config.mission.SafetyConfig`):
   controller exception -> ``controller``; commanded thrust above ``max_thrust_fraction`` of
   the maximum (it is clipped) for longer than ``thrust_limit_s`` -> ``thrust``).
 
-Flight-quality monitors (each with its own exit code, :data:`~.errors.FAULT_EXIT_CODES`):
+Flight-quality monitors (each with its own exit code, :data:`~..errors.FAULT_EXIT_CODES`):
 
 - ``|p - p_ref|`` > ``max_tracking_error_m`` for longer than ``tracking_error_s`` from
   lift-off to the end of the trajectory -> ``tracking``;
 - settling or on the trajectory, height above the take-off point below ``min_height_m``
   while the reference is more than twice that high -> ``ground`` (unexpected ground
   proximity or contact);
-- the link latency estimate (:meth:`~.exchange.Exchange.link_latency_s`) above
+- the link latency estimate (:meth:`~..vehicle.exchange.Exchange.link_latency_s`) above
   ``max_link_latency_s`` -> ``latency``;
-- ``plausibility.max_rejected`` implausible state samples in a row (:mod:`.state`) ->
+- ``plausibility.max_rejected`` implausible state samples in a row (:mod:`..vehicle.state`) ->
   ``implausible``.
 
 The monitor only reports a :class:`Fault`; :mod:`~mcopter_offboard.offboard.mission.flight`

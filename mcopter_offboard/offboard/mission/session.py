@@ -27,7 +27,7 @@ TLOG_NAME = "mavlink.tlog"
 def open_link(connect: str, *, signing_key: bytes | None, log_dir: Path | None) -> Link:
     """Validate the connection string and open it, logging to ``log_dir/mavlink.tlog``.
 
-    Raises :class:`~.errors.LinkError` (exit 2) if ``log_dir`` cannot be created or written.
+    Raises :class:`~..errors.LinkError` (exit 2) if ``log_dir`` cannot be created or written.
     """
     spec = parse_connection(connect)
     tlog = None

@@ -1,15 +1,15 @@
 """The running MAVLink exchange with the target vehicle, shared by set-up and the loop.
 
 :meth:`Exchange.pump` waits up to a timeout for data and routes every message of the
-target: into the :class:`~.vehicle.VehicleView`, COMMAND_ACK to the
-:class:`~.vehicle.Commander`, TIMESYNC to :class:`~.timesync.Timesync` (answered), state
+target: into the :class:`~.view.VehicleView`, COMMAND_ACK to the
+:class:`~.view.Commander`, TIMESYNC to :class:`~..link.timesync.Timesync` (answered), state
 telemetry to the :class:`~.state.StateAssembler`, whose new samples it returns.
 :meth:`Exchange.periodic` sends our HEARTBEAT and TIMESYNC requests and resends the
 unacknowledged commands. Times are ``time.monotonic()`` [s].
 
 Authenticity: only the adopted autopilot's (system, component) is heard (state, status,
 acknowledgements, TIMESYNC); once a vehicle is adopted, a UDP link accepts frames only from
-the address that sent its HEARTBEAT and sends only there (:meth:`~.mav.Link.pin_peer`).
+the address that sent its HEARTBEAT and sends only there (:meth:`~..link.mav.Link.pin_peer`).
 
 Link latency (:meth:`Exchange.link_latency_s`): the median of the last ``RTT_WINDOW``
 TIMESYNC round trips of ours (what a state takes to reach us plus what a setpoint takes

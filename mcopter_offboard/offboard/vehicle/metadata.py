@@ -56,7 +56,7 @@ reply PX4 kept from an earlier client is not taken for ours. Read-only opcodes o
   deadline).
 
 pymavlink's ``mavftp.py`` was not used: it reads the connection itself (``recv_match``
-loops with sleeps), which would bypass :class:`~.mav.Link` (its peer pinning, ``.tlog``
+loops with sleeps), which would bypass :class:`~..link.mav.Link` (its peer pinning, ``.tlog``
 and signing) and the set-up's bounded waits.
 """
 
@@ -176,7 +176,7 @@ class Port(Protocol):
 
 
 class LinkPort:
-    """A :class:`Port` over a :class:`~.mav.Link`.
+    """A :class:`Port` over a :class:`~..link.mav.Link`.
 
     ``receive`` waits at most :data:`PORT_WAIT_S` at a time, hands every message to
     ``on_message(rx_mono_s, msg)`` (e.g. the vehicle view) and first runs ``tick()`` (e.g.
