@@ -118,6 +118,11 @@ class Link:
 
     # -- identity -----------------------------------------------------------------------
     @property
+    def tlog(self) -> TlogWriter | None:
+        """The telemetry log every frame goes to (None: none)."""
+        return self._tlog
+
+    @property
     def local_address(self) -> tuple[str, int] | None:
         """The bound (host, port) of a UDP/TCP socket, e.g. for ``udpin:127.0.0.1:0``."""
         sock = getattr(self._conn, "port", None)

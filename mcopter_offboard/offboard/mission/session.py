@@ -52,7 +52,7 @@ class LiveLog:
     def __init__(self, flight: Flight, link: Link, log_dir: Path) -> None:
         self.flight = flight
         self.dir = Path(log_dir)
-        self.tlog: TlogWriter | None = getattr(link, "_tlog", None)
+        self.tlog: TlogWriter | None = link.tlog
         self.health = self.tlog.health if self.tlog is not None else LogHealth()
         self.health.echo = flight.options.echo
         self.spool = ChunkSpool(self.dir / CHUNKS_NAME, self.health)
