@@ -115,7 +115,6 @@ class Event:
 
 _ANY = frozenset(Phase) - TERMINAL
 _LANDING_OR_HOLD = AIRBORNE - NOMINAL
-_AFTER_NOMINAL = frozenset({Phase.HOLD, Phase.LAND, Phase.FAULT_LAND})
 
 #: (from phases, kind, next phase (None: stays), action): every transition of a flight.
 #: ``PLAN`` rows name the plan phase they accept; any other (phase, kind) is ignored.
