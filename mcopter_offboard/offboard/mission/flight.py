@@ -16,8 +16,8 @@ first state (all in :mod:`.handshake`) -> arming consent -> pre-stream idle setp
 take-off -> trajectory -> land (:mod:`.control_step` on each fresh state) -> disarm
 (:mod:`.ground`). The safety reactions are described in docs/offboard.md and in
 :mod:`.reactions`. Here: the loop, the deadline watchdog, take-off, signals, and each
-cycle's log row (:mod:`.cyclelog`); the messages go through :mod:`.exchange` and the
-setpoints through :mod:`.setpoints`.
+cycle's log row (:mod:`..log.cyclelog`); the messages go through :mod:`..vehicle.exchange` and the
+setpoints through :mod:`..output.setpoints`.
 """
 
 from __future__ import annotations
@@ -51,6 +51,7 @@ from ..log.cyclelog import (
     state_columns,
 )
 from ..log.flightlog import FlightRecorder
+from ..output.limits import OutputLimits
 from ..output.setpoints import SetpointStream
 from ..output.thrust import HoverThrustEstimator, ThrustModel
 from ..phase import (
@@ -149,7 +150,8 @@ class Flight:
         self.timesync = Timesync()
         self.recorder = FlightRecorder()
         self.timing = Timing()
-        self.safety = SafetyMonitor(mission.safety, self.vehicle.max_thrust_n)
+        self.safety = SafetyMonitor(mission.safety)
+        self.limits = OutputLimits(mission.safety, self.vehicle.max_thrust_n)
         commander = Commander(link, self.view, self.cfg.command_timeout_s, self.cfg.command_retries)
         self.exchange = Exchange(link, self.view, commander, self.states, self.timesync)
         self._interrupts: list[int] = []
@@ -185,7 +187,7 @@ class Flight:
     # public
     # =========================================================================================
     def run(self) -> FlightResult:
-        """Fly; expected set-up failures raise :class:`~.errors.OffboardError`."""
+        """Fly; expected set-up failures raise :class:`~..errors.OffboardError`."""
         restore = self._install_signals()
         try:
             self.handshake.connect()
@@ -254,6 +256,7 @@ class Flight:
             mission=self.mission,
             controller=self.controller,
             safety=self.safety,
+            limits=self.limits,
             hover=self.hover,
             stream=self.stream,
             reactions=self.reactions,
@@ -350,6 +353,7 @@ class Flight:
         self.controller.reset()
         self.hover.reset()
         self.safety.reset()
+        self.limits.reset()
         start = self.options.trajectory_start_vehicle_s
         t0 = latest.stamp_s + self.spool_delay_s
         self.plan = Plan(self.mission, latest.state.p_enu, t0, start)

@@ -1,6 +1,6 @@
 """On the ground, streaming idle setpoints: pre-stream, mode and arming; the disarm.
 
-Before take-off (:data:`~.plan.GROUND`): PRESTREAM sends idle setpoints (level at the last
+Before take-off (:data:`~..phase.GROUND`): PRESTREAM sends idle setpoints (level at the last
 heading, no thrust) for ``offboard.prestream_s`` of vehicle time, then DO_SET_MODE
 (OFFBOARD / GUIDED_NOGPS) -> MODE; its COMMAND_ACK -> ARM (MAV_CMD_COMPONENT_ARM_DISARM);
 the arming ACK ends the sequence (the flight takes off; the next HEARTBEAT must confirm
@@ -22,13 +22,13 @@ from __future__ import annotations
 import time
 
 from .. import errors
+from ..errors import Fault
 from ..link.mav import mavlink
 from ..output.setpoints import SetpointStream
 from ..phase import Event, Kind, Phase
 from ..vehicle.exchange import Exchange
 from ..vehicle.state import StateSample
 from ..vehicle.view import ACCEPTED, PENDING, PendingCommand
-from .safety import Fault
 
 GROUND_STALE_ABORT_S = 3.0
 #: the level prefixes of decoded PX4 EVENTs that name a failing check

@@ -27,7 +27,7 @@ TLOG_NAME = "mavlink.tlog"
 def open_link(connect: str, *, signing_key: bytes | None, log_dir: Path | None) -> Link:
     """Validate the connection string and open it, logging to ``log_dir/mavlink.tlog``.
 
-    Raises :class:`~.errors.LinkError` (exit 2) if ``log_dir`` cannot be created or written.
+    Raises :class:`~..errors.LinkError` (exit 2) if ``log_dir`` cannot be created or written.
     """
     spec = parse_connection(connect)
     tlog = None
@@ -52,7 +52,7 @@ class LiveLog:
     def __init__(self, flight: Flight, link: Link, log_dir: Path) -> None:
         self.flight = flight
         self.dir = Path(log_dir)
-        self.tlog: TlogWriter | None = getattr(link, "_tlog", None)
+        self.tlog: TlogWriter | None = link.tlog
         self.health = self.tlog.health if self.tlog is not None else LogHealth()
         self.health.echo = flight.options.echo
         self.spool = ChunkSpool(self.dir / CHUNKS_NAME, self.health)
