@@ -35,6 +35,10 @@ RTOL = 1e-9
 #: of the binding rotor-pair constraint, which magnifies round-off (1e-16 in the request
 #: became 4e-9 of the rotor thrusts in the linear ablation's saturated take-off).
 RTOL_SATURATED = 1e-7
+#: The law about the world origin feeds t x (the rotational error) into the translation
+#: (t ~ 1 m here): the last-bit differences of numpy's exp / arctan2 / arcsin from libm's
+#: grew to 2.5e-9 of the rotor thrusts in 500 steps of the 12 % member.
+RTOL_OF = {"motor_sta_world_origin": 1e-8}
 #: Relative perturbation of each member (member 0 is the file as it is).
 SCALES = (0.0, 0.08, -0.06, 0.12)
 #: The gain each controller's members differ in (section, field).
@@ -143,7 +147,8 @@ def assert_member_equals_single(batch: dict, single: dict, k: int, name: str) ->
             a, b = a * a, b * b
         err = np.abs(a - b).reshape(len(b), -1).max(axis=1) / (np.max(np.abs(b)) + 1e-300)
         worst, worst_sat = err[~sat].max(initial=0.0), err[sat].max(initial=0.0)
-        assert worst <= RTOL, f"{name} member {k} {key}: relative difference {worst:.3g}"
+        rtol = RTOL_OF.get(name, RTOL)
+        assert worst <= rtol, f"{name} member {k} {key}: relative difference {worst:.3g}"
         assert worst_sat <= RTOL_SATURATED, f"{name} member {k} {key} saturated: {worst_sat:.3g}"
 
 
@@ -160,9 +165,12 @@ def test_every_member_equals_its_single_flight(name):
     # the members really differ (else the test could not fail on a mixed-up member)
     spread = np.ptp(batch["speeds"][:, 50:], axis=0).max()
     assert spread > 1.0, f"{name}: members within {spread:.3g} rad/s of each other"
-    # and every member flew: within 0.15 m of the reference after 2 s
+    # and every member flew, none diverged: within 0.15 m of the reference after 2 s (the
+    # world-origin ablation, which feeds t x the rotational error into the translation,
+    # within 1 m)
     ref = TRAJ.reference((steps - 1) / SC.controller_rate_hz).p_enu
-    assert np.abs(batch["p"][:, -1] - ref).max() < 0.15
+    bound = 1.0 if name == "motor_sta_world_origin" else 0.15
+    assert np.abs(batch["p"][:, -1] - ref).max() < bound
 
 
 @pytest.mark.parametrize("name", ["motor_sta", "se3", "pid"])

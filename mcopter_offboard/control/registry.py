@@ -6,8 +6,11 @@ its ``controller`` section. Used by the harness, the ``simulate`` and ``fly`` co
 the benches. :func:`make_batch_controller` builds N members of one at once, one per vehicle
 file (the fleets of ``montecarlo`` and ``tune``).
 
-- ``motor_sta``: the paper's law; ``motor_sta_no_estimator`` and ``motor_sta_linear`` its
-  ablations (``estimator.enabled: false``; ``twisting: linear``);
+- ``motor_sta``: the paper's law; ``motor_sta_<ablation>`` for each of
+  :data:`~mcopter_offboard.config.gains.ABLATIONS` one switch changed
+  (``motor_sta_no_estimator``: ``estimator.enabled: false``, ``motor_sta_linear``:
+  ``twisting: linear``, ``motor_sta_world_origin``, ``motor_sta_no_predictor``,
+  ``motor_sta_explicit``, ``motor_sta_no_command_filter``);
 - ``se3``, ``pid``: the baselines with the YAML gains, on the law's linearised poles;
 - ``se3_realistic``, ``pid_realistic``: the baselines at the bandwidth that suits the
   realistic twin best (:data:`~mcopter_offboard.config.baseline_gains.REALISTIC_SE3_BANDWIDTH`;
@@ -25,6 +28,7 @@ from ..config.baseline_gains import (
     pid_gains_for_bandwidth,
     se3_gains_for_bandwidth,
 )
+from ..config.gains import ABLATIONS
 from .allocation import Allocator
 from .interface import BatchController, Controller
 from .motor_sta import MotorSTAController, batch_motor_sta
@@ -86,6 +90,9 @@ def _pid_realistic(vf: VehicleFile) -> Controller:
     return ctrl
 
 
+#: The ablations registered right after motor_sta (the others follow the baselines).
+_FIRST = ("no_estimator", "linear")
+
 CONTROLLERS: dict[str, Factory] = {
     "motor_sta": _motor_sta,
     "motor_sta_no_estimator": _ablation("no_estimator"),
@@ -94,6 +101,7 @@ CONTROLLERS: dict[str, Factory] = {
     "pid": _pid,
     "se3_realistic": _se3_realistic,
     "pid_realistic": _pid_realistic,
+    **{f"motor_sta_{kind}": _ablation(kind) for kind in ABLATIONS if kind not in _FIRST},
 }
 
 
@@ -121,6 +129,7 @@ BATCH_CONTROLLERS: dict[str, BatchFactory] = {
     "motor_sta_no_estimator": _batch_motor_sta("no_estimator"),
     "motor_sta_linear": _batch_motor_sta("linear"),
     **{name: _batch_baseline(name) for name in ("se3", "pid", "se3_realistic", "pid_realistic")},
+    **{f"motor_sta_{kind}": _batch_motor_sta(kind) for kind in ABLATIONS if kind not in _FIRST},
 }
 
 
