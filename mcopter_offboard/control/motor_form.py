@@ -70,12 +70,11 @@ def _error_motor(
     moment_point: MomentPoint,
     ops: Ops,
 ) -> Motor:
-    m_r = _translator(t_r, ops) * _rotor(q_d, ops)  # eq. (48)
-    m = _translator(t, ops) * _rotor(q, ops)
-    m_e = m_r * m.reverse()
-    if moment_point == "centre_of_mass":
-        m_e = _translator(t, ops, -1.0) * m_e * _translator(t, ops)
-    return m_e
+    r_e = _rotor(q_d, ops) * _rotor(q, ops).reverse()  # R_d ~R_s
+    if moment_point == "centre_of_mass":  # ~T (T_r R_d ~R_s ~T) T = T(t_r - t) R_d ~R_s
+        return _translator((t_r[0] - t[0], t_r[1] - t[1], t_r[2] - t[2]), ops) * r_e
+    # M_r ~M = T(t_r) R_d ~R_s ~T(t), M_r = T(t_r) R_d (eq. 48), M = T(t) R_s
+    return _translator(t_r, ops) * r_e * _translator(t, ops, -1.0)
 
 
 def tracking_error_log(

@@ -2,15 +2,18 @@
 
 One step, world ENU, body FLU, SI units (equation -> function map in docs/derivation.md):
 
-1. translational block (dual parts, moments taken about the centre of mass, see below):
-   ``z1' = t_r - t``, pseudo-control ``Omega'_sd = t_r' + k1T z1'`` (the dual part of V_d),
+1. translational block (dual parts): ``z1'`` the translation of ``M_e = M_r ~M`` in the
+   moment point of ``moment_point`` (``t_r - t`` about the centre of mass, ``t_r - R_e t``
+   about the world origin, :mod:`.motor_form`), pseudo-control
+   ``Omega'_sd = t_r' + k1T z1'`` (the dual part of V_d),
    sliding variable ``z2' = Omega'_sd - v`` and eq. (56)
    ``U_F = d/dt Omega'_sd - F' + STA_T(z2')`` with the exact feed-forward
    ``d/dt Omega'_sd = t_r'' + k1T (t_r' - v)`` and ``F' = -g e3`` (:meth:`_translation`);
 2. R_d and the collective thrust from ``m^-1 R_d F_prop ~R_d = U_F`` and the yaw of eq. (48)
    (:mod:`.reference`), the reference motor ``M_r = T(t_r) R_d`` (eq. 48);
-3. tracking error ``M_e = M_r ~M`` and ``z1 = S{rotation part of log M_e}``
-   (= ``S{log(R_d ~R_s)}``);
+3. tracking error ``M_r = T(t_r) R_d``, ``M_e = M_r ~M`` and ``z1 = log M_e`` formed with
+   the algebra (:func:`.motor_form.tracking_error_log`); its rotation part
+   (``= S{log(R_d ~R_s)}`` about either point) drives the rotational block;
 4. the adaptive estimator of d/dt log R_d (eqs. 49-52, :mod:`.estimator`);
 5. rotational pseudo-control ``Omega_sd = (B2_hat - I/2)^-1 (-f_hat - k1R z1)``, which solves
    ``z1' = -k1R z1`` for the model ``z1' = B2 Omega + f - Omega/2``; its time derivative
@@ -20,15 +23,23 @@ One step, world ENU, body FLU, SI units (equation -> function map in docs/deriva
 6. allocation to the rotors (:mod:`.allocation`), attitude first.
 
 Rotation bivectors are the algebra's coefficients in world axes: the angular velocity
-bivector is ``S{Omega_S} = -omega``. The translational block is the paper's with the moment
-point of V_S moved from the world origin to the vehicle's centre of mass
+bivector is ``S{Omega_S} = -omega``. ``moment_point: centre_of_mass`` (the default) moves
+the moment point of V_S from the world origin to the vehicle's centre of mass
 (``V_C = ~T V_S T``): every ``t_S x`` term of V_d, F, U and of the final equation
 ``U_F - I_m U_T x t_S`` then vanishes identically, and the closed loop no longer depends on
-where the world origin is (docs/derivation.md, "Moment point").
+where the world origin is. ``world_origin`` keeps the printed moments: the translational
+super-twisting acts on the transported sliding twist ``T (z2 | z2') ~T`` (with the last
+step's rotational ``z2`` and STA term) and is transported back (docs/derivation.md, "Moment
+point").
 
 Additions to the paper (docs/derivation.md), the first two off with their gain at 0: a
 boundary layer in the super-twisting terms, a velocity-aided filter of the measured
-position, a tilt bound on R_d and bounds on the super-twisting integrals.
+position, a tilt bound on R_d and bounds on the super-twisting integrals. The
+``sensing`` switches (all off by default; docs/derivation.md, "The law on real sensing"):
+the inter-sample predictor of position and velocity from the commanded acceleration and of
+a held attitude from its rates (:mod:`.predictor`), the SO(3) filter of R_d
+(:mod:`.command_filter`) and the implicit / semi-implicit super-twisting steps
+(:mod:`.sta_discrete`).
 
 The controller's memory is one immutable :class:`LawState`; :meth:`MotorSTAController.reset`
 restores the initial one and :meth:`MotorSTAController.step` is a pure function of it.
