@@ -43,6 +43,7 @@ from mcopter_offboard.fleet import fly_fleet, load_spread
 from mcopter_offboard.fleet.summary import percentile, write_csv
 
 VEHICLE = "configs/paper_quad.yaml"
+SENSING = "configs/paper_quad_sensing.yaml"
 SCENARIOS = (
     "paper_square",
     "paper_square_realistic",
@@ -74,6 +75,11 @@ ROWS: list[Row] = [
     Row("pid", "pid"),
     Row("se3_realistic", "se3_realistic"),
     Row("pid_realistic", "pid_realistic"),
+    # the law designed for real sensing (configs/paper_quad_sensing.yaml) and its ablations
+    Row("motor_sta_sensing", "motor_sta", SENSING),
+    Row("motor_sta_sensing_no_predictor", "motor_sta_no_predictor", SENSING),
+    Row("motor_sta_sensing_explicit", "motor_sta_explicit", SENSING),
+    Row("motor_sta_world_origin", "motor_sta_world_origin"),
 ]
 
 
