@@ -39,6 +39,7 @@ __all__ = [
     "Law",
     "Outputs",
     "SingleLaw",
+    "check_state",
     "inputs_of",
     "setpoint_of",
 ]
@@ -116,10 +117,21 @@ def setpoint_of(out: Outputs) -> Setpoint:
     )
 
 
+def check_state(state: VehicleState) -> None:
+    """Raise ValueError naming the field if the state holds a NaN or an infinity."""
+    total = state.t_s + state.p_enu.sum() + state.v_enu.sum()
+    total += state.q_enu_flu.sum() + state.w_flu.sum()
+    if not math.isfinite(float(total)):
+        for name in ("t_s", "p_enu", "v_enu", "q_enu_flu", "w_flu"):
+            if not np.all(np.isfinite(getattr(state, name))):
+                raise ValueError(f"non-finite state.{name}: {getattr(state, name)!r}")
+        raise ValueError("non-finite state")
+
+
 class SingleLaw:
     """Mixin: a :class:`Law` (the other base) on one vehicle's floats behind the
     :class:`~.interface.Controller` protocol; ``check(state, ref)`` raises ValueError on an
-    input the law refuses."""
+    input the law refuses (by default :func:`check_state`)."""
 
     def reset(self) -> None:
         """Forget every internal state."""
@@ -132,6 +144,7 @@ class SingleLaw:
 
     def check(self, state: VehicleState, ref: Reference) -> None:
         """Raise ValueError on a state or reference the law cannot step."""
+        check_state(state)
 
     def update(self, state: VehicleState, ref: Reference) -> Setpoint:
         """One control step: measured state + reference -> setpoint."""

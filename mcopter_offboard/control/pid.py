@@ -34,9 +34,9 @@ from ..config.baseline_gains import PIDGains
 from ..model import mat_vec, quat_to_matrix
 from .allocation import Allocator, BatchAllocator
 from .batch import BatchLawController, Inputs, Outputs, SingleLaw
-from .interface import Reference, VehicleState
+from .interface import Reference
 from .ops import FLOATS, Ops, Scalar, stack_members
-from .se3 import check_state, desired_attitude, quaternion_from_matrix
+from .se3 import desired_attitude, quaternion_from_matrix
 
 __all__ = ["PIDController", "PIDLaw", "attitude_error", "batch_pid", "limit_tilt"]
 
@@ -240,10 +240,6 @@ class PIDController(SingleLaw, PIDLaw):
     def __init__(self, vehicle: VehicleConfig, gains: PIDGains, allocator: Allocator) -> None:
         super().__init__([vehicle], [gains], FLOATS, allocator)
         self.reset()
-
-    def check(self, state: VehicleState, ref: Reference) -> None:
-        """ValueError naming the field of a non-finite state."""
-        check_state(state)
 
 
 def batch_pid(

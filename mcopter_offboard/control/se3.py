@@ -24,7 +24,6 @@ Matrices are tuples of rows.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -35,14 +34,13 @@ from ..config.baseline_gains import SE3Gains
 from ..model import cross, mat_t_vec, mat_vec, quat_to_matrix
 from .allocation import Allocator, BatchAllocator
 from .batch import BatchLawController, Inputs, Outputs, SingleLaw
-from .interface import Reference, VehicleState
+from .interface import Reference
 from .ops import FLOATS, Ops, Scalar, stack_members
 
 __all__ = [
     "SE3Controller",
     "SE3Law",
     "batch_se3",
-    "check_state",
     "desired_attitude",
     "desired_rate",
     "quaternion_from_matrix",
@@ -136,17 +134,6 @@ def desired_rate(
     ok = u_norm >= 1e-9
     yaw = ops.where(ok, -_dot(b1, u_dot) / ops.where(ok, u_norm, 1.0), 0.0)
     return (-_dot(b2, b3_dot), _dot(b1, b3_dot), yaw)
-
-
-def check_state(state: VehicleState) -> None:
-    """Raise ValueError naming the field if the state holds a NaN or an infinity."""
-    total = state.t_s + state.p_enu.sum() + state.v_enu.sum()
-    total += state.q_enu_flu.sum() + state.w_flu.sum()
-    if not math.isfinite(float(total)):
-        for name in ("t_s", "p_enu", "v_enu", "q_enu_flu", "w_flu"):
-            if not np.all(np.isfinite(getattr(state, name))):
-                raise ValueError(f"non-finite state.{name}: {getattr(state, name)!r}")
-        raise ValueError("non-finite state")
 
 
 @dataclass(frozen=True, slots=True)
@@ -290,10 +277,6 @@ class SE3Controller(SingleLaw, SE3Law):
     def __init__(self, vehicle: VehicleConfig, gains: SE3Gains, allocator: Allocator) -> None:
         super().__init__([vehicle], [gains], FLOATS, allocator)
         self.reset()
-
-    def check(self, state: VehicleState, ref: Reference) -> None:
-        """ValueError naming the field of a non-finite state."""
-        check_state(state)
 
 
 def batch_se3(
