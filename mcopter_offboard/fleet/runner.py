@@ -165,6 +165,24 @@ class _Group:
             sat[i[active]] = sp.saturated[active]
 
 
+def _groups(
+    names: Sequence[str], vehicle_files: Sequence[VehicleFile], rate_hz: float | None
+) -> list[_Group]:
+    """One batched controller per controller name; where its members cannot share one
+    (the law's structure differs between their files: ValueError), one per vehicle file."""
+    out = []
+    for name in dict.fromkeys(names):
+        idx = np.flatnonzero([m == name for m in names])
+        try:
+            out.append(_Group(name, idx, vehicle_files, rate_hz))
+        except ValueError:
+            files = [id(vehicle_files[i]) for i in idx]
+            for key in dict.fromkeys(files):
+                sub = idx[[f == key for f in files]]
+                out.append(_Group(name, sub, vehicle_files, rate_hz))
+    return out
+
+
 def fly_fleet(
     controller: str | Sequence[str],
     vehicle_files: Sequence[VehicleFile],
@@ -175,7 +193,8 @@ def fly_fleet(
     rate_hz: float | None = None,
 ) -> list[RunResult]:
     """Fly member i = (``controller[i]``, ``vehicle_files[i]``, ``draws[i]``) for every i in
-    one batch (one plant for all; one batched controller per distinct name).
+    one batch (one plant for all; one batched controller per distinct name, or per name and
+    vehicle file where the files' laws differ in structure).
 
     ``controller`` a registry name for every member, or one name per member; the members'
     controllers are built for ``rate_hz`` (None: their files' ``controller.rate_hz``, as
@@ -192,10 +211,7 @@ def fly_fleet(
         )
     keep_freed_memory()
     plant, sensors = _plant(vehicle_files, scenario, draws)
-    groups = [
-        _Group(name, np.flatnonzero([m == name for m in names]), vehicle_files, rate_hz)
-        for name in dict.fromkeys(names)
-    ]
+    groups = _groups(names, vehicle_files, rate_hz)
     trajectory = make_trajectory(scenario.trajectory)
     substeps = scenario.steps_per_control
     n_ticks = round(scenario.duration_s * scenario.controller_rate_hz)
