@@ -15,11 +15,11 @@ call timed with ``--clock``: ``process`` (default) the CPU time of this process,
 loaded machine's other processes do not inflate, or ``wall``).
 
 Batched: ``make_batch_controller(name, [vehicle file] * N)`` stepped through the first
-``--batch-steps`` of those states, each member's position offset by its own fixed 1 cm
-draw (so the members differ); figure: the median per-call time divided by N [us per
-vehicle-step] (the reference is computed once per call, as a fleet does). ``--write``
-replaces the ``## Controller`` section of the given markdown file (the rest is left as it
-is).
+``--batch-steps`` of those states, each member's position but the first offset by its own
+fixed 1 cm draw (so the members differ; N = 1 replays the single controller's states);
+figure: the median per-call time divided by N [us per vehicle-step] (the reference is
+computed once per call, as a fleet does). ``--write`` replaces the ``## Controller``
+section of the given markdown file (the rest is left as it is).
 """
 
 from __future__ import annotations
@@ -95,6 +95,7 @@ def batch_cost(name: str, states: list[VehicleState], n: int, steps: int) -> flo
     vf = load_vehicle_file(VEHICLE)
     trajectory = make_trajectory(load_scenario(SCENARIO).trajectory)
     offsets = 0.01 * np.random.default_rng(0).standard_normal((n, 3))
+    offsets[0] = 0.0  # member 0 flies the single controller's states: N = 1 compares
     batch = [
         BatchVehicleState(
             s.t_s,
@@ -145,8 +146,9 @@ def report(
         lines += [
             "",
             f"Batched (``make_batch_controller``, N members stepped at once, {batch_steps} of",
-            "the same states, each member's position offset by its own 1 cm draw): median",
-            "time of one batched step / N [us per vehicle-step]; N = 1 runs the float law.",
+            "the same states, each member's position but the first offset by its own 1 cm",
+            "draw): median time of one batched step / N [us per vehicle-step]; N = 1 runs",
+            "the float law on the single controller's states.",
             "",
             "| controller | " + " | ".join(f"N = {n}" for n in sizes) + " |",
             "|---|" + "---:|" * len(sizes),
