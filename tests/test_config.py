@@ -234,11 +234,17 @@ CONFIGS = sorted([*ROOT.glob("configs/*.yaml"), *ROOT.glob("configs/*/*.yaml")])
 
 def _loader_for(path: Path) -> object:
     from mcopter_offboard.config.mission import load_mission
+    from mcopter_offboard.fleet import load_spread
+    from mcopter_offboard.tune.space import load_space
 
     if path.parent.name == "scenarios":
         return cfg.load_scenario
     if path.parent.name == "missions":
         return load_mission
+    if path.parent.name == "spreads":
+        return load_spread
+    if path.parent.name == "spaces":  # gain paths checked against the paper's vehicle
+        return lambda p: load_space(p, cfg.read_yaml(ROOT / "configs/paper_quad.yaml"))
     return load_vehicle_file
 
 
