@@ -4,6 +4,7 @@ it says, and the sensing design flies a family scenario where the paper's gains 
 from __future__ import annotations
 
 import math
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -17,8 +18,10 @@ from mcopter_offboard.control.motor_sta import MotorSTAController
 from mcopter_offboard.control.ops import FLOATS
 from mcopter_offboard.control.predictor import predict_attitude
 from mcopter_offboard.control.sta import super_twisting
-from mcopter_offboard.control.sta_discrete import implicit_super_twisting
+from mcopter_offboard.control.sta_discrete import discrete_super_twisting
 from mcopter_offboard.fleet import fly_fleet, load_spread
+
+implicit_super_twisting = partial(discrete_super_twisting, kind="implicit")
 
 ROOT = Path(__file__).resolve().parents[1]
 VF = load_vehicle_file(ROOT / "configs" / "paper_quad.yaml")

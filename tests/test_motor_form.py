@@ -6,10 +6,15 @@ import numpy as np
 import pytest
 
 from mcopter_offboard.algebra import Motor
-from mcopter_offboard.control.motor_form import tracking_error_log, transport, twisting_term
+from mcopter_offboard.control.motor_form import tracking_error, transport, twisting_term
 from mcopter_offboard.control.ops import ARRAYS, FLOATS
 
 RNG = np.random.default_rng(7)
+
+
+def tracking_error_log(*args):
+    """The six components of log M_e."""
+    return tracking_error(*args)[0]
 
 
 def _quat(rng: np.random.Generator, spread: float = 0.3) -> tuple[float, ...]:

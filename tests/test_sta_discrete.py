@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from functools import partial
 
 import numpy as np
 import pytest
@@ -16,10 +17,10 @@ from mcopter_offboard.control.sta_condition import (
     moreno_osorio_margin,
     translational_margins,
 )
-from mcopter_offboard.control.sta_discrete import (
-    implicit_super_twisting,
-    semi_implicit_super_twisting,
-)
+from mcopter_offboard.control.sta_discrete import discrete_super_twisting
+
+implicit_super_twisting = partial(discrete_super_twisting, kind="implicit")
+semi_implicit_super_twisting = partial(discrete_super_twisting, kind="semi_implicit")
 
 K2 = (3.0, 3.0, 3.0)
 ALPHA = (4.0, 4.0, 4.0)
@@ -89,7 +90,7 @@ def test_batched_member_equals_single(step):
     rng = np.random.default_rng(3)
     s = rng.normal(size=(3, 5))
     nu = rng.normal(size=(3, 5))
-    ub, nb = step(tuple(s), tuple(nu), K2, ALPHA, 0.004, 0.5, 0.012, ARRAYS)
+    ub, nb = step(tuple(s), tuple(nu), K2, ALPHA, 0.004, 0.5, 0.012, ops=ARRAYS)
     for k in range(5):
         us, ns = step(tuple(s[:, k]), tuple(nu[:, k]), K2, ALPHA, 0.004, 0.5, 0.012)
         assert np.array_equal([b[k] for b in ub], us)

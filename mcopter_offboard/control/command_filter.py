@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .ops import Ops, Scalar
+from .predictor import quat_multiply
 
 __all__ = ["FilteredAttitude", "filter_attitude"]
 
@@ -35,17 +36,6 @@ class FilteredAttitude:
     q: Quat
     omega: Vec
     alpha: Vec
-
-
-def _mul(a: Quat, b: Quat) -> Quat:
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return (
-        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-    )
 
 
 def _rotation_vector(q: Quat, ops: Ops) -> Vec:
@@ -78,11 +68,11 @@ def filter_attitude(
         z = 0.0 * dt
         return FilteredAttitude(q_raw, (z, z, z), (z, z, z))
     qf = prev.q
-    e = _rotation_vector(_mul(q_raw, (qf[0], -qf[1], -qf[2], -qf[3])), ops)
+    e = _rotation_vector(quat_multiply(q_raw, (qf[0], -qf[1], -qf[2], -qf[3])), ops)
     w = prev.omega
     alpha = tuple(wn * wn * e[i] - 2.0 * zeta * wn * w[i] for i in range(3))
     w_next = tuple(w[i] + dt * alpha[i] for i in range(3))
-    q = _mul(_exp((dt * w_next[0], dt * w_next[1], dt * w_next[2]), ops), qf)
+    q = quat_multiply(_exp((dt * w_next[0], dt * w_next[1], dt * w_next[2]), ops), qf)
     n = ops.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
     return FilteredAttitude(
         (q[0] / n, q[1] / n, q[2] / n, q[3] / n),

@@ -3,14 +3,13 @@
 World ENU, body FLU, SI units; 6-bivectors ``(e23, e31, e12 | e41, e42, e43)`` as components
 (one vehicle's floats or a batch's (N,) arrays, :mod:`.ops`).
 
-- :func:`tracking_error_log`, :func:`tracking_error`: ``M_r = T(t_r) R_d`` (eq. 48, factor
-  order of ``M = T R``),
+- :func:`tracking_error`: ``M_r = T(t_r) R_d`` (eq. 48, factor order of ``M = T R``),
   ``M = T(t) R_s``, ``M_e = M_r ~M`` and ``z1 = log M_e`` (six components, the half-angle
   convention of eq. 33: a pure translation error ``d`` has dual part ``d / 2``). With the
   moment point at the world origin this is the printed error; at the centre of mass it is
   ``log(~T M_e T) = log(T(t_r - t) R_d ~R_s)``. The rotation parts are equal in both; the
   dual parts are equal when the vehicle is at the origin or when ``R_d = R_s``. The law's
-  translational error is the translation ``d`` of ``M_e = T(d) R_e`` (:func:`tracking_error`).
+  translational error is the translation ``d`` of ``M_e = T(d) R_e``.
 - :func:`twisting_term`: the super-twisting term of eq. (56) on the sliding twist
   ``z2 = V_d - V``. Given about the centre of mass, ``z2_C``; the printed ``V_S`` takes
   moments about the world origin, ``z2_O = T z2_C ~T`` (``u = v - omega x t``). The law
@@ -37,7 +36,6 @@ __all__ = [
     "MomentPoint",
     "from_origin",
     "tracking_error",
-    "tracking_error_log",
     "transport",
     "twisting_term",
 ]
@@ -62,34 +60,6 @@ def _six(b: object, ops: Ops) -> Six:
     return (c[0], c[1], c[2], c[3], c[4], c[5])
 
 
-def _error_motor(
-    q_d: Sequence[Scalar],
-    t_r: Sequence[Scalar],
-    q: Sequence[Scalar],
-    t: Sequence[Scalar],
-    moment_point: MomentPoint,
-    ops: Ops,
-) -> Motor:
-    r_e = _rotor(q_d, ops) * _rotor(q, ops).reverse()  # R_d ~R_s
-    if moment_point == "centre_of_mass":  # ~T (T_r R_d ~R_s ~T) T = T(t_r - t) R_d ~R_s
-        return _translator((t_r[0] - t[0], t_r[1] - t[1], t_r[2] - t[2]), ops) * r_e
-    # M_r ~M = T(t_r) R_d ~R_s ~T(t), M_r = T(t_r) R_d (eq. 48), M = T(t) R_s
-    return _translator(t_r, ops) * r_e * _translator(t, ops, -1.0)
-
-
-def tracking_error_log(
-    q_d: Sequence[Scalar],
-    t_r: Sequence[Scalar],
-    q: Sequence[Scalar],
-    t: Sequence[Scalar],
-    moment_point: MomentPoint,
-    ops: Ops,
-) -> Six:
-    """``z1 = log M_e`` (six components) of the reference ``(q_d, t_r)`` and the vehicle
-    ``(q, t)`` (Hamilton (w, x, y, z), positions [m])."""
-    return _six(_error_motor(q_d, t_r, q, t, moment_point, ops).log(), ops)
-
-
 def tracking_error(
     q_d: Sequence[Scalar],
     t_r: Sequence[Scalar],
@@ -98,12 +68,17 @@ def tracking_error(
     moment_point: MomentPoint,
     ops: Ops,
 ) -> tuple[Six, tuple[Scalar, Scalar, Scalar]]:
-    """``log M_e`` (six components) and the translation ``d`` of ``M_e = T(d) R_e`` [m]:
-    ``t_r - t`` about the centre of mass, ``t_r - R_e t`` about the world origin. ``d`` is
-    the paper's dual part ``t_r - t_S`` of its ``z1 = log(R_d ~R_s) + (t_r - t_S) I_m``;
-    the exact logarithm's dual part equals ``d / 2`` only to first order in the rotation
-    error (a screw mixes in the rotation)."""
-    m_e = _error_motor(q_d, t_r, q, t, moment_point, ops)
+    """``z1 = log M_e`` (six components) of the reference ``(q_d, t_r)`` and the vehicle
+    ``(q, t)`` (Hamilton (w, x, y, z), positions [m]), and the translation ``d`` of
+    ``M_e = T(d) R_e`` [m]: ``t_r - t`` about the centre of mass, ``t_r - R_e t`` about the
+    world origin. ``d`` is the paper's dual part ``t_r - t_S`` of its
+    ``z1 = log(R_d ~R_s) + (t_r - t_S) I_m``; the exact logarithm's dual part equals ``d / 2``
+    only to first order in the rotation error (a screw mixes in the rotation)."""
+    r_e = _rotor(q_d, ops) * _rotor(q, ops).reverse()  # R_d ~R_s
+    if moment_point == "centre_of_mass":  # ~T (T_r R_d ~R_s ~T) T = T(t_r - t) R_d ~R_s
+        m_e = _translator((t_r[0] - t[0], t_r[1] - t[1], t_r[2] - t[2]), ops) * r_e
+    else:  # M_r ~M = T(t_r) R_d ~R_s ~T(t), M_r = T(t_r) R_d (eq. 48), M = T(t) R_s
+        m_e = _translator(t_r, ops) * r_e * _translator(t, ops, -1.0)
     d = ops.bivector(m_e.translation())
     return _six(m_e.log(), ops), (d[0], d[1], d[2])
 

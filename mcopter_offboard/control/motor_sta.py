@@ -12,7 +12,7 @@ One step, world ENU, body FLU, SI units (equation -> function map in docs/deriva
 2. R_d and the collective thrust from ``m^-1 R_d F_prop ~R_d = U_F`` and the yaw of eq. (48)
    (:mod:`.reference`), the reference motor ``M_r = T(t_r) R_d`` (eq. 48);
 3. tracking error ``M_r = T(t_r) R_d``, ``M_e = M_r ~M`` and ``z1 = log M_e`` formed with
-   the algebra (:func:`.motor_form.tracking_error_log`); its rotation part
+   the algebra (:func:`.motor_form.tracking_error`); its rotation part
    (``= S{log(R_d ~R_s)}`` about either point) drives the rotational block;
 4. the adaptive estimator of d/dt log R_d (eqs. 49-52, :mod:`.estimator`);
 5. rotational pseudo-control ``Omega_sd = (B2_hat - I/2)^-1 (-f_hat - k1R z1)``, which solves
@@ -79,12 +79,12 @@ from .estimator import (
     initial_estimator,
 )
 from .interface import Reference, Setpoint, VehicleState
-from .motor_form import from_origin, tracking_error, tracking_error_log, transport
+from .motor_form import from_origin, tracking_error, transport
 from .ops import FLOATS, Ops, Scalar, stack_members
 from .predictor import TranslationPrediction, hold_age, predict_attitude, predict_translation
 from .reference import desired_attitude, limit_tilt, rotor_of
 from .sta import linear_pi, super_twisting
-from .sta_discrete import implicit_super_twisting, semi_implicit_super_twisting
+from .sta_discrete import discrete_super_twisting
 
 __all__ = [
     "Diagnostics",
@@ -380,7 +380,7 @@ class MotorSTALaw:
         thrust = mass * ops.sqrt(a_lim[0] ** 2 + a_lim[1] ** 2 + a_lim[2] ** 2)
         # 3. tracking error M_e = M_r ~M, z1 = log(M_e) (six components, control/motor_form.py):
         # its rotation part is log(R_d ~R_s) about either moment point
-        z1_r = tracking_error_log(q_d, ref.p_enu.tolist(), q, p, self._moment, ops)[:3]
+        z1_r = tracking_error(q_d, ref.p_enu.tolist(), q, p, self._moment, ops)[0][:3]
         R_d = rotor_of(q_d, ops)
         R_s = rotor_of(q, ops)
         # 4-5. estimator (eqs. 49-52), rotational pseudo-control, super-twisting (eq. 56)
@@ -496,8 +496,7 @@ class MotorSTALaw:
             if kind == "explicit":
                 return super_twisting(s, nu, k2, alpha, dt, limit, phi, self.ops)
             tau = c.horizon_rotation if rotation else c.horizon_translation
-            step = implicit_super_twisting if kind == "implicit" else semi_implicit_super_twisting
-            return step(s, nu, k2, alpha, dt, limit, tau, self.ops)
+            return discrete_super_twisting(s, nu, k2, alpha, dt, limit, tau, kind, self.ops)  # type: ignore[arg-type]
         k, ki = gains
         return linear_pi(s, nu, k, ki, dt, limit, self.ops)
 

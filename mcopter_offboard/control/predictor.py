@@ -23,7 +23,13 @@ from dataclasses import dataclass
 
 from .ops import Ops, Scalar
 
-__all__ = ["TranslationPrediction", "hold_age", "predict_attitude", "predict_translation"]
+__all__ = [
+    "TranslationPrediction",
+    "hold_age",
+    "predict_attitude",
+    "predict_translation",
+    "quat_multiply",
+]
 
 Vec = tuple[Scalar, Scalar, Scalar]
 Quat = tuple[Scalar, Scalar, Scalar, Scalar]
@@ -99,12 +105,16 @@ def predict_attitude(q: Quat, w_b: Vec, age_s: Scalar, ops: Ops) -> Quat:
     half = 0.5 * n * age_s
     # sin(half) / n, with its limit age / 2 at n -> 0
     k = ops.where(half > 1e-8, ops.sin(half) / ops.where(n > 0.0, n, 1.0), 0.5 * age_s)
-    c = ops.cos(half)
-    x, y, z = k * w_b[0], k * w_b[1], k * w_b[2]
-    w0, x0, y0, z0 = q
+    return quat_multiply(q, (ops.cos(half), k * w_b[0], k * w_b[1], k * w_b[2]))
+
+
+def quat_multiply(a: Quat, b: Quat) -> Quat:
+    """The Hamilton product ``a b`` of two quaternions (w, x, y, z), on components."""
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
     return (
-        w0 * c - x0 * x - y0 * y - z0 * z,
-        w0 * x + x0 * c + y0 * z - z0 * y,
-        w0 * y - x0 * z + y0 * c + z0 * x,
-        w0 * z + x0 * y - y0 * x + z0 * c,
+        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
     )

@@ -37,12 +37,15 @@ the clipped integral. Each returns ``(u, nu_next)``.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Literal
 
 from .ops import FLOATS, Ops, Scalar
 
-__all__ = ["implicit_super_twisting", "semi_implicit_super_twisting"]
+__all__ = ["Discretisation", "discrete_super_twisting"]
 
 Vec = tuple[Scalar, Scalar, Scalar]
+#: ``implicit``: sign and square root at ``s*``; ``semi_implicit``: the sign only.
+Discretisation = Literal["implicit", "semi_implicit"]
 
 
 def _selection(w: Scalar, c: Scalar, ops: Ops) -> tuple[Scalar, Scalar]:
@@ -53,7 +56,26 @@ def _selection(w: Scalar, c: Scalar, ops: Ops) -> tuple[Scalar, Scalar]:
     return ops.where(inside, ops.where(c > 0.0, w / c_safe, 0.0), ops.sign(w)), inside
 
 
-def implicit_super_twisting(
+def _implicit(
+    s: Scalar, w: Scalar, k2: Scalar, c: Scalar, tau: Scalar, ops: Ops
+) -> tuple[Scalar, Scalar]:
+    """``(|s*|^1/2, sigma)``: ``x`` the root of ``x^2 + tau k2 x = |w| - c``, x >= 0."""
+    sigma, inside = _selection(w, c, ops)
+    r = ops.where(inside, 0.0, ops.abs(w) - c)
+    tk = tau * k2
+    den = tk + ops.sqrt(tk * tk + 4.0 * r)
+    return 2.0 * r / ops.where(den > 0.0, den, 1.0), sigma
+
+
+def _semi_implicit(
+    s: Scalar, w: Scalar, k2: Scalar, c: Scalar, tau: Scalar, ops: Ops
+) -> tuple[Scalar, Scalar]:
+    """``(|s_k|^1/2, sigma)`` with the sign's zone widened by ``tau k2 |s_k|^1/2``."""
+    root = ops.sqrt(ops.abs(s))
+    return root, _selection(w, c + tau * k2 * root, ops)[0]
+
+
+def discrete_super_twisting(
     s: Sequence[Scalar],
     nu: Sequence[Scalar],
     k2: Sequence[Scalar],
@@ -61,42 +83,16 @@ def implicit_super_twisting(
     dt: Scalar,
     limit: Scalar,
     horizon_s: Scalar,
+    kind: Discretisation,
     ops: Ops = FLOATS,
 ) -> tuple[Vec, Vec]:
-    """One implicit step per axis (module docstring), horizon ``tau = horizon_s`` [s]."""
+    """One implicit or semi-implicit step per axis (module docstring), horizon
+    ``tau = horizon_s`` [s]: ``(u, nu_next)``."""
+    axis = _implicit if kind == "implicit" else _semi_implicit
     u = []
     nxt = []
     for si, ni, ki, ai in zip(s, nu, k2, alpha, strict=True):
-        w = si - horizon_s * ni
-        c = horizon_s * dt * ai
-        sigma, inside = _selection(w, c, ops)
-        r = ops.where(inside, 0.0, ops.abs(w) - c)
-        tk = horizon_s * ki
-        den = tk + ops.sqrt(tk * tk + 4.0 * r)
-        x = 2.0 * r / ops.where(den > 0.0, den, 1.0)  # root of x^2 + tk x = r, x >= 0
-        n1 = ops.minimum(ops.maximum(ni + dt * ai * sigma, -limit), limit)
-        u.append(ki * x * sigma + n1)
-        nxt.append(n1)
-    return (u[0], u[1], u[2]), (nxt[0], nxt[1], nxt[2])
-
-
-def semi_implicit_super_twisting(
-    s: Sequence[Scalar],
-    nu: Sequence[Scalar],
-    k2: Sequence[Scalar],
-    alpha: Sequence[Scalar],
-    dt: Scalar,
-    limit: Scalar,
-    horizon_s: Scalar,
-    ops: Ops = FLOATS,
-) -> tuple[Vec, Vec]:
-    """One semi-implicit step per axis (sign implicit, ``|s_k|^1/2`` explicit)."""
-    u = []
-    nxt = []
-    for si, ni, ki, ai in zip(s, nu, k2, alpha, strict=True):
-        root = ops.sqrt(ops.abs(si))
-        w = si - horizon_s * ni
-        sigma, _ = _selection(w, horizon_s * (ki * root + dt * ai), ops)
+        root, sigma = axis(si, si - horizon_s * ni, ki, horizon_s * dt * ai, horizon_s, ops)
         n1 = ops.minimum(ops.maximum(ni + dt * ai * sigma, -limit), limit)
         u.append(ki * root * sigma + n1)
         nxt.append(n1)
