@@ -5,8 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mcopter_offboard.algebra import Motor
-from mcopter_offboard.control.motor_form import tracking_error, transport, twisting_term
+from mcopter_offboard.algebra import Motor, commutator
+from mcopter_offboard.control.motor_form import (
+    from_origin,
+    tracking_error,
+    transport,
+    twisting_term,
+)
 from mcopter_offboard.control.ops import ARRAYS, FLOATS
 
 RNG = np.random.default_rng(7)
@@ -66,10 +71,17 @@ def test_only_the_centre_of_mass_form_is_independent_of_where_the_origin_is():
 
 def test_transport_is_the_moment_of_a_twist_about_the_origin():
     w, v, t = np.array([0.1, -0.3, 0.2]), np.array([1.0, 2.0, 3.0]), (3.0, -1.0, 2.0)
-    b = transport((*(-w), *v), t, FLOATS)  # (-omega | v) about the centre of mass at t
+    b = transport((*(-w), *v), t)  # (-omega | v) about the centre of mass at t
     assert np.allclose(b[:3], -w)
     assert np.allclose(b[3:], v - np.cross(w, t))  # u = v - omega x t (docs/derivation.md)
-    assert np.allclose(transport(b, t, FLOATS, -1.0), (*(-w), *v))
+    assert np.allclose(transport(b, t, -1.0), (*(-w), *v))
+    # the closed forms are the algebra's motor product and commutator
+    for _ in range(10):
+        x, tt, vv = RNG.normal(size=6), RNG.normal(size=3), RNG.normal(size=3)
+        assert np.allclose(transport(x, tt), Motor.translator(tt).apply_lines(x), atol=1e-12)
+        assert np.allclose(transport(x, tt, -1.0), Motor.translator(-tt).apply_lines(x))
+        rate = np.subtract(from_origin(np.zeros(6), x, (0.0, 0.0, 0.0), vv), 0.0)
+        assert np.allclose(rate, commutator(np.r_[0.0, 0.0, 0.0, vv], x), atol=1e-12)
 
 
 def test_twisting_term_closed_form_for_a_linear_sta():
@@ -81,13 +93,13 @@ def test_twisting_term_closed_form_for_a_linear_sta():
     r, d = np.array([0.1, 0.2, -0.1]), np.array([0.5, 0.3, 0.2])
     t, v = np.array([1.0, 2.0, 3.0]), np.array([0.5, 0.1, 0.0])
     z = (*r, *d)
-    com = twisting_term(z, tuple(t), tuple(v), sta, "centre_of_mass", FLOATS)
+    com = twisting_term(z, tuple(t), tuple(v), sta, "centre_of_mass")
     assert np.allclose(com, sta(z))
-    org = twisting_term(z, tuple(t), tuple(v), sta, "world_origin", FLOATS)
+    org = twisting_term(z, tuple(t), tuple(v), sta, "world_origin")
     assert np.allclose(org[:3], a * r)
     # dual: b d + (b - a) r x t - v x r (transport there, STA, back, plus the transport rate)
     assert np.allclose(org[3:], b * d + (b - a) * np.cross(r, t) - np.cross(v, r))
-    at_rest = twisting_term(z, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), sta, "world_origin", FLOATS)
+    at_rest = twisting_term(z, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), sta, "world_origin")
     assert np.allclose(at_rest, com)
 
 

@@ -28,7 +28,8 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Literal
 
-from mcopter_offboard.algebra import Motor, commutator
+from mcopter_offboard.algebra import Motor
+from mcopter_offboard.model import cross
 
 from .ops import Ops, Scalar
 
@@ -83,37 +84,25 @@ def tracking_error(
     return _six(m_e.log(), ops), (d[0], d[1], d[2])
 
 
-def transport(b: Sequence[Scalar], t: Sequence[Scalar], ops: Ops, sign: float = 1.0) -> Six:
-    """``T(t) b ~T(t)`` (``sign = -1``: ``~T b T``): a twist or wrench about the point ``t``
-    re-expressed about the world origin (and back)."""
-    return _six(_translator(t, ops, sign).apply_lines(ops.bivector_array(b)), ops)
+def transport(b: Sequence[Scalar], t: Sequence[Scalar], sign: float = 1.0) -> Six:
+    """``T(t) b ~T(t)`` (``sign = -1``: ``~T b T``): a twist or wrench ``b = (r | d)`` about
+    the point ``t`` re-expressed about the world origin (and back), in the closed form of the
+    motor product, ``(r | d + sign r x t)`` (``tests/test_motor_form.py`` checks it against
+    ``Motor.apply_lines``)."""
+    m = cross((b[0], b[1], b[2]), t)
+    return (b[0], b[1], b[2], b[3] + sign * m[0], b[4] + sign * m[1], b[5] + sign * m[2])
 
 
 def from_origin(
-    u_o: Sequence[Scalar],
-    z2_c: Sequence[Scalar],
-    t: Sequence[Scalar],
-    v: Sequence[Scalar],
-    ops: Ops,
+    u_o: Sequence[Scalar], z2_c: Sequence[Scalar], t: Sequence[Scalar], v: Sequence[Scalar]
 ) -> Six:
     """The STA term ``u_o`` computed on ``z2_O = transport(z2_c, t)`` in centre-of-mass
-    coordinates: ``~T u_o T + [I_m v, z2_c]`` (module docstring)."""
-    back = transport(u_o, t, ops, -1.0)
-    zero = 0.0 * v[0]
-    rate = _six(
-        commutator(
-            ops.bivector_array((zero, zero, zero, v[0], v[1], v[2])), ops.bivector_array(z2_c)
-        ),
-        ops,
-    )
-    return (
-        back[0] + rate[0],
-        back[1] + rate[1],
-        back[2] + rate[2],
-        back[3] + rate[3],
-        back[4] + rate[4],
-        back[5] + rate[5],
-    )
+    coordinates: ``~T u_o T + [I_m v, z2_c]`` (module docstring); the commutator of the pure
+    translation ``(0 | v)`` with ``(r | d)`` is ``(0 | -(v x r))`` (checked against
+    ``algebra.commutator``)."""
+    back = transport(u_o, t, -1.0)
+    m = cross(v, (z2_c[0], z2_c[1], z2_c[2]))
+    return (back[0], back[1], back[2], back[3] - m[0], back[4] - m[1], back[5] - m[2])
 
 
 def twisting_term(
@@ -122,11 +111,10 @@ def twisting_term(
     v: Sequence[Scalar],
     sta: Twisting,
     moment_point: MomentPoint,
-    ops: Ops,
 ) -> Six:
     """The STA term of eq. (56) in centre-of-mass coordinates (module docstring), for the
     sliding twist ``z2_c`` about the centre of mass at ``t`` [m] moving with ``v`` [m/s]."""
     if moment_point == "centre_of_mass":
         u = sta(z2_c)
         return (u[0], u[1], u[2], u[3], u[4], u[5])
-    return from_origin(sta(transport(z2_c, t, ops)), z2_c, t, v, ops)
+    return from_origin(sta(transport(z2_c, t)), z2_c, t, v)

@@ -532,9 +532,9 @@ class MotorSTALaw:
             zero = (self._zero,) * 3
             z2_r = law.z2_r_prev if law.z2_r_prev is not None else zero
             sta_r = law.sta_r_prev if law.sta_r_prev is not None else zero
-            z2_o = transport((*z2_r, *z2), p, ops)
+            z2_o = transport((*z2_r, *z2), p)
             sta_o, nu_next = self._twist(z2_o[3:], nu, dt, rotation=False)
-            sta = from_origin((*sta_r, *sta_o), (*z2_r, *z2), p, v, ops)[3:]
+            sta = from_origin((*sta_r, *sta_o), (*z2_r, *z2), p, v)[3:]
         else:
             sta, nu_next = self._twist(z2, nu, dt, rotation=False)
         grav = self.params.gravity_m_s2
