@@ -243,7 +243,7 @@ def _loader_for(path: Path) -> object:
         return load_mission
     if path.parent.name == "spreads":
         return load_spread
-    if path.parent.name == "spaces":  # checked against the vehicle it tunes
+    if path.parent.name == "spaces":  # gain paths checked against the paper's vehicle
         return lambda p: load_space(p, cfg.read_yaml(ROOT / "configs/paper_quad.yaml"))
     return load_vehicle_file
 
