@@ -163,7 +163,19 @@ def table(rows: dict[tuple[str, str, str], dict[str, list]], command: str) -> st
         "| max tilt [deg] | arm -> airborne [s] | touchdown -> disarm [s] | state rate [Hz] "
         "| verdict |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
     )
-    lines = [HEADING, "", f"Median / worst of each cell. Command: `{command}`", "", head]
+    lines = [
+        HEADING,
+        "",
+        "One command flies every row on both sides (the firmware where ../shared/firmware "
+        "exists): `.venv/bin/python bench/firmware.py --runs 3 --write docs/firmware.md`. "
+        "Median / worst of each cell; RMSE and max error against the state the autopilot "
+        "reports, trajectory time >= 2 s; verdict: same most common outcome, and the "
+        "simulator's median RMSE over the firmware's. This table: "
+        f"`{command}` (firmware flights of bench/firmware_fleet.py in DIR, simulator "
+        "flights of bench/firmware.py, scored again from their logs).",
+        "",
+        head,
+    ]
     for (autopilot, mission, kind), sides in rows.items():
         for side in ("firmware", "sim"):
             runs = sides.get(side, [])
