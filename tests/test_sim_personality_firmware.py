@@ -300,3 +300,24 @@ def test_estimator_velocity_error_statistics():
     assert np.diff(x[:, 0]).std() / 0.008 < 0.3
     again = EstimateError(spec, 3)
     assert np.array_equal(again.at(0.008), EstimateError(spec, 3).at(0.008))
+
+
+def test_sih_motor_lags_the_force_by_sim_mot_tau(paper):
+    """SIH's motor is a first-order lag of the force (SIH_T_TAU 0.05 s): with the plant's
+    rotor-speed lag off (configs/scenarios/px4_sih.yaml) and SIM_MOT_TAU 0.05, after a
+    thrust step 0.5 -> 0.7 what is left of the step shrinks by 1/e every 0.05 s."""
+    sc = scenario(position_m=[0.0, 0.0, 50.0]).model_copy(update={"motor_time_constant_s": 0.0})
+    core = VehicleCore(paper, sc, firmware=True, params={"SIM_MOT_TAU": 0.05})
+    link = Link(core)
+    link.run(0.1, lambda: link.attitude(thrust=0.5))
+    link.ack(SET_MODE, *PX4_OFFBOARD)
+    link.ack(ARM, 1)
+    link.run(0.5, lambda: link.attitude(thrust=0.5))
+    assert core.plant.wrench_flu()[0][2] / paper.max_thrust_n == pytest.approx(0.5, rel=2e-3)
+    left = []
+    for _ in range(3):
+        link.run(0.05, lambda: link.attitude(thrust=0.7))
+        left.append(0.7 - core.plant.wrench_flu()[0][2] / paper.max_thrust_n)
+    assert 0.07 < left[0] < 0.1  # 0.2 / e = 0.074, and the few ms before the setpoint acts
+    assert left[1] / left[0] == pytest.approx(math.exp(-1.0), rel=0.03)
+    assert left[2] / left[1] == pytest.approx(math.exp(-1.0), rel=0.03)
