@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -44,6 +45,21 @@ def _skip_reason(run: Path) -> str | None:
         return "the firmware launchers need root for their network namespace"
     return None
 
+
+def _realtime() -> list[str]:
+    """``chrt -f 10``: the launcher, the firmware and fly in the real-time FIFO class, as an
+    autopilot and a companion's control loop run on a vehicle. The firmware runs in real time
+    (PX4 SIH and ArduCopter SITL step on the wall clock), so on a machine whose cores are
+    busy a normal-priority flight queues for the CPU (a CI run at load 13 failed the PX4
+    square). Nothing here spins: every process waits on its sockets or timers. Empty where
+    chrt is missing or refused (the flight then runs at normal priority)."""
+    chrt = shutil.which("chrt")
+    if chrt is None or subprocess.run([chrt, "-f", "10", "true"], check=False).returncode:
+        return []
+    return [chrt, "-f", "10"]
+
+
+REALTIME = _realtime()
 
 px4 = pytest.mark.skipif(_skip_reason(PX4_RUN) is not None, reason=str(_skip_reason(PX4_RUN)))
 ardupilot = pytest.mark.skipif(_skip_reason(AP_RUN) is not None, reason=str(_skip_reason(AP_RUN)))
@@ -78,7 +94,7 @@ def _fly(
     driver += ["--limit", str(limit_s), "--"]
     env = dict(os.environ, MCOPTER_PX4_EVENTS=str(PX4_EVENTS))
     done = subprocess.run(
-        [*launcher, "--", *driver, *fly],
+        [*REALTIME, *launcher, "--", *driver, *fly],
         capture_output=True,
         text=True,
         timeout=limit_s + 150.0,
@@ -176,7 +192,7 @@ def _probe_firmware(tmp_path: Path, autopilot: str) -> dict:
         launcher = [str(AP_RUN), "--workdir", str(tmp_path / "ap"), "--quiet"]
         connect = "tcp:127.0.0.1:5760"
     done = subprocess.run(
-        [*launcher, "--", sys.executable, DRIVER, "--probe", connect],
+        [*REALTIME, *launcher, "--", sys.executable, DRIVER, "--probe", connect],
         capture_output=True, text=True, timeout=240.0, check=False,
     )  # fmt: skip
     lines = [ln for ln in done.stdout.splitlines() if ln.startswith("{")]
@@ -193,10 +209,10 @@ def _probe_sim(autopilot: str) -> dict:
     sim = [str(Path(sys.executable).with_name("mcopter-sim")), "--firmware", "--quiet"]
     sim += ["--mavlink", f"udpout:127.0.0.1:{port}", "--personality", autopilot]
     sim += ["--config", str(ROOT / "configs" / f"{config}.yaml"), "--duration", "60"]
-    proc = subprocess.Popen(sim, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen([*REALTIME, *sim], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         done = subprocess.run(
-            [sys.executable, DRIVER, "--probe", f"udpin:127.0.0.1:{port}"],
+            [*REALTIME, sys.executable, DRIVER, "--probe", f"udpin:127.0.0.1:{port}"],
             capture_output=True, text=True, timeout=60.0, check=False,
         )  # fmt: skip
     finally:
