@@ -13,7 +13,7 @@ import pytest
 from mcopter_offboard.config import load_scenario, load_vehicle_file
 from mcopter_offboard.config.gains import MotorSTAGains
 from mcopter_offboard.control.interface import Reference, VehicleState
-from mcopter_offboard.control.motor_form import tracking_error
+from mcopter_offboard.control.motor_form import error_motor
 from mcopter_offboard.control.motor_sta import MotorSTAController
 from mcopter_offboard.control.ops import FLOATS
 from mcopter_offboard.control.predictor import predict_attitude
@@ -118,7 +118,7 @@ def test_moment_point_switch_moves_the_translational_error_by_the_moment_arm():
         law.update(_state(DT, p=far, v=(0, 0, 0)), _ref(p=far))
     # about the centre of mass: t_r - t = 0; about the origin: t_r - R_e t, R_e = R_d ~R_s
     assert np.allclose(com.diagnostics().z1[3:], 0.0, atol=1e-12)
-    d = tracking_error(q_d, far, Q_TILT, far, "world_origin", FLOATS)[1]
+    d = error_motor(q_d, far, Q_TILT, far, "world_origin", FLOATS).translation()
     assert np.allclose(org.diagnostics().z1[3:], d, atol=1e-12)
     assert np.linalg.norm(d) > 0.1  # about 0.1 rad of error times 3.6 m
     # at the origin at rest the two laws are the same law

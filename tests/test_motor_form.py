@@ -7,8 +7,8 @@ import pytest
 
 from mcopter_offboard.algebra import Motor, commutator
 from mcopter_offboard.control.motor_form import (
+    error_motor,
     from_origin,
-    tracking_error,
     transport,
     twisting_term,
 )
@@ -19,7 +19,7 @@ RNG = np.random.default_rng(7)
 
 def tracking_error_log(*args):
     """The six components of log M_e."""
-    return tracking_error(*args)[0]
+    return tuple(args[-1].bivector(error_motor(*args).log()))
 
 
 def _quat(rng: np.random.Generator, spread: float = 0.3) -> tuple[float, ...]:

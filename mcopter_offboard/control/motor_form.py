@@ -3,7 +3,7 @@
 World ENU, body FLU, SI units; 6-bivectors ``(e23, e31, e12 | e41, e42, e43)`` as components
 (one vehicle's floats or a batch's (N,) arrays, :mod:`.ops`).
 
-- :func:`tracking_error`: ``M_r = T(t_r) R_d`` (eq. 48, factor order of ``M = T R``),
+- :func:`error_motor`: ``M_r = T(t_r) R_d`` (eq. 48, factor order of ``M = T R``),
   ``M = T(t) R_s``, ``M_e = M_r ~M`` and ``z1 = log M_e`` (six components, the half-angle
   convention of eq. 33: a pure translation error ``d`` has dual part ``d / 2``). With the
   moment point at the world origin this is the printed error; at the centre of mass it is
@@ -35,8 +35,8 @@ from .ops import Ops, Scalar
 
 __all__ = [
     "MomentPoint",
+    "error_motor",
     "from_origin",
-    "tracking_error",
     "transport",
     "twisting_term",
 ]
@@ -56,32 +56,25 @@ def _rotor(q: Sequence[Scalar], ops: Ops) -> Motor:
     return ops.motor((q[0], -q[1], -q[2], -q[3], 0.0, 0.0, 0.0, 0.0))
 
 
-def _six(b: object, ops: Ops) -> Six:
-    c = ops.bivector(b)
-    return (c[0], c[1], c[2], c[3], c[4], c[5])
-
-
-def tracking_error(
+def error_motor(
     q_d: Sequence[Scalar],
     t_r: Sequence[Scalar],
     q: Sequence[Scalar],
     t: Sequence[Scalar],
     moment_point: MomentPoint,
     ops: Ops,
-) -> tuple[Six, tuple[Scalar, Scalar, Scalar]]:
-    """``z1 = log M_e`` (six components) of the reference ``(q_d, t_r)`` and the vehicle
-    ``(q, t)`` (Hamilton (w, x, y, z), positions [m]), and the translation ``d`` of
-    ``M_e = T(d) R_e`` [m]: ``t_r - t`` about the centre of mass, ``t_r - R_e t`` about the
-    world origin. ``d`` is the paper's dual part ``t_r - t_S`` of its
-    ``z1 = log(R_d ~R_s) + (t_r - t_S) I_m``; the exact logarithm's dual part equals ``d / 2``
-    only to first order in the rotation error (a screw mixes in the rotation)."""
+) -> Motor:
+    """``M_e = M_r ~M`` of the reference ``(q_d, t_r)`` and the vehicle ``(q, t)`` (Hamilton
+    (w, x, y, z), positions [m]) about ``moment_point``. ``log()`` is ``z1`` (six
+    components); ``translation()`` is ``d`` of ``M_e = T(d) R_e``: ``t_r - t`` about the
+    centre of mass, ``t_r - R_e t`` about the world origin, the paper's dual part
+    ``t_r - t_S`` of its ``z1 = log(R_d ~R_s) + (t_r - t_S) I_m`` (the exact logarithm's dual
+    part equals ``d / 2`` only to first order in the rotation error: a screw mixes it in)."""
     r_e = _rotor(q_d, ops) * _rotor(q, ops).reverse()  # R_d ~R_s
     if moment_point == "centre_of_mass":  # ~T (T_r R_d ~R_s ~T) T = T(t_r - t) R_d ~R_s
-        m_e = _translator((t_r[0] - t[0], t_r[1] - t[1], t_r[2] - t[2]), ops) * r_e
-    else:  # M_r ~M = T(t_r) R_d ~R_s ~T(t), M_r = T(t_r) R_d (eq. 48), M = T(t) R_s
-        m_e = _translator(t_r, ops) * r_e * _translator(t, ops, -1.0)
-    d = ops.bivector(m_e.translation())
-    return _six(m_e.log(), ops), (d[0], d[1], d[2])
+        return _translator((t_r[0] - t[0], t_r[1] - t[1], t_r[2] - t[2]), ops) * r_e
+    # M_r ~M = T(t_r) R_d ~R_s ~T(t), M_r = T(t_r) R_d (eq. 48), M = T(t) R_s
+    return _translator(t_r, ops) * r_e * _translator(t, ops, -1.0)
 
 
 def transport(b: Sequence[Scalar], t: Sequence[Scalar], sign: float = 1.0) -> Six:

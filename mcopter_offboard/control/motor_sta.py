@@ -12,7 +12,7 @@ One step, world ENU, body FLU, SI units (equation -> function map in docs/deriva
 2. R_d and the collective thrust from ``m^-1 R_d F_prop ~R_d = U_F`` and the yaw of eq. (48)
    (:mod:`.reference`), the reference motor ``M_r = T(t_r) R_d`` (eq. 48);
 3. tracking error ``M_r = T(t_r) R_d``, ``M_e = M_r ~M`` and ``z1 = log M_e`` formed with
-   the algebra (:func:`.motor_form.tracking_error`); its rotation part
+   the algebra (:func:`.motor_form.error_motor`); its rotation part
    (``= S{log(R_d ~R_s)}`` about either point) drives the rotational block;
 4. the adaptive estimator of d/dt log R_d (eqs. 49-52, :mod:`.estimator`);
 5. rotational pseudo-control ``Omega_sd = (B2_hat - I/2)^-1 (-f_hat - k1R z1)``, which solves
@@ -79,7 +79,7 @@ from .estimator import (
     initial_estimator,
 )
 from .interface import Reference, Setpoint, VehicleState
-from .motor_form import from_origin, tracking_error, transport
+from .motor_form import error_motor, from_origin, transport
 from .ops import FLOATS, Ops, Scalar, stack_members
 from .predictor import TranslationPrediction, hold_age, predict_attitude, predict_translation
 from .reference import desired_attitude, limit_tilt, rotor_of
@@ -380,7 +380,7 @@ class MotorSTALaw:
         thrust = mass * ops.sqrt(a_lim[0] ** 2 + a_lim[1] ** 2 + a_lim[2] ** 2)
         # 3. tracking error M_e = M_r ~M, z1 = log(M_e) (six components, control/motor_form.py):
         # its rotation part is log(R_d ~R_s) about either moment point
-        z1_r = tracking_error(q_d, ref.p_enu.tolist(), q, p, self._moment, ops)[0][:3]
+        z1_r = ops.bivector(error_motor(q_d, ref.p_enu.tolist(), q, p, self._moment, ops).log())[:3]
         R_d = rotor_of(q_d, ops)
         R_s = rotor_of(q, ops)
         # 4-5. estimator (eqs. 49-52), rotational pseudo-control, super-twisting (eq. 56)
@@ -519,7 +519,7 @@ class MotorSTALaw:
         pr, vr, ar = ref.p_enu.tolist(), ref.v_enu.tolist(), ref.a_enu.tolist()
         if self._moment == "world_origin":  # t_r - R_e t, R_e with the last step's R_d
             q_d = law.q_d_prev if law.q_d_prev is not None else q
-            z1 = tracking_error(q_d, pr, q, p, self._moment, ops)[1]
+            z1 = ops.bivector(error_motor(q_d, pr, q, p, self._moment, ops).translation())
         else:  # the translation of M_e about the centre of mass is t_r - t for any R_d
             z1 = (pr[0] - p[0], pr[1] - p[1], pr[2] - p[2])
         z2 = (  # Omega'_sd - v with Omega'_sd = t_r' + k1T z1'
