@@ -75,6 +75,9 @@ ROWS: list[Row] = [
     Row("pid", "pid"),
     Row("se3_realistic", "se3_realistic"),
     Row("pid_realistic", "pid_realistic"),
+    # retuned with `tune` on paper_square_realistic + configs/spreads/model_error.yaml
+    Row("se3_tuned_model_error", "se3", "configs/tuned/se3_model_error.yaml"),
+    Row("pid_tuned_model_error", "pid", "configs/tuned/pid_model_error.yaml"),
     # the law designed for real sensing (configs/paper_quad_sensing.yaml) and its ablations
     Row("motor_sta_sensing", "motor_sta", SENSING),
     Row("motor_sta_sensing_no_predictor", "motor_sta_no_predictor", SENSING),
