@@ -88,9 +88,9 @@ def _single(vf, scenario, controller, draw):
 
 def test_member_equals_the_single_flight(vf, scenario):
     """Three controllers x three draws in one batch: every member's metrics equal those of
-    run_closed_loop with the same draw to round-off: 1e-6 relative (the law's batched
-    arithmetic differs from its float form in the last bit, and 2600 closed-loop steps with
-    saturating allocations grow that to ~3e-8 here; se3 and pid agree to 3e-15)."""
+    run_closed_loop with the same draw to round-off: 1e-6 relative (a batched law differs
+    from its float form in the last bit, and 2600 closed-loop steps with saturating
+    allocations grew that to ~3e-8 for motor_sta when measured)."""
     names = [c for c in CONTROLLERS for _ in DRAWS]
     fleet = fly_fleet(names, [vf] * len(names), scenario, list(DRAWS) * len(CONTROLLERS))
     assert [r.controller for r in fleet] == names
