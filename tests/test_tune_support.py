@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -66,7 +68,8 @@ def tune_argv(paths: dict[str, Path], out: Path, trials: int, *extra: str) -> li
 
 
 def tune_process(argv: list[str], **kwargs: object) -> subprocess.Popen:
-    """``mcopter-offboard`` with ``argv`` as a child process (stderr piped)."""
+    """``mcopter-offboard`` with ``argv`` as a child process (stderr piped), in its own
+    process group (:func:`kill_group` ends its workers too)."""
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     return subprocess.Popen(
         [sys.executable, "-m", "mcopter_offboard.cli", *argv],
@@ -75,8 +78,16 @@ def tune_process(argv: list[str], **kwargs: object) -> subprocess.Popen:
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        start_new_session=True,
         **kwargs,  # type: ignore[arg-type]
     )
+
+
+def kill_group(proc: subprocess.Popen) -> None:
+    """SIGKILL ``proc``'s process group (the tune and its --jobs workers)."""
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(proc.pid, signal.SIGKILL)
+    proc.communicate()
 
 
 def study_trials(storage: str, name: str = "space") -> list[optuna.trial.FrozenTrial]:

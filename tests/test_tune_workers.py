@@ -11,6 +11,7 @@ import pytest
 from optuna.trial import TrialState
 from test_tune_support import (
     assert_exact_budget,
+    kill_group,
     study_trials,
     tune_argv,
     tune_process,
@@ -30,8 +31,7 @@ def _finish(proc) -> tuple[int, str]:
     try:
         _, err = proc.communicate(timeout=TIMEOUT_S)
     except BaseException:
-        proc.kill()
-        proc.communicate()
+        kill_group(proc)
         raise
     return proc.returncode, err
 

@@ -26,6 +26,8 @@ import multiprocessing
 import os
 import signal
 import sys
+import threading
+import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -225,7 +227,22 @@ def _work(spec: WorkerSpec) -> int:
     return 0
 
 
+#: How often a worker process checks that its parent lives [s].
+PARENT_CHECK_S = 1.0
+
+
 def _child(spec: WorkerSpec) -> None:
+    """A worker process of --jobs: if the parent dies (killed), it interrupts itself (its
+    batch told FAIL, exit 130) instead of flying on as an orphan."""
+    parent = os.getppid()
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # even if started ignoring it
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_CHECK_S)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    threading.Thread(target=watch, name="tune-parent-watch", daemon=True).start()
     sys.exit(_work(spec))
 
 
