@@ -27,6 +27,7 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from pathlib import Path
 
 from ..cli import nonempty_path
+from .outdir import make_out_dir
 
 EPILOG = """\
 exit codes:
@@ -176,12 +177,8 @@ def run(args: argparse.Namespace) -> int:
     if len(set(args.controller)) != len(args.controller):
         return _error("--controller: a controller is given twice")
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        return _error(f"--out: {out} exists and is not a directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        return _error(f"--out: cannot create {out} ({exc.strerror or exc})")
+    if (why := make_out_dir(out)) is not None:
+        return _error(why)
     draws = spread.draws(args.runs)
     args.jobs = min(args.jobs, args.runs)
     total_s = scenario.duration_s * args.runs * len(args.controller)

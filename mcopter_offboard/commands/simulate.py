@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..cli import nonempty_path, seed
+from .outdir import make_out_dir
 
 if TYPE_CHECKING:
     from ..harness import FlightLog
@@ -108,12 +109,8 @@ def run(args: argparse.Namespace) -> int:
     if (unknown := unknown_controller(args.controller)) is not None:
         return _error(f"--controller: {unknown}")
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        return _error(f"--out: {out} exists and is not a directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        return _error(f"--out: cannot create {out} ({exc.strerror or exc})")
+    if (why := make_out_dir(out)) is not None:
+        return _error(why)
     controller = make_controller(args.controller, vehicle_file, scenario.controller_rate_hz)
     try:
         log = run_closed_loop(vehicle_file, scenario, controller, seed=args.seed)
