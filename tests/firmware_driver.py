@@ -27,6 +27,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
 
 os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil
@@ -56,8 +57,25 @@ def _ack(msgs: list, command: int) -> int | None:
     return acks[0].result if acks else None
 
 
+def leave_realtime() -> Callable[[], None]:
+    """Move this process from the real-time class it was started in (test_firmware.REALTIME)
+    to the normal one, and return what puts a child (fly) back: the driver parses the whole
+    GCS stream (84 % of a core was seen), and a busy FIFO thread starved fly on its core for
+    294 s. Nothing to do when started in the normal class."""
+    policy, param = os.sched_getscheduler(0), os.sched_getparam(0)
+    if policy != os.SCHED_OTHER:
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+
+    def restore() -> None:
+        if policy != os.SCHED_OTHER:
+            os.sched_setscheduler(0, policy, param)
+
+    return restore
+
+
 def probe(connect: str) -> dict:
     """The answers of ``--probe`` (see the module docstring)."""
+    leave_realtime()
     mav = mavutil.mavlink_connection(connect, source_system=255, source_component=191)
     first = _pump(mav, 0.0)
     t_end = time.monotonic() + PROBE_TIMEOUT_S
@@ -107,6 +125,7 @@ def main() -> int:
     ap.add_argument("fly", nargs=argparse.REMAINDER, help="-- fly arguments")
     args = ap.parse_args()
     fly_args = args.fly[1:] if args.fly[:1] == ["--"] else args.fly
+    realtime_child = leave_realtime()
     mon = mavutil.mavlink_connection(args.monitor, source_system=250)
     seen = {"armed": None, "z0": None, "zmax": 0.0, "disarmed_mono": None}
 
@@ -128,7 +147,7 @@ def main() -> int:
     stop = threading.Event()
     watcher = threading.Thread(target=watch, daemon=True)
     watcher.start()
-    proc = subprocess.Popen(fly_args, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(fly_args, stderr=subprocess.PIPE, text=True, preexec_fn=realtime_child)
     lines: list[str] = []
     reader = threading.Thread(target=lambda: lines.extend(proc.stderr), daemon=True)
     reader.start()
