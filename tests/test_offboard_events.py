@@ -1,16 +1,29 @@
 """PX4 EVENT (id 410) decoding: metadata loading, argument unpacking and formatting, the
-fallback for unknown ids, and EVENT frames as pymavlink hands them over."""
+fallback for unknown ids, EVENT frames as pymavlink hands them over, and the events protocol
+(REQUEST_EVENT, CURRENT_EVENT_SEQUENCE) that catches up on events sent before fly listened."""
 
 from __future__ import annotations
 
 import json
 import struct
+import time
+import types
 from pathlib import Path
 
 import pytest
 from pymavlink.generator.mavcrc import x25crc
 
 from mcopter_offboard.offboard.link.mav import mavlink
+from mcopter_offboard.offboard.link.timesync import Timesync
+from mcopter_offboard.offboard.mission.ground import GroundSequence
+from mcopter_offboard.offboard.phase import Kind, Phase
+from mcopter_offboard.offboard.vehicle.autopilot import PX4, PX4_OFFBOARD
+from mcopter_offboard.offboard.vehicle.event_replay import (
+    REPLY_WAIT_S,
+    EventReplay,
+    RequestEvent,
+    current_sequence,
+)
 from mcopter_offboard.offboard.vehicle.events import (
     ENV_VAR,
     EVENT_MESSAGE_TYPES,
@@ -18,8 +31,12 @@ from mcopter_offboard.offboard.vehicle.events import (
     default_catalog_path,
     describe_event_message,
 )
+from mcopter_offboard.offboard.vehicle.exchange import Exchange
+from mcopter_offboard.offboard.vehicle.state import StateAssembler
+from mcopter_offboard.offboard.vehicle.view import Commander, VehicleView
 
 ROOT = Path(__file__).resolve().parents[1]
+EMPTY = EventCatalog.empty()
 PX4_EVENTS = ROOT.parent / "shared/firmware/px4-sih/events/all_events.json"
 needs_px4_json = pytest.mark.skipif(
     not PX4_EVENTS.is_file(), reason=f"PX4 event metadata not present at {PX4_EVENTS}"
@@ -347,11 +364,20 @@ def test_synthetic_unresolvable_argument_type_skips_the_event(synthetic):
 # -- EVENT messages as pymavlink delivers them -------------------------------------------------
 
 
-def event_frame(event_id: int, log_levels: int, arguments: bytes, seq: int = 0) -> bytes:
+def event_frame(
+    event_id: int, log_levels: int, arguments: bytes, seq: int = 0, sequence: int = 42
+) -> bytes:
     """A MAVLink 2 EVENT frame as PX4 sends it (mavlink common.xml: payload <IIHBBB40s,
     CRC extra 160), with the trailing zero bytes of the payload truncated."""
     payload = struct.pack(
-        "<IIHBBB40s", event_id, 123_456, 42, 191, 255, log_levels, arguments.ljust(40, b"\0")
+        "<IIHBBB40s",
+        event_id,
+        123_456,
+        sequence,
+        191,
+        255,
+        log_levels,
+        arguments.ljust(40, b"\0"),
     ).rstrip(b"\0")
     header = struct.pack("<BBBBBBBHB", 0xFD, len(payload), 0, 0, seq, 1, 1, 410, 0)
     crc = x25crc(header[1:] + payload)
@@ -406,6 +432,7 @@ class FakeEvent:
         self.log_levels = log_levels
         self.arguments = list(arguments.ljust(40, b"\0"))
         self.event_time_boot_ms = 1000
+        self.sequence = 9
 
     def get_type(self) -> str:
         return "EVENT"
@@ -426,3 +453,184 @@ def test_other_messages_are_refused(synthetic):
     heartbeat = mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3)
     with pytest.raises(ValueError, match="not an EVENT message: HEARTBEAT"):
         describe_event_message(heartbeat, synthetic)
+
+
+# -- the events protocol: catching up on events sent before we listened ------------------------
+
+
+def px4_frame(msg_id: int, payload: bytes, crc_extra: int, seq: int = 0) -> bytes:
+    """A MAVLink 2 frame from PX4 (system 1, component 1), trailing payload zeros truncated."""
+    payload = payload.rstrip(b"\0") or b"\0"
+    header = struct.pack("<BBBBBBBHB", 0xFD, len(payload), 0, 0, seq, 1, 1, msg_id, 0)
+    crc = x25crc(header[1:] + payload)
+    crc.accumulate([crc_extra])
+    return header + payload + struct.pack("<H", crc.crc)
+
+
+def current_sequence_frame(sequence: int, flags: int = 0) -> bytes:
+    """CURRENT_EVENT_SEQUENCE (411, common.xml: <HB sequence, flags, CRC extra 106)."""
+    return px4_frame(411, struct.pack("<HB", sequence, flags), 106)
+
+
+class _Wire:
+    def __init__(self) -> None:
+        self.data = bytearray()
+
+    def write(self, buf: bytes) -> None:
+        self.data += buf
+
+
+def test_request_event_frame_bytes():
+    """REQUEST_EVENT 65524..7 to 1/1 from 255/191, packet 0: common.xml's <HHBB payload
+    (first, last, target system, target component), CRC extra 33, unsigned MAVLink 2."""
+    wire = _Wire()
+    mav = mavlink.MAVLink(wire, srcSystem=255, srcComponent=191)
+    mav.send(RequestEvent(65524, 7, 1, 1))
+    frame = bytes(wire.data)
+    assert frame == bytes.fromhex("fd06000000ffbf9c0100" + "f4ff07000101" + "939c")
+    crc = x25crc(frame[1:16])
+    crc.accumulate([33])
+    assert crc.crc == struct.unpack("<H", frame[16:])[0] == 0x9C93
+    assert struct.unpack("<HHBB", frame[10:16]) == (65524, 7, 1, 1)
+
+
+def test_current_event_sequence_decoder():
+    # a frame PX4 SIH sent (flags 0 and the sequence's high byte truncated): sequence 4
+    assert current_sequence(parse(bytes.fromhex("fd0100000301019b010004ea7a"))) == (4, 0)
+    frame = current_sequence_frame(0x1234, 1)
+    assert frame[1] == 3 and current_sequence(parse(frame)) == (0x1234, 1)
+    with pytest.raises(ValueError, match="CURRENT_EVENT_SEQUENCE frame with a bad CRC"):
+        current_sequence(mavlink.MAVLink_unknown(411, frame[:-1] + bytes([frame[-1] ^ 1])))
+
+
+def test_replay_requests_what_px4_still_holds_and_each_gap_once():
+    replay, now = EventReplay(), 10.0
+    # the first event heard, sequence 100: the 19 before it that PX4's buffer of 20 can hold
+    assert replay.on_message(parse(event_frame(demo(5), 6, b"", sequence=100)), EMPTY, now)
+    assert replay.take_requests() == [(81, 99)] and replay.requested == 19
+    assert replay.take_requests() == []  # once
+    assert replay.on_message(parse(event_frame(demo(5), 6, b"", sequence=101)), EMPTY, now)
+    assert replay.take_requests() == []  # no gap
+    assert replay.on_message(parse(event_frame(demo(5), 3, b"\x04", sequence=104)), EMPTY, now)
+    assert replay.take_requests() == [(102, 103)]  # the gap
+    # a replay of 102: kept, not live, counted once; a duplicate is dropped
+    old = parse(event_frame(demo(5), 2, b"\x02", sequence=102))
+    assert not replay.on_message(old, EMPTY, now) and replay.replayed == 1
+    assert not replay.on_message(old, EMPTY, now) and replay.replayed == 1
+    assert [t[:8] for t in replay.texts()] == ["info: PX", "info: PX", "critical", "error: P"]
+    # PX4 says 81..99 and 103 are gone: nothing is awaited any more, nothing asked again
+    assert replay.awaiting(now)
+    for sequence in [*range(81, 100), 103]:
+        error = struct.pack("<HHBBB", sequence, 102, 255, 191, 0)
+        assert not replay.on_message(parse(px4_frame(413, error, 77)), EMPTY, now)
+    assert not replay.awaiting(now) and replay.take_requests() == []
+    # CURRENT_EVENT_SEQUENCE 300: the newest itself is missed too, at most 20 back
+    assert not replay.on_message(parse(current_sequence_frame(300)), EMPTY, now)
+    assert replay.take_requests() == [(281, 300)] and replay.requested == 19 + 2 + 20
+    assert not replay.awaiting(now + REPLY_WAIT_S)  # unanswered requests are not awaited
+
+
+def test_replay_wraps_around_and_starts_over_on_reset():
+    replay = EventReplay()
+    replay.on_message(parse(current_sequence_frame(7)), EMPTY, 0.0)
+    assert replay.take_requests() == [(65524, 7)]  # 65524 .. 65535, 0 .. 7
+    replay.on_message(parse(current_sequence_frame(9, flags=1)), EMPTY, 0.0)  # a reboot
+    assert replay.take_requests() == [(65526, 9)]
+
+
+class ScriptedPX4:
+    """A PX4 (1/1) whose buffer holds the events sent before fly listened: sequence 5 (info)
+    and 7 (error: the failing check); it answers REQUEST_EVENT from it (RESPONSE_EVENT_ERROR
+    for a sequence it does not hold) and refuses to arm with the denial, sequence 8."""
+
+    CHECK = (0x01000007, 3, b"\x09")
+    DENIAL = (0x01000008, 2, b"")
+
+    def __init__(self) -> None:
+        self.buffer = {5: (0x01000005, 6, b""), 7: self.CHECK}
+        self.requests: list[tuple[int, int, int, int]] = []
+        self.frames: list[bytes] = [current_sequence_frame(7)]
+        wire = _Wire()
+        self._mav, self._wire = mavlink.MAVLink(wire, srcSystem=1, srcComponent=1), wire
+        self._parser = mavlink.MAVLink(None)
+
+    def hear(self, frame: bytes) -> None:
+        for msg in self._parser.parse_buffer(frame) or []:
+            if msg.get_type() == "UNKNOWN_412":
+                raw = bytes(msg.get_msgbuf())
+                crc = x25crc(raw[1:16])
+                crc.accumulate([33])
+                assert raw[1] == 6 and crc.crc == struct.unpack("<H", raw[16:18])[0]
+                first, last, system, component = struct.unpack("<HHBB", raw[10:16])
+                self.requests.append((first, last, system, component))
+                for k in range((last - first) % 65536 + 1):
+                    self._replay((first + k) % 65536)
+            elif msg.get_type() == "COMMAND_LONG":
+                self._mav.send(self._mav.command_ack_encode(msg.command, 2, 0, 0, 255, 191))
+                self.frames += [bytes(self._wire.data), event_frame(*self.DENIAL, sequence=8)]
+                self._wire.data.clear()
+
+    def _replay(self, sequence: int) -> None:
+        if sequence in self.buffer:
+            self.frames.append(event_frame(*self.buffer[sequence], sequence=sequence))
+        else:  # common.xml RESPONSE_EVENT_ERROR <HHBBB, CRC extra 77: oldest held is 5
+            self.frames.append(px4_frame(413, struct.pack("<HHBBB", sequence, 5, 255, 191, 0), 77))
+
+
+class ScriptedLink:
+    """The surface of a Link an Exchange uses, wired to a :class:`ScriptedPX4`."""
+
+    def __init__(self, vehicle: ScriptedPX4) -> None:
+        self.vehicle, self._wire = vehicle, _Wire()
+        self.mav = mavlink.MAVLink(self._wire, srcSystem=255, srcComponent=191)
+        self._parser = mavlink.MAVLink(None)
+
+    def pin_peer(self, system: int, component: int) -> bool:
+        return True
+
+    def wait(self, timeout_s: float) -> bool:
+        return bool(self.vehicle.frames)
+
+    def recv(self) -> list[tuple[float, object]]:
+        frames, self.vehicle.frames = self.vehicle.frames, []
+        return [(time.monotonic(), m) for f in frames for m in self._parser.parse_buffer(f) or []]
+
+    def send(self, msg: object) -> None:
+        self.mav.send(msg)
+        self.vehicle.hear(bytes(self._wire.data))
+        self._wire.data.clear()
+
+
+class _Stream:
+    def idle(self) -> None:
+        pass
+
+
+def test_a_refusal_names_the_check_failed_before_fly_listened():
+    """Event 7 (the failing check) was sent before fly connected; CURRENT_EVENT_SEQUENCE 7
+    makes fly request up to 7, the vehicle replays it, and the refusal line names it with
+    the denial (8), which is the only event that reaches the view's texts."""
+    vehicle = ScriptedPX4()
+    link = ScriptedLink(vehicle)
+    view = VehicleView(system=1, component=1, personality=PX4, custom_mode=PX4_OFFBOARD << 16)
+    exchange = Exchange(link, view, Commander(link, view, 0.5, 3), StateAssembler(), Timesync())  # type: ignore[arg-type]
+    ground = GroundSequence(exchange, _Stream(), prestream_s=0.0)  # type: ignore[arg-type]
+    exchange.pump(0.0)  # CURRENT_EVENT_SEQUENCE 7: the request, answered at once
+    assert vehicle.requests == [(65524, 7, 1, 1)]
+    exchange.pump(0.0)  # the replays (5, 7) and 18 RESPONSE_EVENT_ERRORs
+    assert exchange.replay.replayed == 2 and not exchange.replay.awaiting(time.monotonic())
+    assert len(view.texts) == 0  # replays are not news
+    sample = types.SimpleNamespace(stamp_s=0.0)
+    assert ground.step(None, sample, Phase.PRESTREAM, time.monotonic()).kind == Kind.ARM_REQUESTED
+    exchange.pump(0.0)  # COMMAND_ACK DENIED, then the denial event
+    event = ground.step(None, sample, Phase.ARM, time.monotonic())
+    assert event.kind == Kind.ABORTED and event.code == 2 and event.outcome == "refused"
+    assert event.text == (
+        "vehicle refused to arm: MAV_CMD_COMPONENT_ARM_DISARM rejected (DENIED) "
+        "(error: PX4 event 0x01000007 (component 1, sub-id 7), arguments 09; "
+        "critical: PX4 event 0x01000008 (component 1, sub-id 8), arguments (all zero))"
+    )
+    assert list(view.texts) == [
+        "critical: PX4 event 0x01000008 (component 1, sub-id 8), arguments (all zero)"
+    ]
+    assert vehicle.requests == [(65524, 7, 1, 1)]  # asked once

@@ -179,20 +179,25 @@ class GroundSequence:
         return Event(Kind.ARMED)
 
     def _refused(self, text: str) -> Event | None:
-        """A refusal: its reason (STATUSTEXT, or PX4's EVENT, which may follow the ACK) is
-        awaited up to ``REFUSAL_REASON_WAIT_S``, then the flight is called off with it."""
+        """A refusal: its reason (STATUSTEXT, or PX4's EVENT, which may follow the ACK) and
+        the replays of earlier events asked for (:mod:`..vehicle.event_replay`) are awaited
+        up to ``REFUSAL_REASON_WAIT_S``, then the flight is called off with them."""
         self._refusal = (text, self._texts_at_command, time.monotonic())
         return self._refusal_step()
 
     def _refusal_step(self) -> Event | None:
         text, counted, since = self._refusal
+        now = time.monotonic()
         new = self.view.text_count - counted
-        if new <= 0 and time.monotonic() - since < REFUSAL_REASON_WAIT_S:
+        replay = self.exchange.replay
+        if (new <= 0 or replay.awaiting(now)) and now - since < REFUSAL_REASON_WAIT_S:
             return None
         texts = list(self.view.texts)
         fresh = texts[-min(new, len(texts)) :] if new > 0 else []
-        # PX4 reports the failing checks before the denial itself (error level and worse)
-        checks = [t for t in texts[-12:] if t.startswith(SEVERE_EVENT_LEVELS) and t not in fresh]
+        # PX4 reports each failing check (error level and worse) before the denial, and only
+        # when it changes: the events kept by sequence include those sent before we listened
+        earlier = dict.fromkeys([*replay.texts(), *texts[-12:]])
+        checks = [t for t in earlier if t.startswith(SEVERE_EVENT_LEVELS) and t not in fresh]
         reasons = checks[-3:] + fresh[-3:]
         self._refusal = None
         why = f" ({'; '.join(reasons)})" if reasons else ""

@@ -32,6 +32,8 @@ arrives as ``UNKNOWN_410`` holding the raw frame, which :func:`describe_event_me
 decodes with the layout of mavlink common.xml (53-byte payload ``<IIHBBB40s``: id,
 event_time_boot_ms, sequence, destination_component, destination_system, log_levels,
 arguments; CRC extra 160; trailing zero bytes may be truncated, as MAVLink 2 allows).
+:func:`frame_payload` checks and unpads such a frame for any message id
+(:mod:`.event_replay` decodes the other messages of the events protocol with it).
 """
 
 from __future__ import annotations
@@ -188,13 +190,7 @@ def describe_event_message(msg: object, catalog: EventCatalog, *, details: bool 
     ``UNKNOWN_410`` (its raw MAVLink 2 frame is decoded). ``ValueError`` for another
     message type or a frame of the wrong length or CRC.
     """
-    kind = msg.get_type()
-    if kind == "EVENT":
-        event_id, log_levels, arguments = msg.id, msg.log_levels, bytes(msg.arguments)
-    elif kind == "UNKNOWN_410":
-        event_id, log_levels, arguments = _decode_frame(bytes(msg.get_msgbuf()))
-    else:
-        raise ValueError(f"not an EVENT message: {kind}")
+    event_id, _, log_levels, arguments = event_fields(msg)
     level = log_levels & 0x0F
     name = LOG_LEVELS[level] if level < len(LOG_LEVELS) else f"level {level}"
     return f"{name}: {catalog.describe(event_id, arguments, details=details)}"
@@ -211,20 +207,33 @@ def message_source(msg: object) -> tuple[int, int]:
     return system, component
 
 
-def _decode_frame(frame: bytes) -> tuple[int, int, bytes]:
-    """(id, log_levels, arguments) of a MAVLink 2 EVENT frame, CRC checked."""
+def event_fields(msg: object) -> tuple[int, int, int, bytes]:
+    """(id, sequence, log_levels, arguments) of a received EVENT (see ``EVENT_MESSAGE_TYPES``);
+    ``ValueError`` for another message type or a damaged ``UNKNOWN_410`` frame."""
+    kind = msg.get_type()
+    if kind == "EVENT":
+        return msg.id, msg.sequence, msg.log_levels, bytes(msg.arguments)
+    if kind != "UNKNOWN_410":
+        raise ValueError(f"not an EVENT message: {kind}")
+    payload = frame_payload(bytes(msg.get_msgbuf()), _PAYLOAD.size, _CRC_EXTRA, "EVENT")
+    event_id, _, sequence, _, _, log_levels, arguments = _PAYLOAD.unpack(payload)
+    return event_id, sequence, log_levels, arguments
+
+
+def frame_payload(frame: bytes, size: int, crc_extra: int, name: str) -> bytes:
+    """The payload of a MAVLink 2 frame of a ``size``-byte message, zero-filled to ``size``
+    (MAVLink 2 truncates trailing zeros), its CRC checked with ``crc_extra``; ``ValueError``
+    naming the message ``name`` for a frame of the wrong length or CRC."""
     if len(frame) < _V2_HEADER_LEN + 2:
-        raise ValueError(f"EVENT frame too short ({len(frame)} bytes)")
+        raise ValueError(f"{name} frame too short ({len(frame)} bytes)")
     end = _V2_HEADER_LEN + frame[1]
-    if len(frame) < end + 2 or frame[1] > _PAYLOAD.size:
-        raise ValueError(f"EVENT frame of bad length ({len(frame)} bytes, payload {frame[1]})")
+    if len(frame) < end + 2 or frame[1] > size:
+        raise ValueError(f"{name} frame of bad length ({len(frame)} bytes, payload {frame[1]})")
     crc = x25crc(frame[1:end])
-    crc.accumulate([_CRC_EXTRA])
+    crc.accumulate([crc_extra])
     if crc.crc != int.from_bytes(frame[end : end + 2], "little"):
-        raise ValueError("EVENT frame with a bad CRC")
-    payload = frame[_V2_HEADER_LEN:end].ljust(_PAYLOAD.size, b"\0")
-    event_id, _, _, _, _, log_levels, arguments = _PAYLOAD.unpack(payload)
-    return event_id, log_levels, arguments
+        raise ValueError(f"{name} frame with a bad CRC")
+    return frame[_V2_HEADER_LEN:end].ljust(size, b"\0")
 
 
 def _parse(data: object) -> dict[int, _Event]:

@@ -5,7 +5,10 @@ target: into the :class:`~.view.VehicleView`, COMMAND_ACK to the
 :class:`~.view.Commander`, TIMESYNC to :class:`~..link.timesync.Timesync` (answered), state
 telemetry to the :class:`~.state.StateAssembler`, whose new samples it returns.
 :meth:`Exchange.periodic` sends our HEARTBEAT and TIMESYNC requests and resends the
-unacknowledged commands. Times are ``time.monotonic()`` [s].
+unacknowledged commands. PX4's events protocol goes to :class:`~.event_replay.EventReplay`
+first: it asks for the events sent before we listened and for gaps (REQUEST_EVENT, sent
+here), keeps every event by sequence, and only a live EVENT goes on to the view's texts.
+Times are ``time.monotonic()`` [s].
 
 Authenticity: only the adopted autopilot's (system, component) is heard (state, status,
 acknowledgements, TIMESYNC); once a vehicle is adopted, a UDP link accepts frames only from
@@ -28,6 +31,7 @@ from collections import deque
 
 from ..link.mav import Link, mavlink
 from ..link.timesync import Timesync
+from .event_replay import PROTOCOL_TYPES, EventReplay, RequestEvent
 from .state import StateAssembler, StateSample
 from .view import Commander, PendingCommand, VehicleView, is_target, update_view
 
@@ -69,6 +73,8 @@ class Exchange:
         self.latency_max_s = 0.0
         #: messages of the target system from another component (ignored)
         self.foreign_components = 0
+        #: PX4's events by sequence, replays requested (module docstring)
+        self.replay = EventReplay()
 
     def pump(self, timeout_s: float) -> list[StateSample]:
         """Wait up to ``timeout_s`` for data, handle every message; return new samples."""
@@ -115,8 +121,10 @@ class Exchange:
             if self.view.system and msg.get_srcSystem() == self.view.system:
                 self.foreign_components += 1
             return None
-        update_view(self.view, msg, rx)
         kind = msg.get_type()
+        if kind in PROTOCOL_TYPES and not self._on_events_protocol(msg, rx):
+            return None
+        update_view(self.view, msg, rx)
         if kind == "COMMAND_ACK":
             if getattr(msg, "target_system", 0) in (0, self.link.mav.srcSystem):
                 self.commander.on_ack(msg, rx)
@@ -132,6 +140,13 @@ class Exchange:
                 self.link.send(self.link.mav.timesync_encode(*reply))
             return None
         return self.states.on_message(msg, rx)
+
+    def _on_events_protocol(self, msg: object, rx: float) -> bool:
+        """Feed the events protocol, send the requests it makes; True for a live EVENT."""
+        live = self.replay.on_message(msg, self.view.events, rx)
+        for first, last in self.replay.take_requests():
+            self.link.send(RequestEvent(first, last, self.view.system, self.view.component))
+        return live
 
     def periodic(self, now: float) -> None:
         """Our HEARTBEAT (1 Hz), a TIMESYNC request (2 Hz, once a vehicle is adopted), and
