@@ -378,11 +378,8 @@ def event_frame(
         255,
         log_levels,
         arguments.ljust(40, b"\0"),
-    ).rstrip(b"\0")
-    header = struct.pack("<BBBBBBBHB", 0xFD, len(payload), 0, 0, seq, 1, 1, 410, 0)
-    crc = x25crc(header[1:] + payload)
-    crc.accumulate([160])
-    return header + payload + struct.pack("<H", crc.crc)
+    )
+    return px4_frame(410, payload, 160, seq)
 
 
 def parse(frame: bytes) -> object:
