@@ -153,6 +153,7 @@ def _exchange_with_clock(vehicle_rate: float, state_delay_s: float) -> tuple[Exc
     while t < 7.49:
         ex._receipts.append((t + state_delay_s, vehicle(t)))
         t += 0.008
+    ex.update_latency()  # what the exchange does on each round trip
     return ex, t
 
 

@@ -71,6 +71,7 @@ class Exchange:
         self._receipts: deque[tuple[float, float]] = deque(maxlen=RECEIPTS_KEPT)
         #: the largest latency estimate made (meta.json link_latency_max_s) [s]
         self.latency_max_s = 0.0
+        self._latency_s: float | None = None
         #: messages of the target system from another component (ignored)
         self.foreign_components = 0
         #: PX4's events by sequence, replays requested (module docstring)
@@ -96,16 +97,21 @@ class Exchange:
             self.link.pin_peer(self.view.system, self.view.component)
 
     def link_latency_s(self) -> float | None:
-        """The link latency estimate [s] (module docstring); None before 3 round trips."""
+        """The link latency estimate [s] (module docstring); None before 3 round trips. It
+        changes only with a round trip (:meth:`update_latency`), not per control cycle."""
+        return self._latency_s
+
+    def update_latency(self) -> None:
+        """Make the estimate again from the round trips and the checked receipt ages."""
         if len(self._rtts) < 3:
-            return None
+            return
         rtt = statistics.median(self._rtts)
         latency = rtt
         ages = self._checked_receipt_ages()
         if len(ages) >= AGE_WINDOW // 4:
             latency = max(latency, statistics.median(ages) + 0.5 * rtt)
         self.latency_max_s = max(self.latency_max_s, latency)
-        return latency
+        self._latency_s = latency
 
     def _checked_receipt_ages(self) -> list[float]:
         """Vehicle-clock ages at receipt [s] of the last ``AGE_WINDOW`` samples received up to
@@ -138,6 +144,8 @@ class Exchange:
             reply = self.timesync.on_timesync(msg.tc1, msg.ts1, rx)
             if reply is not None:
                 self.link.send(self.link.mav.timesync_encode(*reply))
+            else:  # an answer to a request: a new round trip
+                self.update_latency()
             return None
         return self.states.on_message(msg, rx)
 
