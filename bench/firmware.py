@@ -54,12 +54,18 @@ SIM_FLIGHT_LIMIT_S = 300.0
 #: what the firmware's launcher is given, given to the simulator too
 SIM_PARAMS = {
     "px4": ["--param", "SIM_MOT_TAU=0.05"],  # SIH_T_TAU: SIH lags the force (px4_sih.yaml)
-    "ardupilot": ["--param", "GUID_OPTIONS=8"],
+    # GUID_OPTIONS=8 as fly's docs give it; the yaw rate gains of the SITL's copter.parm
+    "ardupilot": ["--param", "GUID_OPTIONS=8", "--param", "ATC_RAT_YAW_P=0.3"]
+    + ["--param", "ATC_RAT_YAW_I=0.02"],
 }
 #: the firmware's own physics / loop rate: SIH's 250 Hz lockstep, ArduCopter's 400 Hz loop
 PHYSICS_HZ = {"px4": 250, "ardupilot": 400}
-#: what the firmware's simulator adds to the vehicle file (SIH: its linear drag)
-SCENARIO = {"px4": ["--scenario", "configs/scenarios/px4_sih.yaml"], "ardupilot": []}
+#: what the firmware's simulator adds to the vehicle file: the heading it boots with, and
+#: SIH's linear drag
+SCENARIO = {
+    "px4": ["--scenario", "configs/scenarios/px4_sih.yaml"],
+    "ardupilot": ["--scenario", "configs/scenarios/arducopter_sitl.yaml"],
+}
 
 
 def sim_flight(autopilot: str, kind: str, mission: Path, seed: int, log: Path) -> dict:

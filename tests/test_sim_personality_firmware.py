@@ -321,3 +321,44 @@ def test_sih_motor_lags_the_force_by_sim_mot_tau(paper):
     assert 0.07 < left[0] < 0.1  # 0.2 / e = 0.074, and the few ms before the setpoint acts
     assert left[1] / left[0] == pytest.approx(math.exp(-1.0), rel=0.03)
     assert left[2] / left[1] == pytest.approx(math.exp(-1.0), rel=0.03)
+
+
+def _roll(q) -> float:
+    w, x, y, z = q
+    return math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+
+
+def test_ardupilot_rate_input_is_integrated_into_an_attitude_target(sitl):
+    """GUIDED_NOGPS body rates reach input_rate_bf_roll_pitch_yaw (mode_guided.cpp): the
+    rate integrates into ArduPilot's attitude target, which the angle P ATC_ANG_RLL_P 4.5
+    holds; relaxed to the attitude on the ground. Without --firmware the rates go straight
+    to the rate loop and the target is the attitude itself."""
+    rates_only = 128  # ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE
+    link = ardupilot(sitl)
+    _ap_armed(link, 0.0)
+    link.run(0.5, lambda: link.attitude(thrust=0.0, mask=rates_only, rates=(0.3, 0.0, 0.0)))
+    ap = link.core.autopilot
+    assert ap.landed and ap.q_sp == ap.est.q  # relaxed while landed
+    assert link.param("ATC_ANG_RLL_P")[0].param_value == pytest.approx(4.5)
+    for firmware in (True, False):
+        core = VehicleCore(
+            sitl,
+            scenario(position_m=[0.0, 0.0, 200.0]),
+            personality="ardupilot",
+            firmware=firmware,
+            params={"GUID_OPTIONS": 8},
+        )
+        link = Link(core)
+        _ap_armed(link, 0.39)
+        link.run(3.0, lambda: link.attitude(thrust=0.39))
+        roll0 = _roll(core.autopilot.est.q)
+        link.run(0.5, lambda: link.attitude(thrust=0.39, mask=rates_only, rates=(0.3, 0, 0)))
+        link.run(1.0, lambda: link.attitude(thrust=0.39, mask=rates_only, rates=(0, 0, 0)))
+        ap = core.autopilot
+        if firmware:
+            # 0.3 rad/s for 0.5 s: the ATC_ACC_R_MAX slew loses on the way up what it
+            # gains on the way down
+            assert _roll(ap.q_sp) - roll0 == pytest.approx(0.15, abs=1e-3)
+            assert _roll(ap.est.q) == pytest.approx(_roll(ap.q_sp), abs=0.005)
+        else:
+            assert ap.q_sp == ap.est.q

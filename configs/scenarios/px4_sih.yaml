@@ -3,7 +3,9 @@
 # SIH's linear drag SIH_KDV 1.0 N/(m/s) on each axis (F = -KDV v,
 # ../shared/firmware/px4-sih/README.md; src/modules/simulation/simulator_sih/sih.cpp).
 # Its angular damping SIH_KDW 0.025 N m/(rad/s) has no scenario field here. On the ground
-# at the origin at start, as SIH boots. The trajectory is not flown (fly flies the mission).
+# at the origin at start, heading north (ENU yaw pi/2: SIH's boot attitude, read at
+# t = 0 of fly's logs on the SIH, 1.5710 rad), as SIH boots. The trajectory is not flown
+# (fly flies the mission).
 name: px4_sih
 description: SIH's linear drag on the SIH quad X, on the ground at start.
 duration_s: 3600.0
@@ -11,6 +13,7 @@ physics_rate_hz: 250.0
 controller_rate_hz: 125.0
 initial:
   position_m: [0.0, 0.0, 0.0]
+  yaw_rad: 1.5707963
   on_ground: true
 trajectory:
   kind: hover

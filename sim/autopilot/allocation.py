@@ -108,6 +108,16 @@ class Allocation:
         """Body torque (roll, pitch, yaw) [N m] of one unit of normalised torque."""
         return 1.0 / self.scale[:3]
 
+    @property
+    def ardupilot_torque_per_unit_nm(self) -> np.ndarray:
+        """Body torque (roll, pitch, yaw) [N m] of one unit of ArduPilot's rate-loop output:
+        AP_MotorsMatrix scales each axis' motor factors to at most 0.5 of a motor's full
+        thrust (``normalise_rpy_factors``), so one unit is ``0.5 sum(B_i^2) / max|B_i|``
+        over the rotors' full-thrust torques ``B_i`` (the SITL "+" quad: 6.60 N m roll and
+        pitch, 0.660 N m yaw)."""
+        b = np.abs(self.effectiveness[:3])
+        return 0.5 * (b**2).sum(axis=1) / b.max(axis=1)
+
     def allocate(self, torque_n: np.ndarray, thrust_rel: float) -> tuple[np.ndarray, bool]:
         """Per-rotor normalised thrust ``t`` (n,) in [0, 1] and whether it saturated.
 

@@ -37,6 +37,7 @@ from mcopter_offboard.config import VehicleConfig
 
 from . import quat
 from .allocation import Allocation
+from .ardupilot_input import AttitudeTarget, InputShaping
 from .attitude_control import AttitudeGains, rate_setpoint
 from .firmware import (
     AP_LAND_TRIGGER_S,
@@ -147,6 +148,9 @@ class Autopilot:
         self.rate_ctrl = RateController()
         self.pos_ctrl = PositionController(gravity_m_s2=self.g)
         self.att_gains = AttitudeGains()
+        self.input_shaping = InputShaping()
+        #: ArduCopter firmware: the attitude target its inputs steer (None: not in use)
+        self._ap_target: AttitudeTarget | None = None
         self._param_version = -1
         self._refresh_params()
         self.events: list[Event] = []
@@ -235,6 +239,50 @@ class Autopilot:
                 z_vel_max_dn=p("WPNAV_SPEED_DN", 150.0) / 100.0,
                 xy_vel_max=p("WPNAV_SPEED", 1000.0) / 100.0,
             )
+            if self.firmware:
+                self._refresh_ardupilot_attitude()
+
+    def _refresh_ardupilot_attitude(self) -> None:
+        """Firmware: ArduCopter's rate PIDs (ATC_RAT_*, in the cascade's torque units
+        through the two normalisations of :mod:`.allocation`, the yaw error low-passed at
+        ATC_RAT_YAW_FLTE), its angle P gains (ATC_ANG_*_P, no yaw weighting: its
+        thrust-heading split equals the full error for small angles) and input shaping."""
+        p = self._p
+        unit = self.alloc.ardupilot_torque_per_unit_nm / self.alloc.torque_per_unit_nm
+
+        def rate(term: str, defaults: Vec) -> Vec:
+            """ATC_RAT_{RLL,PIT,YAW}_<term> in the cascade's (PX4's) torque units."""
+            names = ("ATC_RAT_RLL_", "ATC_RAT_PIT_", "ATC_RAT_YAW_")
+            k = [p(n + term, d) for n, d in zip(names, defaults, strict=True)]
+            return (k[0] * unit[0], k[1] * unit[1], k[2] * unit[2])
+
+        self.rate_ctrl.gains = RateGains(
+            p=rate("P", (0.135, 0.135, 0.18)),
+            i=rate("I", (0.135, 0.135, 0.018)),
+            d=rate("D", (0.0036, 0.0036, 0.0)),
+            ff=rate("FF", (0.0, 0.0, 0.0)),
+            int_lim=rate("IMAX", (0.5, 0.5, 0.5)),
+            dgyro_cutoff_hz=p("ATC_RAT_RLL_FLTD", 20.0),
+            error_filter_hz=(
+                p("ATC_RAT_RLL_FLTE", 0.0),
+                p("ATC_RAT_PIT_FLTE", 0.0),
+                p("ATC_RAT_YAW_FLTE", 2.5),
+            ),
+        )
+        self.att_gains = AttitudeGains(
+            p=(p("ATC_ANG_RLL_P", 4.5), p("ATC_ANG_PIT_P", 4.5), p("ATC_ANG_YAW_P", 4.5)),
+            yaw_weight=1.0,
+            rate_max=AttitudeGains().rate_max,
+        )
+        self.input_shaping = InputShaping(
+            accel_max_rad_s2=(
+                math.radians(p("ATC_ACC_R_MAX", 1100.0)),
+                math.radians(p("ATC_ACC_P_MAX", 1100.0)),
+                math.radians(p("ATC_ACC_Y_MAX", 270.0)),
+            ),
+            input_tc_s=p("ATC_INPUT_TC", 0.15),
+            feedforward=bool(p("ATC_RATE_FF_ENAB", 1)),
+        )
 
     @property
     def hover_thrust(self) -> float:
@@ -722,11 +770,29 @@ class Autopilot:
             thrust = sp.thrust if sp.thrust is not None else 0.0
             if self.firmware and not self.is_px4 and self._p("ATC_ANGLE_BOOST", 0):
                 thrust = angle_boost(thrust, quat.dcm_z(self.est.q)[2])
+        if self.firmware and not self.is_px4:
+            self._rates(self._ardupilot_input(sp, dt), thrust, dt)
+            return
         if sp.q is None:
             self.q_sp = self.est.q
             self._rates(sp.rates or (0.0, 0.0, 0.0), thrust, dt)
             return
         self._attitude(sp.q, thrust, sp.yaw_rate_ff, sp.rates, dt)
+
+    def _ardupilot_input(self, sp: AttitudeSetpoint, dt: float) -> Vec:
+        """Firmware: the rate loop's setpoint from ArduCopter's attitude target, which a
+        quaternion or a body-rate input steers (:mod:`.ardupilot_input`), relaxed to the
+        attitude while landed."""
+        if self._ap_target is None or self.landed:
+            self._ap_target = AttitudeTarget.relaxed(self.est.q)
+        w = sp.rates or (0.0, 0.0, 0.0)
+        args = (self.est.q, self.att_gains, self.input_shaping, dt)
+        if sp.q is None:
+            self._ap_target, w_sp = self._ap_target.rate_input(w, *args)
+        else:
+            self._ap_target, w_sp = self._ap_target.quaternion_input(sp.q, w, *args)
+        self.q_sp = self._ap_target.q_target_enu_flu
+        return w_sp
 
     def _attitude(
         self, q_sp: Quat, thrust: float, yaw_ff: float | None, rates_ff: Vec | None, dt: float
@@ -765,6 +831,7 @@ class Autopilot:
         """Armed on the ground: motors at idle, loops reset."""
         self._reset_loops()
         self._att_cmd = None
+        self._ap_target = None
         self.thrust_sp = 0.0
         self.rates_sp = (0.0, 0.0, 0.0)
         self._force_cmd = [0.0] * self.n

@@ -52,6 +52,11 @@ ArduPilot (ArduCopter SITL quad):
   ``failsafe_gcs_check``, ``failsafe_gcs_on_event``).
 - ODOMETRY: not a stream of ArduCopter (libraries/GCS_MAVLink/GCS_Common.cpp,
   ``mavlink_id_to_ap_message_id`` has no ODOMETRY): SET_MESSAGE_INTERVAL is DENIED.
+- attitude and rate inputs: the angle P gains are ATC_ANG_{RLL,PIT,YAW}_P (4.5, read by
+  fly too); a body-rate input is not passed to the rate loop but integrated into the
+  attitude target, which the angle P holds (AC_AttitudeControl.cpp,
+  ``input_rate_bf_roll_pitch_yaw``, ``attitude_controller_run_quat``; :mod:`.rate_input`),
+  so ArduPilot adds an integral of the rate error to the companion's law.
 - GUIDED_NOGPS takes only SET_ATTITUDE_TARGET (ArduCopter/mode_guided_nogps.cpp runs
   ``angle_control_run`` only): position and velocity targets are ignored, and so is
   MAV_CMD_NAV_TAKEOFF (``ModeGuidedNoGPS`` has no user take-off).

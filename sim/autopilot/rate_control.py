@@ -7,6 +7,8 @@ updated only in the air, weighted by ``max(0, 1 - (e / 400 deg/s)^2)`` and clamp
 MC_*R_INT_LIM. The gains are sign-symmetric, so running the loop in FLU instead of PX4's
 FRD changes nothing. Default gains: PX4's (MC_ROLLRATE_P 0.15, _I 0.2, _D 0.003;
 MC_PITCHRATE_* the same; MC_YAWRATE_P 0.2, _I 0.1, _D 0; integrator limits 0.3).
+ArduPilot's AC_PID also low-passes the rate error before P and I (ATC_RAT_*_FLTE; yaw
+2.5 Hz by default): ``error_filter_hz`` (0: none).
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ class RateGains:
     ff: Vec = (0.0, 0.0, 0.0)
     int_lim: Vec = (0.3, 0.3, 0.3)
     dgyro_cutoff_hz: float = 30.0
+    error_filter_hz: Vec = (0.0, 0.0, 0.0)
 
 
 class RateController:
@@ -42,6 +45,7 @@ class RateController:
         self.integral = [0.0, 0.0, 0.0]
         self._last_w: Vec | None = None
         self._accel = [0.0, 0.0, 0.0]
+        self._error: list[float] | None = None
 
     def update(self, w_sp: Vec, w: Vec, dt_s: float, landed: bool) -> Vec:
         """Normalised torque (roll, pitch, yaw) FLU for rate setpoint ``w_sp`` at rates ``w``."""
@@ -52,9 +56,10 @@ class RateController:
                 raw = (w[k] - self._last_w[k]) / dt_s
                 self._accel[k] += alpha * (raw - self._accel[k])
         self._last_w = (w[0], w[1], w[2])
+        errors = self._filtered_error(w_sp, w, dt_s)
         out = []
         for k in range(3):
-            e = w_sp[k] - w[k]
+            e = errors[k]
             out.append(g.p[k] * e + self.integral[k] - g.d[k] * self._accel[k] + g.ff[k] * w_sp[k])
             if not landed:
                 f = e / _I_FACTOR_RATE
@@ -64,3 +69,14 @@ class RateController:
                     lim = g.int_lim[k]
                     self.integral[k] = min(max(value, -lim), lim)
         return (out[0], out[1], out[2])
+
+    def _filtered_error(self, w_sp: Vec, w: Vec, dt_s: float) -> list[float]:
+        """The rate error per axis, low-passed where ``error_filter_hz`` is set."""
+        raw = [w_sp[k] - w[k] for k in range(3)]
+        if self._error is None:
+            self._error = raw
+            return raw
+        for k, hz in enumerate(self.gains.error_filter_hz):
+            alpha = 1.0 - math.exp(-2.0 * math.pi * hz * dt_s) if hz > 0.0 else 1.0
+            self._error[k] += alpha * (raw[k] - self._error[k])
+        return list(self._error)

@@ -1,0 +1,130 @@
+"""ArduCopter's attitude and body-rate inputs (sim/autopilot/ardupilot_input.py) against
+the arithmetic of AC_AttitudeControl's input_rate_bf_roll_pitch_yaw, input_quaternion and
+attitude_controller_run_quat."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from mcopter_sim.autopilot.ardupilot_input import (
+    AttitudeTarget,
+    InputShaping,
+    _turn,
+    sqrt_controller,
+)
+from mcopter_sim.autopilot.attitude_control import AttitudeGains
+
+GAINS = AttitudeGains(p=(4.5, 4.5, 4.5), yaw_weight=1.0)
+SHAPING = InputShaping()  # ATC_ACC_R_MAX 1100 deg/s^2, ATC_INPUT_TC 0.15 s, FF_ENAB 1
+LEVEL = (1.0, 0.0, 0.0, 0.0)
+DT = 0.0025  # ArduCopter's 400 Hz loop [s]
+
+
+def _roll(q) -> float:
+    w, x, y, z = q
+    return math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+
+
+def _run(step, seconds, follow: bool):
+    """Apply ``step(target, q)`` for ``seconds``; the vehicle stays level or follows."""
+    target, q = AttitudeTarget.relaxed(LEVEL), LEVEL
+    w_sp = (0.0, 0.0, 0.0)
+    for _ in range(round(seconds / DT)):
+        target, w_sp = step(target, q)
+        if follow:
+            q = _turn(q, w_sp, DT)
+    return target, w_sp, q
+
+
+def _rates(w):
+    return lambda target, q: target.rate_input(w, q, GAINS, SHAPING, DT)
+
+
+def test_first_tick_is_limited_by_the_angular_acceleration():
+    target, w_sp = AttitudeTarget.relaxed(LEVEL).rate_input((1.0, 0, 0), LEVEL, GAINS, SHAPING, DT)
+    step = math.radians(1100.0) * DT  # 0.048 rad/s
+    assert target.w_target_flu_rad_s[0] == pytest.approx(step)
+    assert w_sp[0] == pytest.approx(step)  # no angle error yet: feedforward only
+
+
+def test_a_vehicle_that_does_not_turn_is_pulled_towards_the_integrated_rate_input():
+    """Level vehicle, 0.5 rad/s roll input for 0.2 s: the target rolled by the integral of
+    the (slewed) input, and the setpoint is that angle times ATC_ANG_RLL_P on top of the
+    fed-forward input."""
+    w_in, seconds = 0.5, 0.2
+    _, w_sp, _ = _run(_rates((w_in, 0.0, 0.0)), seconds, follow=False)
+    ramp_s = w_in / math.radians(1100.0)  # 26 ms to reach the input
+    angle = w_in * (seconds - DT - ramp_s / 2.0)  # the target's roll when w_sp was made
+    assert w_sp[0] == pytest.approx(w_in + 4.5 * angle, rel=0.02)  # 0.93 rad/s
+    assert w_sp[0] > 1.8 * w_in
+    assert abs(w_sp[1]) < 1e-9 and abs(w_sp[2]) < 1e-9
+
+
+def test_a_vehicle_that_follows_gets_the_rate_input_back():
+    _, w_sp, q = _run(_rates((0.3, -0.2, 0.1)), 0.5, follow=True)
+    assert w_sp == pytest.approx((0.3, -0.2, 0.1), abs=1e-3)
+    assert _roll(q) == pytest.approx(0.15, abs=0.01)
+
+
+def test_a_quaternion_input_is_shaped_by_atc_input_tc():
+    """A 0.1 rad roll step: the target approaches it as 1 - exp(-t / ATC_INPUT_TC) (after
+    the acceleration-limited start), not at once."""
+    q_in = (math.cos(0.05), math.sin(0.05), 0.0, 0.0)
+
+    def step(target, q):
+        return target.quaternion_input(q_in, (0.0, 0.0, 0.0), q, GAINS, SHAPING, DT)
+
+    for seconds, lo, hi in ((0.15, 0.055, 0.0632), (0.6, 0.097, 0.1001)):
+        target, _, q = _run(step, seconds, follow=True)
+        assert lo < _roll(target.q_target_enu_flu) < hi
+        assert _roll(q) == pytest.approx(_roll(target.q_target_enu_flu), abs=1e-3)
+
+
+def test_without_feedforward_the_target_is_the_input():
+    shaping = InputShaping(feedforward=False)
+    target, w_sp = AttitudeTarget.relaxed(LEVEL).rate_input((1.0, 0, 0), LEVEL, GAINS, shaping, DT)
+    assert target.w_target_flu_rad_s == (0.0, 0.0, 0.0)
+    assert w_sp[0] == pytest.approx(4.5 * 1.0 * DT, rel=1e-6)  # P times the target's turn
+    q_in = (math.cos(0.05), math.sin(0.05), 0.0, 0.0)
+    target, w_sp = target.quaternion_input(q_in, (0.0, 0.0, 0.0), LEVEL, GAINS, shaping, DT)
+    assert target.q_target_enu_flu == q_in
+    assert w_sp[0] == pytest.approx(4.5 * 0.1, rel=1e-3)
+
+
+def test_relaxed_target_is_the_attitude():
+    q = (math.cos(0.1), math.sin(0.1), 0.0, 0.0)
+    target = AttitudeTarget.relaxed(q)
+    assert target.q_target_enu_flu == q and target.w_target_flu_rad_s == (0.0, 0.0, 0.0)
+    _, w_sp = target.rate_input((0.0, 0.0, 0.0), q, GAINS, SHAPING, DT)
+    assert w_sp == pytest.approx((0.0, 0.0, 0.0), abs=1e-12)
+
+
+def test_sqrt_controller_is_linear_then_a_square_root():
+    """AP_Math sqrt_controller: P 4.5, deceleration 2.094 rad/s^2 (yaw: ATC_ACC_Y_MAX 270
+    deg/s^2 halved, within [10, 120] deg/s^2): linear to 0.103 rad, 1.75 rad/s at 45 deg
+    instead of 3.53 for P alone; never more than the error in one step."""
+    decel = math.radians(120.0)
+    assert sqrt_controller(0.05, 4.5, decel, 0.0) == pytest.approx(0.225)
+    at_45 = sqrt_controller(math.radians(45.0), 4.5, decel, 0.0)
+    assert at_45 == pytest.approx(math.sqrt(2 * decel * (math.radians(45) - decel / 40.5)))
+    assert 1.7 < at_45 < 1.8
+    assert sqrt_controller(-math.radians(45.0), 4.5, decel, 0.0) == pytest.approx(-at_45)
+    assert sqrt_controller(1e-4, 1000.0, 0.0, DT) == pytest.approx(1e-4 / DT)  # not 0.1
+
+
+def test_a_heading_error_beyond_45_deg_drags_the_target():
+    """A 95 deg heading step (the SITL boots at heading 353 deg, a mission asks yaw 0): the
+    target is held 45 deg ahead of the vehicle and the yaw rate asked is the square root's
+    1.75 rad/s, not 4.5 x 1.66 rad."""
+    yaw = math.radians(95.0)
+    q_in = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+    shaping = InputShaping(feedforward=False)
+    target, w_sp = AttitudeTarget.relaxed(LEVEL).quaternion_input(
+        q_in, (0.0, 0.0, 0.0), LEVEL, GAINS, shaping, DT
+    )
+    w, _, _, z = target.q_target_enu_flu
+    assert 2.0 * math.atan2(z, w) == pytest.approx(math.radians(45.0), abs=1e-9)
+    assert w_sp[2] == pytest.approx(sqrt_controller(math.radians(45.0), 4.5, math.radians(120), DT))
+    assert abs(w_sp[0]) < 1e-9 and abs(w_sp[1]) < 1e-9
