@@ -28,10 +28,12 @@ from mcopter_offboard.offboard.output.outputs import (
     AttitudeOutput,
     attitude_error_flu,
     clip_tilt,
+    decelerated_correction,
 )
 from mcopter_offboard.offboard.output.setpoints import SetpointStream
 from mcopter_offboard.offboard.output.thrust import HoverThrustEstimator, ThrustModel
 from mcopter_offboard.offboard.phase import Event, Kind, Phase, PhaseMachine
+from mcopter_offboard.offboard.vehicle.autopilot import ardupilot_angle_decel_rad_s2
 from mcopter_offboard.offboard.vehicle.exchange import Exchange
 from mcopter_offboard.offboard.vehicle.state import ODOMETRY, PAIR, StateAssembler, tilt_cos, yaw_of
 from mcopter_offboard.offboard.vehicle.view import PendingCommand, VehicleView
@@ -295,6 +297,32 @@ def test_rates_output_closes_the_attitude_loop_in_frd() -> None:
     q_d = np.array([math.cos(1.0), 0.0, 0.0, math.sin(1.0)])  # 2 rad yaw: 5.6 -> 4 rad/s
     m = _decode(enc.attitude_target(0, q_d, np.zeros(3), 0.5, q_meas)[0])
     assert m.body_yaw_rate == pytest.approx(-4.0)  # FLU +z is FRD -z
+
+
+def test_rates_correction_decelerates_like_ardupilots_angle_loop() -> None:
+    """ArduPilot (ATC_ACC_Y_MAX 270 deg/s^2 -> 2.09 rad/s^2 after its [10, 120] deg/s^2
+    bound): a 95 deg heading error asks sqrt(2 D (e - D / 2 P^2)) = 2.60 rad/s, not 4.5 x
+    1.66 = 7.5 (which its slew-limited, integrated target overshoots); below D / P^2 =
+    0.103 rad the correction stays P e; a linear loop (PX4: no deceleration) is unchanged."""
+    decel = ardupilot_angle_decel_rad_s2((1100.0, 1100.0, 270.0))
+    np.testing.assert_allclose(np.degrees(decel), [550.0, 550.0, 120.0])
+    gain = np.array([4.5, 4.5, 4.5])
+    e = np.array([0.05, -0.05, math.radians(95.0)])
+    w = decelerated_correction(e, gain, decel)
+    assert w[0] == pytest.approx(0.225) and w[1] == pytest.approx(-0.225)
+    d = decel[2]
+    assert w[2] == pytest.approx(math.sqrt(2 * d * (e[2] - d / (2 * 4.5**2))))
+    assert 2.55 < w[2] < 2.65
+    assert decelerated_correction(-e, gain, decel)[2] == pytest.approx(-w[2])
+    np.testing.assert_allclose(decelerated_correction(e, gain, np.zeros(3)), gain * e)
+    enc = AttitudeOutput(
+        "rates", MAV, (1, 1), ThrustModel(96.552), max_tilt_rad=math.radians(30),
+        max_rate_rad_s=5.0, attitude_gain=(4.5, 4.5, 4.5), attitude_decel_rad_s2=decel,
+    )  # fmt: skip
+    yaw = math.radians(95.0)
+    q_d = np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
+    m = _decode(enc.attitude_target(0, q_d, np.zeros(3), 0.5, np.array([1.0, 0, 0, 0]))[0])
+    assert m.body_yaw_rate == pytest.approx(-w[2], rel=1e-5)  # FLU +z is FRD -z
 
 
 def test_attitude_error_is_the_rotation_vector() -> None:

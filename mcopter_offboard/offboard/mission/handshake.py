@@ -20,6 +20,8 @@ import signal
 import time
 from collections.abc import Callable
 
+import numpy as np
+
 from ...config import AutopilotInterfaceConfig, VehicleConfig
 from ...config.mission import MissionConfig
 from .. import errors
@@ -31,6 +33,7 @@ from ..vehicle.autopilot import (
     ARDUPILOT,
     GUID_OPTIONS_THRUST_BIT,
     PX4,
+    ardupilot_angle_decel_rad_s2,
     identify,
     is_vehicle_heartbeat,
 )
@@ -288,6 +291,7 @@ class Handshake:
                 max_rate_rad_s=s.max_rate_rad_s,
                 attitude_gain=cfg.attitude_gain or autopilot_p,
                 autopilot_p=autopilot_p if mode == "attitude" else None,
+                attitude_decel_rad_s2=self._autopilot_angle_decel() if mode == "rates" else None,
                 angle_boost_compensation=self.angle_boost(),
             )
         from ..output.actuators import ActuatorOutput
@@ -302,6 +306,18 @@ class Handshake:
             value = self._read_param(name, attempts=2)
             gains.append(value if value is not None and value > 0 else default)
         return tuple(gains)
+
+    def _autopilot_angle_decel(self) -> np.ndarray | None:
+        """ArduPilot: its angle loop's deceleration per axis [rad/s^2], from ATC_ACC_*_MAX
+        (its defaults if a parameter is not answered); None for a linear angle loop."""
+        p = self.view.personality
+        if p.attitude_accel_params is None:
+            return None
+        accel = []
+        for name, default in zip(p.attitude_accel_params, p.attitude_accel_defaults, strict=True):
+            value = self._read_param(name, attempts=2)
+            accel.append(value if value is not None and value > 0 else default)
+        return ardupilot_angle_decel_rad_s2((accel[0], accel[1], accel[2]))
 
     # -- failsafe ------------------------------------------------------------------------------
     def arm_land_failsafe(self) -> None:

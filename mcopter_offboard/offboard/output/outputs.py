@@ -12,7 +12,13 @@ Output modes (``--output``):
   attitude loop, ``w = w_ff + K e`` with ``e`` the rotation vector of ``q^-1 q_d`` (body
   FLU) and K the autopilot's own attitude P gains (PX4 MC_*_P, ArduPilot ATC_ANG_*_P, read
   from the vehicle) unless ``offboard.attitude_gain`` sets them: the same attitude response
-  as the attitude form, so one outer-loop design serves both. Clipped to the rate limit.
+  as the attitude form, so one outer-loop design serves both. Where the autopilot's own
+  angle loop decelerates (ArduPilot: ``sqrt_controller`` at half ATC_ACC_*_MAX), ``K e``
+  takes the same shape (:func:`decelerated_correction`): ArduPilot integrates a rate input
+  into its attitude target and slews its rate target at ATC_ACC_*_MAX, so a linear
+  correction of a large error (the 95 deg heading error of the SITL's boot heading
+  against a mission's yaw 0) asks for more than it can stop and rings. Clipped to the
+  rate limit.
 - ``thrust_torque`` and ``rotors``: see :mod:`~mcopter_offboard.offboard.output.actuators`.
 
 The thrust sent by ``attitude`` and ``rates`` is the law's own collective thrust (not what
@@ -108,6 +114,18 @@ def attitude_error_flu(q_enu_flu: np.ndarray, q_enu_flu_d: np.ndarray) -> np.nda
     return np.array([k * x, k * y, k * z])
 
 
+def decelerated_correction(error: np.ndarray, gain: np.ndarray, decel: np.ndarray) -> np.ndarray:
+    """Per axis ``gain e`` up to ``decel / gain^2``, then ``sqrt(2 decel (|e| - decel /
+    (2 gain^2)))`` [rad/s]: the rate that stops at the error with deceleration ``decel``
+    [rad/s^2] (ArduPilot's AP_Math ``sqrt_controller``; 0: linear)."""
+    out = gain * error
+    for k in range(3):
+        d, g, e = float(decel[k]), float(gain[k]), float(error[k])
+        if d > 0.0 and g > 0.0 and abs(e) > d / (g * g):
+            out[k] = math.copysign(math.sqrt(2.0 * d * (abs(e) - 0.5 * d / (g * g))), e)
+    return out
+
+
 #: ArduPilot's angle boost is limited to 1 / 0.1 (get_throttle_boosted)
 MIN_BOOST_COS = 0.1
 #: largest attitude step a lead setpoint asks for: sin(half angle) (60 deg)
@@ -147,12 +165,15 @@ class AttitudeOutput:
         max_rate_rad_s: float,
         attitude_gain: tuple[float, float, float],
         autopilot_p: tuple[float, float, float] | None = None,
+        attitude_decel_rad_s2: np.ndarray | None = None,
         angle_boost_compensation: bool = False,
     ) -> None:
         """``attitude_gain``: the rates form's attitude gains (FLU x, y, z) [1/s];
         ``autopilot_p``: the autopilot's attitude P gains, given: the attitude form leads
-        (see :func:`lead_attitude`); ``angle_boost_compensation``: undo the autopilot's
-        tilt boost of the thrust."""
+        (see :func:`lead_attitude`); ``attitude_decel_rad_s2``: the autopilot angle loop's
+        deceleration per axis, given: the rates form's correction takes its shape
+        (:func:`decelerated_correction`); ``angle_boost_compensation``: undo the
+        autopilot's tilt boost of the thrust."""
         if mode not in ("attitude", "rates"):
             raise ValueError(f"AttitudeOutput does not encode {mode!r}")
         self.mode = mode
@@ -163,6 +184,7 @@ class AttitudeOutput:
         self._max_rate = max_rate_rad_s
         self._k_att = np.asarray(attitude_gain, dtype=float)
         self._p_autopilot = None if autopilot_p is None else np.asarray(autopilot_p, dtype=float)
+        self._decel = np.zeros(3) if attitude_decel_rad_s2 is None else attitude_decel_rad_s2
         self._boost = angle_boost_compensation
 
     def setpoint(
@@ -196,7 +218,8 @@ class AttitudeOutput:
         u = float(min(max(thrust_norm, 0.0), 1.0))
         w_cmd = np.asarray(w_flu_d, dtype=float)
         if q_enu_flu is not None:
-            w_cmd = w_cmd + self._k_att * attitude_error_flu(q_enu_flu, q_d)
+            error = attitude_error_flu(q_enu_flu, q_d)
+            w_cmd = w_cmd + decelerated_correction(error, self._k_att, self._decel)
         lim = self._max_rate
         w_cmd = np.array([min(max(c, -lim), lim) for c in w_cmd.tolist()])
         if self.mode == "attitude":

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..link.mav import mavlink, mavutil
 
 #: PX4's main modes and AUTO's sub modes by number, from pymavlink's ``mavutil.px4_map``
@@ -65,6 +67,10 @@ class Personality:
     #: the attitude loop's proportional gains (roll, pitch, yaw) [1/s] and their defaults
     attitude_p_params: tuple[str, str, str]
     attitude_p_defaults: tuple[float, float, float]
+    #: the angular acceleration limits (roll, pitch, yaw) [deg/s^2] whose half bounds the
+    #: deceleration of the autopilot's angle loop, and their defaults (None: a linear loop)
+    attitude_accel_params: tuple[str, str, str] | None = None
+    attitude_accel_defaults: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def is_offboard(self, custom_mode: int) -> bool:
         """Whether a HEARTBEAT ``custom_mode`` is our offboard mode."""
@@ -128,7 +134,24 @@ ARDUPILOT = Personality(
     params_bytewise=False,
     attitude_p_params=("ATC_ANG_RLL_P", "ATC_ANG_PIT_P", "ATC_ANG_YAW_P"),
     attitude_p_defaults=(4.5, 4.5, 4.5),
+    attitude_accel_params=("ATC_ACC_R_MAX", "ATC_ACC_P_MAX", "ATC_ACC_Y_MAX"),
+    attitude_accel_defaults=(1100.0, 1100.0, 270.0),
 )
+
+#: AC_AttitudeControl.h: the angle loop's deceleration bounds [deg/s^2], roll/pitch and yaw
+#: (AC_ATTITUDE_ACCEL_RP_CONTROLLER_{MIN,MAX}_RADSS, AC_ATTITUDE_ACCEL_Y_CONTROLLER_...)
+ARDUPILOT_DECEL_BOUNDS_DEG_S2 = ((40.0, 720.0), (40.0, 720.0), (10.0, 120.0))
+
+
+def ardupilot_angle_decel_rad_s2(accel_max_deg_s2: tuple[float, float, float]) -> np.ndarray:
+    """The deceleration [rad/s^2] of ArduPilot's angle loop per axis: half the axis'
+    ATC_ACC_*_MAX within its bounds (``update_ang_vel_target_from_att_error``)."""
+    return np.radians(
+        [
+            min(max(0.5 * a, lo), hi)
+            for a, (lo, hi) in zip(accel_max_deg_s2, ARDUPILOT_DECEL_BOUNDS_DEG_S2, strict=True)
+        ]
+    )
 
 
 def identify(autopilot_id: int) -> Personality | None:
