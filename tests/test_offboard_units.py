@@ -325,6 +325,21 @@ def test_rates_correction_decelerates_like_ardupilots_angle_loop() -> None:
     assert m.body_yaw_rate == pytest.approx(-w[2], rel=1e-5)  # FLU +z is FRD -z
 
 
+def test_attitude_output_without_gains_closes_no_loop() -> None:
+    """The attitude form without lead has no attitude gains (fly's default): it sends the
+    law's attitude and no rates, whatever the measured attitude."""
+    enc = AttitudeOutput(
+        "attitude", MAV, (1, 1), ThrustModel(96.552), max_tilt_rad=math.radians(30),
+        max_rate_rad_s=4.0, attitude_gain=None,
+    )  # fmt: skip
+    q_d = np.array([math.cos(0.05), math.sin(0.05), 0.0, 0.0])
+    msg, sent = enc.setpoint(_sp(q_d), 48.069, np.array([1.0, 0.0, 0.0, 0.0]), 0)
+    m = _decode(msg)
+    np.testing.assert_allclose(m.q, frames.q_ned_frd_from_enu_flu(q_d), atol=1e-6)
+    assert m.type_mask == MASK_IGNORE_RATES
+    np.testing.assert_array_equal(sent.w_flu, np.zeros(3))
+
+
 def test_attitude_error_is_the_rotation_vector() -> None:
     axis = np.array([1.0, 2.0, -2.0]) / 3.0
     angle = 0.7

@@ -163,12 +163,13 @@ class AttitudeOutput:
         *,
         max_tilt_rad: float,
         max_rate_rad_s: float,
-        attitude_gain: tuple[float, float, float],
+        attitude_gain: tuple[float, float, float] | None,
         autopilot_p: tuple[float, float, float] | None = None,
         attitude_decel_rad_s2: np.ndarray | None = None,
         angle_boost_compensation: bool = False,
     ) -> None:
-        """``attitude_gain``: the rates form's attitude gains (FLU x, y, z) [1/s];
+        """``attitude_gain``: the rates form's attitude gains (FLU x, y, z) [1/s] (None:
+        the attitude form without lead, which closes no loop);
         ``autopilot_p``: the autopilot's attitude P gains, given: the attitude form leads
         (see :func:`lead_attitude`); ``attitude_decel_rad_s2``: the autopilot angle loop's
         deceleration per axis, given: the rates form's correction takes its shape
@@ -182,7 +183,7 @@ class AttitudeOutput:
         self._target = target
         self._max_tilt = max_tilt_rad
         self._max_rate = max_rate_rad_s
-        self._k_att = np.asarray(attitude_gain, dtype=float)
+        self._k_att = None if attitude_gain is None else np.asarray(attitude_gain, dtype=float)
         self._p_autopilot = None if autopilot_p is None else np.asarray(autopilot_p, dtype=float)
         self._decel = np.zeros(3) if attitude_decel_rad_s2 is None else attitude_decel_rad_s2
         self._boost = angle_boost_compensation
@@ -217,7 +218,7 @@ class AttitudeOutput:
         q_d, _ = clip_tilt(q_enu_flu_d, self._max_tilt)
         u = float(min(max(thrust_norm, 0.0), 1.0))
         w_cmd = np.asarray(w_flu_d, dtype=float)
-        if q_enu_flu is not None:
+        if q_enu_flu is not None and self._k_att is not None:
             error = attitude_error_flu(q_enu_flu, q_d)
             w_cmd = w_cmd + decelerated_correction(error, self._k_att, self._decel)
         lim = self._max_rate
