@@ -30,6 +30,7 @@ from mcopter_offboard.offboard.log.flightlog import load_log
 from mcopter_offboard.offboard.mission.flight import FlyOptions
 from mcopter_offboard.offboard.mission.safety import SafetyMonitor
 from mcopter_offboard.offboard.mission.session import fly_on_link, open_link
+from mcopter_offboard.offboard.output.setpoints import SetpointStream
 from mcopter_offboard.offboard.phase import Phase
 from mcopter_offboard.offboard.vehicle.state import StateAssembler
 
@@ -376,3 +377,30 @@ def test_no_heartbeat_error_names_the_rejected_signatures() -> None:
         "no HEARTBEAT from a vehicle on udpin:h:1 within 2 s (is it running? udpin listens "
         "for a vehicle that sends, udpout sends first)"
     )
+
+
+# -- a bug in flight ---------------------------------------------------------------------------
+def test_a_bug_in_flight_hands_the_landing_to_the_autopilot_exit_1(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """An unexpected exception outside the law's own guard (a law that raises is a
+    controller fault, exit 4): here the setpoint stream raises once the vehicle is 0.5 m
+    up. It propagates (fly exits 1 with its traceback), but first the landing goes to the
+    autopilot (NAV_LAND) and the log says so: never the default "landed", exit 0, with the
+    vehicle left armed (seen in a bench flight)."""
+    original = SetpointStream.setpoint
+
+    def planted_bug(self, sp, cmd, q_enu_flu):
+        if rig.fake.p[2] > 0.5:
+            raise ZeroDivisionError("planted bug")
+        return original(self, sp, cmd, q_enu_flu)
+
+    monkeypatch.setattr(SetpointStream, "setpoint", planted_bug)
+    rig = Rig(tmp_path)
+    with pytest.raises(ZeroDivisionError, match="planted bug"):
+        rig.fly(mission())
+    assert len(rig.commands(mavlink.MAV_CMD_NAV_LAND)) >= 1
+    c, meta = load_log(rig.log_dir)
+    assert (meta["exit_code"], meta["outcome"]) == (errors.EXIT_INTERNAL, "internal_error")
+    assert meta["message"] == "internal error: ZeroDivisionError: planted bug"
+    assert c["p_enu"][-1][2] > 0.4  # in the air when it failed (the last state fly saw)

@@ -3,6 +3,9 @@
 Exit codes of ``mcopter-offboard fly`` (see docs/offboard.md):
 
 - 0: mission flown, landed, disarmed.
+- 1: internal error (a bug in fly, its traceback printed): once streaming had begun the
+  landing is handed to the autopilot (as for 5); the log keeps the rows so far with
+  ``"outcome": "internal_error"``.
 - 2: set-up refused (bad connection string, bad YAML, vehicle never answered, vehicle
   refused a mode or arming, unsupported output for this autopilot, arming not confirmed).
 - 3: link lost in flight: streaming stopped, the autopilot's own failsafe is in charge.
@@ -33,6 +36,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 EXIT_OK = 0
+EXIT_INTERNAL = 1
 EXIT_SETUP = 2
 EXIT_LINK_LOST = 3
 EXIT_FAULT_LANDED = 4

@@ -196,11 +196,23 @@ class Flight:
             if self.options.failsafe_land:
                 self.handshake.arm_land_failsafe()
             self._loop()
+        except Exception as exc:
+            self._hand_over_after(exc)
+            raise
         finally:
             self.handshake.restore_streams()
             self.handshake.restore_params()
             restore()
         return self.result()
+
+    def _hand_over_after(self, exc: Exception) -> None:
+        """A bug in flight: once setpoints streamed (the vehicle may be armed or in the
+        air), the autopilot lands with its own estimator (on the ground it also disarms:
+        PX4 COM_DISARM_LAND, ArduCopter LAND); before that there is nothing to hand over."""
+        if self.reactions is None:
+            return
+        reason = f"internal error ({type(exc).__name__}: {exc})"
+        self.reactions.autopilot_land(reason, Events(self.machine.phase))
 
     def request_interrupt(self, signum: int = signal.SIGINT) -> None:
         """What SIGINT / SIGTERM do (also callable from another thread in tests)."""

@@ -15,6 +15,7 @@ from pathlib import Path
 from ...config import VehicleFile
 from ...config.mission import MissionConfig
 from ...control.interface import Controller
+from .. import errors
 from ..errors import LinkError, OffboardError
 from ..link.mav import Link, parse_connection
 from ..link.tlog import LogHealth, TlogWriter, describe_error
@@ -121,6 +122,10 @@ def fly_on_link(
         return result
     except OffboardError as exc:
         result = FlightResult(exc.exit_code, "setup_failed", str(exc))
+        raise
+    except Exception as exc:  # a bug: logged as such, never as the default "landed"
+        text = f"internal error: {type(exc).__name__}: {exc}"
+        result = FlightResult(errors.EXIT_INTERNAL, "internal_error", text)
         raise
     finally:
         try:
