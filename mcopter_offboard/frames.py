@@ -16,6 +16,9 @@ All functions are batched over leading axes and return new arrays.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
 
 _SQRT_HALF = np.sqrt(0.5)
@@ -25,37 +28,29 @@ Q_NED_ENU = np.array([0.0, _SQRT_HALF, _SQRT_HALF, 0.0])
 Q_FLU_FRD = np.array([0.0, 1.0, 0.0, 0.0])
 
 
+def quat_product(p: Sequence[Any], q: Sequence[Any]) -> tuple[Any, Any, Any, Any]:
+    """Hamilton product ``p q`` on components ``(w, x, y, z)``: floats, arrays or tensors.
+
+    The one product of the package: :func:`quat_multiply` stacks it over ``(..., 4)``
+    arrays; the law's predictor and command filter call it on components of any backend.
+    """
+    pw, px, py, pz = p
+    qw, qx, qy, qz = q
+    return (
+        pw * qw - px * qx - py * qy - pz * qz,
+        pw * qx + px * qw + py * qz - pz * qy,
+        pw * qy - px * qz + py * qw + pz * qx,
+        pw * qz + px * qy - py * qx + pz * qw,
+    )
+
+
 def quat_multiply(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Hamilton product ``p q`` of (w, x, y, z) quaternions, shapes broadcast (..., 4)."""
     p = np.asarray(p, dtype=float)
     q = np.asarray(q, dtype=float)
     if p.shape == (4,) and q.shape == (4,):  # one pair: plain floats, ~10x faster
-        return _quat_multiply_1(p.tolist(), q.tolist())
-    pw, px, py, pz = np.moveaxis(p, -1, 0)
-    qw, qx, qy, qz = np.moveaxis(q, -1, 0)
-    return np.stack(
-        [
-            pw * qw - px * qx - py * qy - pz * qz,
-            pw * qx + px * qw + py * qz - pz * qy,
-            pw * qy - px * qz + py * qw + pz * qx,
-            pw * qz + px * qy - py * qx + pz * qw,
-        ],
-        axis=-1,
-    )
-
-
-def _quat_multiply_1(p: list[float], q: list[float]) -> np.ndarray:
-    """:func:`quat_multiply` of one pair given as lists (the control loop's hot path)."""
-    pw, px, py, pz = p
-    qw, qx, qy, qz = q
-    return np.array(
-        [
-            pw * qw - px * qx - py * qy - pz * qz,
-            pw * qx + px * qw + py * qz - pz * qy,
-            pw * qy - px * qz + py * qw + pz * qx,
-            pw * qz + px * qy - py * qx + pz * qw,
-        ]
-    )
+        return np.array(quat_product(p.tolist(), q.tolist()))
+    return np.stack(quat_product(np.moveaxis(p, -1, 0), np.moveaxis(q, -1, 0)), axis=-1)
 
 
 def quat_conjugate(q: np.ndarray) -> np.ndarray:

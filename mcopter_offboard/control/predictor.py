@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..frames import quat_product as quat_multiply
 from .ops import Ops, Scalar
 
 __all__ = [
@@ -106,15 +107,3 @@ def predict_attitude(q: Quat, w_b: Vec, age_s: Scalar, ops: Ops) -> Quat:
     # sin(half) / n, with its limit age / 2 at n -> 0
     k = ops.where(half > 1e-8, ops.sin(half) / ops.where(n > 0.0, n, 1.0), 0.5 * age_s)
     return quat_multiply(q, (ops.cos(half), k * w_b[0], k * w_b[1], k * w_b[2]))
-
-
-def quat_multiply(a: Quat, b: Quat) -> Quat:
-    """The Hamilton product ``a b`` of two quaternions (w, x, y, z), on components."""
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return (
-        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-    )
