@@ -124,6 +124,20 @@ def test_timesync_answers_the_vehicle_and_ignores_foreign_answers() -> None:
     assert ts.offset_s is None
 
 
+def test_timesync_keeps_slow_round_trips_for_the_latency_but_not_for_the_clock() -> None:
+    """A 0.7 s round trip is beyond the clock's 0.5 s limit but counts for the link latency;
+    a 1.2 s one (beyond ROUND_TRIP_MAX_S) counts for neither; only the last 5 are kept."""
+    ts = Timesync()
+    for i, rtt in enumerate([0.7, 1.2, 0.002, 0.003, 0.004, 0.005, 0.006]):
+        _, ts1 = ts.request(10.0 + i)
+        ts.on_timesync(5_000_000_000, ts1, 10.0 + i + rtt)
+    assert list(ts.round_trips_s) == pytest.approx([0.002, 0.003, 0.004, 0.005, 0.006])
+    ts = Timesync()
+    _, ts1 = ts.request(10.0)
+    ts.on_timesync(5_000_000_000, ts1, 10.7)
+    assert list(ts.round_trips_s) == pytest.approx([0.7]) and ts.offset_s is None
+
+
 def test_timesync_lockstep_clock_is_not_synchronised() -> None:
     """A simulator clock running 4x the wall: skew ~3, so ages fall back to receipt time."""
     ts = Timesync()
@@ -148,7 +162,7 @@ def _exchange_with_clock(vehicle_rate: float, state_delay_s: float) -> tuple[Exc
     for i in range(15):  # round trips at 0 .. 7 s
         t = 0.5 * i
         ex.timesync.add_sample(TimesyncSample(t + 0.002, 0.002, vehicle(t + 0.001) - t - 0.001))
-        ex._rtts.append(0.002)
+        ex.timesync.round_trips_s.append(0.002)
     t = 0.0
     while t < 7.49:
         ex._receipts.append((t + state_delay_s, vehicle(t)))

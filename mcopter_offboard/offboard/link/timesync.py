@@ -14,6 +14,11 @@ what its round trip allows (a measured offset is off by at most half its round t
 slower while it waits for lost setpoints, never is, and then a sample's age is just the
 time since its receipt. (The slope alone is not enough: a window that was real time for
 7 s and then stalls still fits a small slope while its offset is already 0.1 s stale.)
+
+It also keeps the last ``ROUND_TRIPS_KEPT`` round trips of its requests up to
+``ROUND_TRIP_MAX_S`` (``round_trips_s``), the link-latency estimate's input
+(:meth:`~..vehicle.exchange.Exchange.update_latency`): a slow round trip that is too noisy
+for the clock offset (beyond ``max_rtt_s``) still says the link is slow.
 """
 
 from __future__ import annotations
@@ -26,6 +31,11 @@ import numpy as np
 
 #: slack beyond half the round trips for two offsets of one clock pair to agree [s]
 OFFSET_TOLERANCE_S = 1.0e-3
+#: round trips kept for the link-latency estimate (2.5 s at 2 Hz)
+ROUND_TRIPS_KEPT = 5
+#: a longer round trip [s] is not counted in the latency estimate (an answer that late
+#: is taken as lost)
+ROUND_TRIP_MAX_S = 1.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,6 +53,8 @@ class Timesync:
     def __init__(self, window: int = 16, max_skew: float = 1.0e-3, max_rtt_s: float = 0.5) -> None:
         self._samples: deque[TimesyncSample] = deque(maxlen=window)
         self._pending: deque[int] = deque(maxlen=32)
+        #: the last round trips of our requests [s] (module docstring), oldest first
+        self.round_trips_s: deque[float] = deque(maxlen=ROUND_TRIPS_KEPT)
         self._max_skew = max_skew
         self._max_rtt_s = max_rtt_s
         self.offset_s: float | None = None
@@ -69,6 +81,8 @@ class Timesync:
             return None  # an answer to somebody else's request
         self._pending.remove(ts1)
         rtt = now_mono_s - ts1 * 1.0e-9
+        if 0.0 <= rtt <= ROUND_TRIP_MAX_S:
+            self.round_trips_s.append(rtt)
         if not 0.0 <= rtt <= self._max_rtt_s:
             return None
         offset = tc1 * 1.0e-9 - 0.5 * (ts1 * 1.0e-9 + now_mono_s)

@@ -14,14 +14,15 @@ Authenticity: only the adopted autopilot's (system, component) is heard (state, 
 acknowledgements, TIMESYNC); once a vehicle is adopted, a UDP link accepts frames only from
 the address that sent its HEARTBEAT and sends only there (:meth:`~..link.mav.Link.pin_peer`).
 
-Link latency (:meth:`Exchange.link_latency_s`): the median of the last ``RTT_WINDOW``
-TIMESYNC round trips of ours (what a state takes to reach us plus what a setpoint takes
-to reach the vehicle); when the clocks are synchronised, at least the median vehicle-clock
-age of the state samples at their receipt plus half that round trip. Only samples received
-up to the newest round trip that found the clocks synchronised count, with that round
-trip's offset: a lockstep simulator whose clock slows down while it waits for lost
-setpoints makes every later sample look old until the next round trip shows the clocks
-apart (the monitor then fired on a 2 ms link, docs/reliability.md "mixed").
+Link latency (:meth:`Exchange.link_latency_s`): the median of the last TIMESYNC round
+trips of ours (:attr:`~..link.timesync.Timesync.round_trips_s`: what a state takes to
+reach us plus what a setpoint takes to reach the vehicle); when the clocks are
+synchronised, at least the median vehicle-clock age of the state samples at their receipt
+plus half that round trip. Only samples received up to the newest round trip that found
+the clocks synchronised count, with that round trip's offset: a lockstep simulator whose
+clock slows down while it waits for lost setpoints makes every later sample look old until
+the next round trip shows the clocks apart (the monitor then fired on a 2 ms link,
+docs/reliability.md "mixed").
 """
 
 from __future__ import annotations
@@ -37,8 +38,6 @@ from .view import Commander, PendingCommand, VehicleView, is_target, update_view
 
 HEARTBEAT_PERIOD_S = 1.0
 TIMESYNC_PERIOD_S = 0.5
-#: TIMESYNC round trips whose median is the latency estimate (2.5 s at 2 Hz)
-RTT_WINDOW = 5
 #: state samples whose median vehicle-clock age at receipt enters the estimate
 AGE_WINDOW = 32
 #: receipts kept for it: more than a TIMESYNC period of state samples at 250 Hz
@@ -65,8 +64,6 @@ class Exchange:
         self.next_heartbeat_mono_s = 0.0
         self._next_timesync_mono_s = 0.0
         self._pinned = False
-        self._asked: deque[int] = deque(maxlen=32)
-        self._rtts: deque[float] = deque(maxlen=RTT_WINDOW)
         #: (companion receipt time, vehicle stamp) of recent state samples [s]
         self._receipts: deque[tuple[float, float]] = deque(maxlen=RECEIPTS_KEPT)
         #: the largest latency estimate made (meta.json link_latency_max_s) [s]
@@ -103,9 +100,10 @@ class Exchange:
 
     def update_latency(self) -> None:
         """Make the estimate again from the round trips and the checked receipt ages."""
-        if len(self._rtts) < 3:
+        round_trips = self.timesync.round_trips_s
+        if len(round_trips) < 3:
             return
-        rtt = statistics.median(self._rtts)
+        rtt = statistics.median(round_trips)
         latency = rtt
         ages = self._checked_receipt_ages()
         if len(ages) >= AGE_WINDOW // 4:
@@ -136,11 +134,6 @@ class Exchange:
                 self.commander.on_ack(msg, rx)
             return None
         if kind == "TIMESYNC":
-            if msg.tc1 != 0 and msg.ts1 in self._asked:
-                self._asked.remove(msg.ts1)
-                rtt = rx - msg.ts1 * 1.0e-9
-                if 0.0 <= rtt <= 1.0:
-                    self._rtts.append(rtt)
             reply = self.timesync.on_timesync(msg.tc1, msg.ts1, rx)
             if reply is not None:
                 self.link.send(self.link.mav.timesync_encode(*reply))
@@ -174,7 +167,6 @@ class Exchange:
         if now >= self._next_timesync_mono_s and self.view.system:
             self._next_timesync_mono_s = now + TIMESYNC_PERIOD_S
             tc1, ts1 = self.timesync.request(now)
-            self._asked.append(ts1)
             self.link.send(self.link.mav.timesync_encode(tc1, ts1))
         self.commander.poll(now)
 
