@@ -47,28 +47,21 @@ SETPOINT_COLUMNS: dict[str, tuple[str, str, str]] = {
 DIAG_PREFIX = "diag_"
 
 
+def _columns(table: Mapping[str, object], prefix: str, value: object) -> dict[str, object]:
+    """The columns of ``table`` read off ``value``: column ``<prefix><name>`` is its
+    attribute ``<name>`` (a column without the prefix is the attribute of its own name)."""
+    return {name: getattr(value, name.removeprefix(prefix)) for name in table}
+
+
 def reference_columns(ref: Reference) -> dict[str, object]:
-    """The :data:`REFERENCE_COLUMNS` of one reference."""
-    return {
-        "ref_p_enu": ref.p_enu,
-        "ref_v_enu": ref.v_enu,
-        "ref_a_enu": ref.a_enu,
-        "ref_j_enu": ref.j_enu,
-        "ref_yaw_rad": ref.yaw_rad,
-        "ref_yaw_rate_rad_s": ref.yaw_rate_rad_s,
-    }
+    """The :data:`REFERENCE_COLUMNS` of one reference (``ref_p_enu`` is ``ref.p_enu``)."""
+    return _columns(REFERENCE_COLUMNS, "ref_", ref)
 
 
 def setpoint_columns(sp: Setpoint) -> dict[str, object]:
-    """The :data:`SETPOINT_COLUMNS` of one setpoint."""
-    return {
-        "cmd_rotor_speeds_rad_s": sp.rotor_speeds_rad_s,
-        "cmd_thrust_n": sp.thrust_n,
-        "cmd_torque_flu_nm": sp.torque_flu_nm,
-        "cmd_q_enu_flu_d": sp.q_enu_flu_d,
-        "cmd_w_flu_d": sp.w_flu_d,
-        "saturated": sp.saturated,
-    }
+    """The :data:`SETPOINT_COLUMNS` of one setpoint (``cmd_thrust_n`` is ``sp.thrust_n``,
+    ``saturated`` is ``sp.saturated``)."""
+    return _columns(SETPOINT_COLUMNS, "cmd_", sp)
 
 
 def diagnostic_leaves(value: object, prefix: str = "") -> list[tuple[str, np.ndarray]]:
