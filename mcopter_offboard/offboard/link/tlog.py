@@ -1,6 +1,7 @@
 """Telemetry log (``.tlog``) of the whole MAVLink traffic, as MAVProxy writes it, and what
 every log writer of a flight shares: :class:`LogHealth` (a failed write is a warning and a
-counter, never an exception in the flight loop) and :func:`open_log_file`.
+counter, never an exception in the flight loop), :func:`open_log_file` and :class:`LogFile`
+(a file that stops at its first failed write).
 
 Each record is an 8-byte big-endian unsigned timestamp in microseconds since the Unix epoch
 (wall clock) followed by the raw MAVLink frame exactly as it crossed the link (header,
@@ -101,7 +102,51 @@ def describe_error(exc: BaseException) -> str:
     return getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
 
 
-class TlogWriter:
+class LogFile:
+    """A log file that stops at its first failed write: reported once through ``health``,
+    every write after it counted as dropped; closing never raises. ``file``: open, or None
+    (the subclass opens it and calls :meth:`_fail` if that fails)."""
+
+    def __init__(self, path: str | Path, health: LogHealth, file: BinaryIO | None) -> None:
+        self.path = Path(path)
+        self.health = health
+        self._file: BinaryIO | None = file
+        self._failed = False
+
+    @property
+    def failed(self) -> bool:
+        """True once a write failed (the file stops there)."""
+        return self._failed
+
+    def _open_or_dropped(self) -> bool:
+        """True while the file is open; after a failure, counts the write as dropped."""
+        if self._file is None:
+            if self._failed:
+                self.health.dropped(self.path.name)
+            return False
+        return True
+
+    def close(self) -> None:
+        file, self._file = self._file, None
+        if file is None:
+            return
+        try:
+            file.close()
+        except (OSError, ValueError) as exc:
+            self._file = file
+            self._fail(exc)
+
+    def _fail(self, exc: BaseException) -> None:
+        """Stop at the first failed write: counted, reported once."""
+        self.health.failed(self.path.name, exc)
+        self._failed = True
+        file, self._file = self._file, None
+        if file is not None:
+            with contextlib.suppress(Exception):
+                file.close()  # its flush fails again: nothing more reaches the file
+
+
+class TlogWriter(LogFile):
     """Append MAVLink frames with wall-clock timestamps to a ``.tlog`` file.
 
     ``file`` replaces the file opened at ``path`` (tests); failures go to ``health``.
@@ -116,28 +161,16 @@ class TlogWriter:
         health: LogHealth | None = None,
         flush_interval_s: float = FLUSH_INTERVAL_S,
     ) -> None:
-        self.path = Path(path)
-        self.health = health if health is not None else LogHealth()
         if file is None:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            file = open_log_file(self.path, "wb")
-        self._file: BinaryIO | None = file
-        self._failed = False
+            Path(path).parent.mkdir(parents=True, exist_ok=True)
+            file = open_log_file(path, "wb")
+        super().__init__(path, health if health is not None else LogHealth(), file)
         self._flush_interval_s = flush_interval_s
         self._next_flush_mono_s = time.monotonic() + flush_interval_s
 
-    @property
-    def failed(self) -> bool:
-        """True once a write failed (the tlog stops there)."""
-        return self._failed
-
     def write(self, frame: bytes | bytearray, t_unix_s: float | None = None) -> None:
         """Record one raw frame; ``t_unix_s`` defaults to now (``time.time()``) [s]."""
-        if not frame:
-            return
-        if self._file is None:
-            if self._failed:
-                self.health.dropped(self.path.name)
+        if not frame or not self._open_or_dropped():
             return
         t = time.time() if t_unix_s is None else t_unix_s
         try:
@@ -163,22 +196,3 @@ class TlogWriter:
             self._file.flush()
         except (OSError, ValueError) as exc:
             self._fail(exc)
-
-    def close(self) -> None:
-        file, self._file = self._file, None
-        if file is None:
-            return
-        try:
-            file.close()
-        except (OSError, ValueError) as exc:
-            self._file = file
-            self._fail(exc)
-
-    def _fail(self, exc: BaseException) -> None:
-        """Stop the tlog at its first failed write: counted, reported once."""
-        self.health.failed(self.path.name, exc)
-        self._failed = True
-        file, self._file = self._file, None
-        if file is not None:
-            with contextlib.suppress(Exception):
-                file.close()  # its flush fails again: nothing more reaches the file

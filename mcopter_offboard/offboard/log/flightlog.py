@@ -199,7 +199,7 @@ class FlightRecorder:
         return {key: col[: self._rows].copy() for key, col in self._columns.items()}
 
 
-class ChunkSpool:
+class ChunkSpool(tlog.LogFile):
     """Appends the recorder's new rows to ``flight.chunks`` (format in the module text).
 
     Opening, writing and closing never raise: the first failure is reported through
@@ -215,15 +215,12 @@ class ChunkSpool:
         interval_s: float = CHUNK_INTERVAL_S,
         max_rows: int = CHUNK_MAX_ROWS,
     ) -> None:
-        self.path = Path(path)
-        self.health = health
+        super().__init__(path, health, None)
         self.interval_s = interval_s
         self.max_rows = max_rows
         self.chunks = 0
         self._row0 = 0
         self._next_mono_s = time.monotonic() + interval_s
-        self._failed = False
-        self._file = None
         try:
             self._file = tlog.open_log_file(self.path, "wb")
             self._file.write(_CHUNKS_MAGIC)
@@ -247,9 +244,7 @@ class ChunkSpool:
         if rows <= row0:
             return
         self._row0 = rows
-        if self._file is None:
-            if self._failed:
-                self.health.dropped(self.path.name)
+        if not self._open_or_dropped():
             return
         try:
             self._file.write(encode_chunk(columns, row0, rows))
@@ -258,28 +253,11 @@ class ChunkSpool:
         except (OSError, ValueError) as exc:
             self._fail(exc)
 
-    def close(self) -> None:
-        file, self._file = self._file, None
-        if file is not None:
-            try:
-                file.close()
-            except (OSError, ValueError) as exc:
-                self._file = file
-                self._fail(exc)
-
     def discard(self) -> None:
         """Remove the file (``flight.npz`` holds it all now)."""
         self.close()
         with contextlib.suppress(OSError):
             self.path.unlink()
-
-    def _fail(self, exc: BaseException) -> None:
-        self.health.failed(self.path.name, exc)
-        self._failed = True
-        file, self._file = self._file, None
-        if file is not None:
-            with contextlib.suppress(Exception):
-                file.close()
 
 
 def encode_chunk(columns: dict[str, np.ndarray], row0: int, rows: int) -> bytes:
