@@ -31,7 +31,9 @@ import numpy as np
 
 from ..config import VehicleConfig
 from ..config.baseline_gains import PIDGains
+from ..frames import quat_product
 from ..model import mat_vec, quat_to_matrix
+from . import reference
 from .allocation import Allocator, BatchAllocator
 from .batch import BatchLawController, Inputs, Outputs, SingleLaw
 from .interface import Reference
@@ -45,25 +47,15 @@ Vec = tuple[Scalar, Scalar, Scalar]
 
 def attitude_error(q: Sequence[Scalar], q_d: Sequence[Scalar], ops: Ops = FLOATS) -> Vec:
     """PX4's attitude error 2 sign(w) (q^-1 q_d)_xyz, body FLU [rad]."""
-    w1, x1, y1, z1 = q[0], -q[1], -q[2], -q[3]
-    w2, x2, y2, z2 = q_d
-    w = w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2
+    w, x, y, z = quat_product((q[0], -q[1], -q[2], -q[3]), q_d)
     k = ops.where(w >= 0.0, 2.0, -2.0)
-    return (
-        k * (w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2),
-        k * (w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2),
-        k * (w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2),
-    )
+    return (k * x, k * y, k * z)
 
 
 def limit_tilt(thrust_enu: Sequence[Scalar], tilt_max_rad: Scalar, ops: Ops = FLOATS) -> Vec:
-    """``thrust_enu`` with its angle from +z limited to ``tilt_max_rad``, vertical part kept."""
-    up = ops.maximum(thrust_enu[2], 1e-6)
-    h_norm = ops.sqrt(thrust_enu[0] * thrust_enu[0] + thrust_enu[1] * thrust_enu[1])
-    h_max = up * ops.tan(tilt_max_rad)
-    over = h_norm > h_max  # then h_norm > 0
-    scale = ops.where(over, h_max / ops.where(over, h_norm, 1.0), 1.0)
-    return (thrust_enu[0] * scale, thrust_enu[1] * scale, up)
+    """``thrust_enu`` with its angle from +z limited to ``tilt_max_rad``, vertical part kept
+    (at least 1e-6 N up): :func:`.reference.limit_tilt`."""
+    return reference.limit_tilt(thrust_enu, tilt_max_rad, 1e-6, ops)
 
 
 @dataclass(frozen=True, slots=True)
