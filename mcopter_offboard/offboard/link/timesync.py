@@ -31,11 +31,6 @@ import numpy as np
 
 #: slack beyond half the round trips for two offsets of one clock pair to agree [s]
 OFFSET_TOLERANCE_S = 1.0e-3
-#: round trips kept for the link-latency estimate (2.5 s at 2 Hz)
-ROUND_TRIPS_KEPT = 5
-#: a longer round trip [s] is not counted in the latency estimate (an answer that late
-#: is taken as lost)
-ROUND_TRIP_MAX_S = 1.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -45,6 +40,13 @@ class TimesyncSample:
     t_mono_s: float
     rtt_s: float
     offset_s: float
+
+
+#: round trips kept for the link-latency estimate (2.5 s at 2 Hz)
+ROUND_TRIPS_KEPT = 5
+#: a longer round trip [s] is not counted in the latency estimate (an answer that late
+#: is taken as lost)
+ROUND_TRIP_MAX_S = 1.0
 
 
 class Timesync:
