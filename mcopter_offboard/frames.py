@@ -53,6 +53,13 @@ def quat_multiply(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     return np.stack(quat_product(np.moveaxis(p, -1, 0), np.moveaxis(q, -1, 0)), axis=-1)
 
 
+def body_z(q_a_b: Sequence[Any]) -> tuple[Any, Any, Any]:
+    """The body z axis in frame ``a``, ``R(q_a_b) e3``, on components (w, x, y, z) (floats
+    or arrays); of ``q_enu_flu`` its z component is the cosine of the tilt."""
+    w, x, y, z = q_a_b
+    return 2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)
+
+
 def quat_conjugate(q: np.ndarray) -> np.ndarray:
     """Conjugate (inverse of a unit quaternion), shape (..., 4)."""
     return np.asarray(q, dtype=float) * np.array([1.0, -1.0, -1.0, -1.0])

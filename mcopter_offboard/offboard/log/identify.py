@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ... import frames
 from ..phase import Phase
 
 #: the grid searched [s]
@@ -49,8 +50,8 @@ class LagFit:
 def tilt_xy(q_enu_flu: np.ndarray) -> np.ndarray:
     """Roll and pitch tilt of attitudes (N, 4) ``(w, x, y, z)`` as the world x, y components
     of the body z axis (N, 2) [rad for small tilts]: heading-free, what a tilt command moves."""
-    w, x, y, z = (q_enu_flu[:, i] for i in range(4))
-    return np.stack([2 * (x * z + w * y), 2 * (y * z - w * x)], axis=1)
+    zx, zy, _ = frames.body_z(q_enu_flu.T)
+    return np.stack([zx, zy], axis=1)
 
 
 def simulate_lag(

@@ -81,8 +81,7 @@ def clip_tilt(q_enu_flu: np.ndarray, max_tilt_rad: float) -> tuple[np.ndarray, b
     and ``q_h`` a pure heading; the tilt angle of ``q_t`` is reduced. Returns (q, clipped).
     """
     q = np.asarray(q_enu_flu, dtype=float)
-    w, x, y, z = q.tolist()
-    zx, zy, zz = 2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)
+    zx, zy, zz = frames.body_z(q.tolist())
     tilt = math.acos(min(max(zz, -1.0), 1.0))
     if tilt <= max_tilt_rad:
         return q, False
