@@ -16,7 +16,7 @@ All functions are batched over leading axes and return new arrays.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -58,6 +58,14 @@ def body_z(q_a_b: Sequence[Any]) -> tuple[Any, Any, Any]:
     or arrays); of ``q_enu_flu`` its z component is the cosine of the tilt."""
     w, x, y, z = q_a_b
     return 2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)
+
+
+def yaw_enu(q_enu_flu: Sequence[Any], atan2: Callable[[Any, Any], Any] = np.arctan2) -> Any:
+    """ENU heading [rad] (from east, counter-clockwise: the Z-Y-X yaw) of an attitude's
+    components (w, x, y, z), eq. (48); ``atan2`` of the components' kind (``math.atan2``
+    for floats, the default for arrays)."""
+    w, x, y, z = q_enu_flu
+    return atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 def quat_conjugate(q: np.ndarray) -> np.ndarray:

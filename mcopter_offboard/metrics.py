@@ -16,6 +16,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from . import frames
+
 if TYPE_CHECKING:
     from .harness import FlightLog
 
@@ -72,8 +74,7 @@ def position_error_m(log: FlightLog) -> np.ndarray:
 
 def yaw_from_quaternion(q: np.ndarray) -> np.ndarray:
     """ENU heading (rotation about z of the ZYX Euler angles) of (..., 4) quaternions [rad]."""
-    w, x, y, z = np.moveaxis(np.asarray(q, dtype=float), -1, 0)
-    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return frames.yaw_enu(np.moveaxis(np.asarray(q, dtype=float), -1, 0))
 
 
 def wrap_angle(angle_rad: np.ndarray) -> np.ndarray:

@@ -18,6 +18,7 @@ from collections.abc import Sequence
 
 from mcopter_offboard.algebra import Motor
 
+from .. import frames
 from .ops import FLOATS, Ops, Scalar
 
 __all__ = ["desired_attitude", "reference_motor", "yaw_of"]
@@ -27,8 +28,7 @@ Quat = tuple[Scalar, Scalar, Scalar, Scalar]
 
 def yaw_of(q: Sequence[float]) -> float:
     """Eq. (48): psi = atan2(2 (r0 r3 + r1 r2), 1 - 2 (r2^2 + r3^2)) of (w, x, y, z) [rad]."""
-    r0, r1, r2, r3 = q
-    return math.atan2(2.0 * (r0 * r3 + r1 * r2), 1.0 - 2.0 * (r2 * r2 + r3 * r3))
+    return frames.yaw_enu(q, math.atan2)
 
 
 def limit_tilt(
