@@ -55,8 +55,10 @@ SIM_FLIGHT_LIMIT_S = 300.0
 SIM_PARAMS = {
     "px4": ["--param", "SIM_MOT_TAU=0.05"],  # SIH_T_TAU: SIH lags the force (px4_sih.yaml)
     # GUID_OPTIONS=8 as fly's docs give it; the yaw rate gains of the SITL's copter.parm
-    "ardupilot": ["--param", "GUID_OPTIONS=8", "--param", "ATC_RAT_YAW_P=0.3"]
-    + ["--param", "ATC_RAT_YAW_I=0.02"],
+    "ardupilot": [
+        *("--param", "GUID_OPTIONS=8"),
+        *("--param", "ATC_RAT_YAW_P=0.3", "--param", "ATC_RAT_YAW_I=0.02"),
+    ],
 }
 #: the firmware's own physics / loop rate: SIH's 250 Hz lockstep, ArduCopter's 400 Hz loop
 PHYSICS_HZ = {"px4": 250, "ardupilot": 400}

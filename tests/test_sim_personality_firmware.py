@@ -348,12 +348,16 @@ def test_ardupilot_rate_input_is_integrated_into_an_attitude_target(sitl):
             firmware=firmware,
             params={"GUID_OPTIONS": 8},
         )
-        link = Link(core)
-        _ap_armed(link, 0.39)
-        link.run(3.0, lambda: link.attitude(thrust=0.39))
+        air = Link(core)
+        _ap_armed(air, 0.39)
+
+        def send(rates, mask=rates_only, air=air):
+            return lambda: air.attitude(thrust=0.39, mask=mask, rates=rates)
+
+        air.run(3.0, send((0.0, 0.0, 0.0), mask=7))
         roll0 = _roll(core.autopilot.est.q)
-        link.run(0.5, lambda: link.attitude(thrust=0.39, mask=rates_only, rates=(0.3, 0, 0)))
-        link.run(1.0, lambda: link.attitude(thrust=0.39, mask=rates_only, rates=(0, 0, 0)))
+        air.run(0.5, send((0.3, 0.0, 0.0)))
+        air.run(1.0, send((0.0, 0.0, 0.0)))
         ap = core.autopilot
         if firmware:
             # 0.3 rad/s for 0.5 s: the ATC_ACC_R_MAX slew loses on the way up what it
