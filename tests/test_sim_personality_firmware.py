@@ -7,6 +7,7 @@ from __future__ import annotations
 import itertools
 import math
 import os
+import struct
 
 import numpy as np
 import pytest
@@ -16,7 +17,12 @@ os.environ["MAVLINK20"] = "1"
 from test_sim_mavlink_core import Link, of, scenario  # the core tests' client
 
 from mcopter_offboard.config import load_vehicle_file
-from mcopter_offboard.offboard.vehicle.events import EventCatalog, describe_event_message
+from mcopter_offboard.offboard.vehicle.event_replay import RequestEvent, current_sequence
+from mcopter_offboard.offboard.vehicle.events import (
+    EventCatalog,
+    describe_event_message,
+    frame_payload,
+)
 from mcopter_sim.autopilot.firmware import (
     ESTIMATE_ERRORS,
     EstimateError,
@@ -366,3 +372,38 @@ def test_ardupilot_rate_input_is_integrated_into_an_attitude_target(sitl):
             assert _roll(ap.est.q) == pytest.approx(_roll(ap.q_sp), abs=0.005)
         else:
             assert ap.q_sp == ap.est.q
+
+
+def _event_sequences(msgs) -> list[int]:
+    """The sequence numbers of the EVENT (410) frames among ``msgs``."""
+    return [int.from_bytes(bytes(m.get_msgbuf())[18:20], "little") for m in of(msgs, "UNKNOWN_410")]
+
+
+def test_px4_events_protocol_current_sequence_and_replay(sih):
+    """mavlink_events.cpp: CURRENT_EVENT_SEQUENCE every 3 s (RESET while none was sent, then
+    the latest sequence); REQUEST_EVENT is answered per sequence with the EVENT still held
+    or RESPONSE_EVENT_ERROR (UNAVAILABLE, oldest available after it). Decoded with fly's
+    own event_replay helpers: each side's copy of the layouts checks the other's."""
+    link = px4(sih)
+    msgs = link.run(3.1)
+    currents = [current_sequence(m) for m in of(msgs, "UNKNOWN_411")]
+    assert len(currents) == 2 and all(flags == 1 for _, flags in currents)  # t 0 and 3 s
+    assert link.ack(SET_MODE, *PX4_OFFBOARD)[0].result == M.MAV_RESULT_ACCEPTED
+    sent = []
+    for _ in range(3):  # three refusals without setpoints: events 0, 1, 2
+        sent += link.command(ARM, 1) + link.run(0.01)
+    assert _event_sequences(sent) == [0, 1, 2]
+    msgs = link.run(3.0)
+    assert [current_sequence(m) for m in of(msgs, "UNKNOWN_411")] == [(2, 0)]
+    link.send(RequestEvent(1, 3, 1, 1))
+    replies = link.pump() + link.run(0.002)
+    assert _event_sequences(replies) == [1, 2]
+    errors_ = [
+        struct.unpack("<HHBBB", frame_payload(bytes(m.get_msgbuf()), 7, 77, "RESPONSE_EVENT_ERROR"))
+        for m in of(replies, "UNKNOWN_413")
+    ]  # MAVLink 2 drops the payload's trailing zeros: frame_payload pads them back
+    # sequence 3 never sent; the nearest held after it, wrapping (get_oldest_sequence_after):
+    # 0; to us; UNAVAILABLE
+    assert errors_ == [(3, 0, 255, 190, 0)]
+    link.send(RequestEvent(0, 0, 2, 1))  # addressed to system 2: ignored
+    assert of(link.pump() + link.run(0.002), "UNKNOWN_410") == []

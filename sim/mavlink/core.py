@@ -60,7 +60,7 @@ from ..plant import Plant
 from ..sensors import KINDS, Measurement, SensorModel
 from . import commands, decode
 from .dialect import COMPONENT_ID, SYSTEM_ID, decoder, encoder, mavlink, reset_parser
-from .events import px4_event
+from .events import EventLog, RequestEventMessage
 from .params_proto import decode_value, param_value
 from .streams import DEFAULT_RATES_HZ, ID_OF, NAME_OF, StreamScheduler
 from .telemetry import GeoOrigin, Telemetry
@@ -253,13 +253,14 @@ class VehicleCore:
             "TIMESYNC": self._on_timesync,
             "PING": self._on_ping,
             "HEARTBEAT": self._on_heartbeat,
+            "REQUEST_EVENT": self._on_request_event,
         }
 
     def _init_estimator(self, seed: int) -> None:
         """``--firmware``: the estimator publishes every ``estimator_period_s`` (held
         samples, with its velocity error); the state streams send only what it updated."""
         self.gcs_seen = False
-        self._event_seq = 0
+        self._events = EventLog()
         self._est_every = 0
         if not self.firmware:
             return
@@ -437,6 +438,21 @@ class VehicleCore:
             for event in ap.events:
                 self._announce(event)
             ap.events.clear()
+        if self._px4_events():
+            current = self._events.current_sequence(t)
+            if current is not None:
+                self.send(current)
+
+    def _px4_events(self) -> bool:
+        """Whether this vehicle speaks PX4's events protocol (PX4 with ``--firmware``)."""
+        return self.firmware and self.personality is Personality.PX4
+
+    def _on_request_event(self, msg: RequestEventMessage) -> None:
+        """REQUEST_EVENT addressed to us: the events still held, errors for the others."""
+        if not self._px4_events() or msg.target_system not in (0, SYSTEM_ID):
+            return
+        for reply in self._events.answer(msg, msg.get_srcSystem(), msg.get_srcComponent()):
+            self.send(reply)
 
     def _estimate_updated(self, name: str) -> bool:
         """``--firmware``: whether the estimator published since stream ``name`` last sent
@@ -452,11 +468,9 @@ class VehicleCore:
         """An autopilot announcement: PX4 ``--firmware`` sends its EVENT (id 410) and a
         STATUSTEXT only once a GCS heartbeat was heard (STATUSTEXT.hpp); otherwise the
         STATUSTEXT."""
-        if self.firmware and self.personality is Personality.PX4:
+        if self._px4_events():
             if event.px4_event:
-                self.send(px4_event(event.px4_event, event.args, round(self.t_s * 1e3),
-                                    self._event_seq))  # fmt: skip
-                self._event_seq += 1
+                self.send(self._events.record(event.px4_event, event.args, round(self.t_s * 1e3)))
             if not self.gcs_seen:
                 return
         self.say(event.severity, event.text)
