@@ -214,10 +214,15 @@ def _sinc_k(phi: Any, xp: Any) -> tuple:
     """sin(phi)/phi and k = (phi cos phi - sin phi)/phi^3, series below 0.1 rad, phi >= 0."""
     small = phi < _SERIES_BELOW
     p2 = phi * phi
-    safe = xp.where(small, 1.0, phi)
-    sin, cos = xp.sin(safe), xp.cos(safe)
+    if xp is _Floats and not small:  # one motor: only the side taken (the same floats)
+        sin, cos = math.sin(phi), math.cos(phi)
+        return sin / phi, (phi * cos - sin) / (phi * phi * phi)
     s_series = 1.0 - p2 / 6.0 * (1.0 - p2 / 20.0 * (1.0 - p2 / 42.0 * (1.0 - p2 / 72.0)))
     k_series = -1.0 / 3.0 + p2 * (1.0 / 30.0 - p2 * (1.0 / 840.0 - p2 * (1 / 45360 - p2 / 3991680)))
+    if xp is _Floats:
+        return s_series, k_series
+    safe = xp.where(small, 1.0, phi)
+    sin, cos = xp.sin(safe), xp.cos(safe)
     sinc = xp.where(small, s_series, sin / safe)
     k = xp.where(small, k_series, (safe * cos - sin) / (safe * safe * safe))
     return sinc, k
@@ -394,6 +399,12 @@ class Motor:
         return m
 
     @classmethod
+    def from_floats(cls, comps: Sequence[float]) -> Motor:
+        """One motor from its 8 coefficients as Python floats, taken as they are (no round
+        trip through numpy: the laws' float form builds several motors per step)."""
+        return cls._wrap(tuple(comps))
+
+    @classmethod
     def _from_comps(cls, comps: Sequence[Any]) -> Motor:
         """A motor from 8 components (floats, or arrays that broadcast together)."""
         if all(type(x) is float for x in comps):
@@ -507,6 +518,14 @@ class Motor:
         return cls._wrap(_batched(_exp_np, 8, bv))
 
     @classmethod
+    def exp_components(cls, bivector: Sequence[Any]) -> Motor:
+        """:meth:`exp` of a 6-bivector given as 6 components: Python floats (one motor) or
+        arrays that broadcast together (a batch of that shape)."""
+        if all(type(x) is float for x in bivector):
+            return cls._wrap(_exp(bivector, _Floats))
+        return cls._wrap(_batched(_exp_np, 8, bivector))
+
+    @classmethod
     def from_bivector(cls, bivector: ArrayLike) -> Motor:
         """The even element ``0 + B + 0 I_m`` of a 6-bivector (..., 6) (not a unit motor).
 
@@ -585,6 +604,9 @@ class Motor:
 
     def reverse(self) -> Motor:
         """``~M = (a0 - a) + I_m (b0 - b)`` (eq. 31); the inverse of a unit motor."""
+        c = self._c
+        if type(c) is tuple:  # one motor: the signs written out (the same floats)
+            return Motor._wrap((c[0], -c[1], -c[2], -c[3], -c[4], -c[5], -c[6], c[7]))
         return self._signed(_SIGN_REVERSE)
 
     def dual_conjugate(self) -> Motor:
@@ -627,6 +649,20 @@ class Motor:
         if type(c) is tuple:
             return np.array(_log(c, _Floats))
         return np.moveaxis(_batched(_log_np, 6, c), 0, -1)
+
+    def log_components(self) -> Comps:
+        """:meth:`log` as 6 components: a tuple of floats for one motor, a (6, ...) array
+        for a batch."""
+        c = self._c
+        if type(c) is tuple:
+            return _log(c, _Floats)
+        return _batched(_log_np, 6, c)
+
+    @property
+    def components(self) -> Comps:
+        """The 8 coefficients as components: a tuple of floats for one motor, an (8, ...)
+        read-only array for a batch (no copy)."""
+        return self._c
 
     def bivector(self) -> FloatArray:
         """The grade-2 part (..., 6) ``(e23, e31, e12 | e41, e42, e43)``."""

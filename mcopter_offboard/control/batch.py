@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, fields, is_dataclass
-from typing import Any, Protocol
+from dataclasses import fields, is_dataclass
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
@@ -47,11 +47,10 @@ __all__ = [
 Vec = tuple[Scalar, Scalar, Scalar]
 
 
-@dataclass(frozen=True, slots=True)
-class Inputs:
+class Inputs(NamedTuple):
     """A measured state as components: time ``t_s`` [s] (common to a batch), ``p`` [m],
     ``v`` [m/s] (world ENU), ``q`` (w, x, y, z) body FLU -> world ENU, ``w`` body rates
-    [rad/s] (FLU)."""
+    [rad/s] (FLU). A named tuple: built on every step, a frozen dataclass costs ~1 us."""
 
     t_s: float
     p: Vec
@@ -60,12 +59,11 @@ class Inputs:
     w: Vec
 
 
-@dataclass(frozen=True, slots=True)
-class Outputs:
+class Outputs(NamedTuple):
     """A law's setpoint as components (fields as :class:`~.interface.Setpoint`): rotor
     speeds [rad/s] (n), thrust [N] and torque (3) [N m] the allocation produces, desired
     attitude (4), body-rate feed-forward (3) [rad/s], saturated, the law's collective thrust
-    before allocation [N]."""
+    before allocation [N] (a named tuple, as :class:`Inputs`)."""
 
     rotor_speeds: Sequence[Scalar]
     thrust: Scalar
@@ -311,7 +309,7 @@ def _active(active: np.ndarray | None, started: np.ndarray) -> np.ndarray:
 
 def _merge(mask: np.ndarray, a: Any, b: Any) -> Any:
     """Per member: ``a`` where ``mask``, else ``b``, through nested law states, outputs and
-    diagnostics (dataclasses, tuples, (..., N) arrays, batched motors)."""
+    diagnostics (dataclasses, named and plain tuples, (..., N) arrays, batched motors)."""
     if a is None or b is None or isinstance(a, bool | int | str):
         return a
     if isinstance(a, float) and isinstance(b, float) and a == b:  # shared (the time stamp)
@@ -320,6 +318,8 @@ def _merge(mask: np.ndarray, a: Any, b: Any) -> Any:
         return Motor(np.where(mask[:, None], a.coeffs, b.coeffs))
     if is_dataclass(a):
         return type(a)(*(_merge(mask, getattr(a, f.name), getattr(b, f.name)) for f in fields(a)))
+    if hasattr(a, "_fields"):  # a named tuple
+        return type(a)(*(_merge(mask, x, y) for x, y in zip(a, b, strict=True)))
     if isinstance(a, tuple | list):
         return type(a)(_merge(mask, x, y) for x, y in zip(a, b, strict=True))
     return np.where(mask, a, b)

@@ -201,7 +201,7 @@ def estimator_step(
     ``w`` (3,) S{Omega_S} (world angular velocity bivector, = -omega) [rad/s].
     """
     R_hat = state.rotor if state.rotor is not None else R_d
-    e0, e1, e2 = ops.bivector((R_d * R_hat.reverse()).log())[:3]  # g~, eq. (50)
+    e0, e1, e2 = (R_d * R_hat.reverse()).log_components()[:3]  # g~, eq. (50)
     w0, w1, w2 = w
     phi, dphi = _stacked(r_s, r_s_dot, state.order)
     g1, g2 = gains.gamma1, gains.gamma2
@@ -238,7 +238,7 @@ def estimator_step(
     )
     # R_hat' = gamma_hat' R_hat, one exponential step; the product of unit rotors stays unit to
     # rounding (the logarithm rescales the rotor part anyway)
-    R_next = Motor.exp(ops.bivector_array((*rate, 0.0, 0.0, 0.0))) * R_hat
+    R_next = Motor.exp_components((*rate, 0.0, 0.0, 0.0)) * R_hat
     nxt = EstimatorState(rotor=R_next, W=new, order=state.order)
     out = EstimatorOutput(
         f=(f0, f1, f2),

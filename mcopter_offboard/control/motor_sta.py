@@ -168,15 +168,15 @@ class Diagnostics:
     torque_request_nm: Vec
 
 
-def check_finite(state: VehicleState, ref: Reference) -> None:
-    """Raise ValueError naming the first non-finite field of the state or the reference."""
-    q = state.q_enu_flu
+def check_finite(x: Inputs, state: VehicleState, ref: Reference) -> None:
+    """Raise ValueError naming the first non-finite field of the state (``x`` its
+    components, :func:`~.batch.inputs_of`) or the reference."""
     total = (
-        float(state.t_s)
-        + sum(state.p_enu.tolist())
-        + sum(state.v_enu.tolist())
-        + sum(q.tolist())
-        + sum(state.w_flu.tolist())
+        x.t_s
+        + sum(x.p)
+        + sum(x.v)
+        + sum(x.q)
+        + sum(x.w)
         + sum(ref.p_enu.tolist())
         + sum(ref.v_enu.tolist())
         + sum(ref.a_enu.tolist())
@@ -192,8 +192,8 @@ def check_finite(state: VehicleState, ref: Reference) -> None:
                 values = np.atleast_1d(np.asarray(getattr(owner, name), dtype=float))
                 if not np.all(np.isfinite(values)):
                     raise ValueError(f"motor_sta: non-finite {kind}.{name} = {values.tolist()}")
-    w, x, y, z = q.tolist()
-    n = math.sqrt(w * w + x * x + y * y + z * z)
+    qw, qx, qy, qz = x.q
+    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
     if not 0.5 < n < 2.0:
         raise ValueError(f"motor_sta: state.q_enu_flu is not a rotation (norm {n:.6g})")
 
@@ -380,7 +380,7 @@ class MotorSTALaw:
         thrust = mass * ops.sqrt(a_lim[0] ** 2 + a_lim[1] ** 2 + a_lim[2] ** 2)
         # 3. tracking error M_e = M_r ~M, z1 = log(M_e) (six components, control/motor_form.py):
         # its rotation part is log(R_d ~R_s) about either moment point
-        z1_r = ops.bivector(error_motor(q_d, ref.p_enu.tolist(), q, p, self._moment, ops).log())[:3]
+        z1_r = error_motor(q_d, ref.p_enu.tolist(), q, p, self._moment, ops).log_components()[:3]
         R_d = rotor_of(q_d, ops)
         R_s = rotor_of(q, ops)
         # 4-5. estimator (eqs. 49-52), rotational pseudo-control, super-twisting (eq. 56)
@@ -642,9 +642,10 @@ class MotorSTAController(MotorSTALaw):
 
     def update(self, state: VehicleState, ref: Reference) -> Setpoint:
         """One control step; ValueError on a non-finite state or reference."""
-        check_finite(state, ref)
-        setpoint, self.state, self._diagnostics = self.step(self.state, state, ref)
-        return setpoint
+        x = inputs_of(state)
+        check_finite(x, state, ref)
+        out, self.state, self._diagnostics = self.advance(self.state, x, ref)
+        return setpoint_of(out)
 
     def step(
         self, law: LawState, state: VehicleState, ref: Reference

@@ -98,25 +98,18 @@ class FloatOps:
         """The matrix with rows ``start:`` multiplied by ``k``."""
         return (*rows[:start], *(tuple(k * a for a in row) for row in rows[start:]))
 
-    @staticmethod
-    def motor(c: Sequence[float]) -> Motor:
-        """A motor from 8 coefficient components."""
-        return Motor(c)
+    #: A motor from 8 coefficient components (floats, no numpy round trip).
+    motor = staticmethod(Motor.from_floats)
 
     @staticmethod
-    def coeffs(m: Motor) -> list[float]:
+    def coeffs(m: Motor) -> tuple[float, ...]:
         """The 8 coefficient components of a motor."""
-        return m.coeffs.tolist()
+        return m.components
 
     @staticmethod
     def bivector(b: Sequence[float]) -> list[float]:
-        """The 6 components of a 6-bivector (e.g. of ``Motor.log``)."""
+        """The 6 components of a 6-bivector (e.g. of ``Motor.translation``)."""
         return b.tolist() if isinstance(b, np.ndarray) else list(b)
-
-    @staticmethod
-    def bivector_array(b: Sequence[float]) -> np.ndarray:
-        """A (6,) array of 6 bivector components (for ``Motor.exp``)."""
-        return np.array(b, dtype=float)
 
 
 def rows_of(comps: Sequence[Scalar]) -> np.ndarray:
@@ -191,13 +184,9 @@ class ArrayOps:
 
     @staticmethod
     def bivector(b: np.ndarray) -> np.ndarray:
-        """The 6 components of (N, 6) bivectors, as a (6, N) array."""
+        """The 6 components of (N, 6) bivectors (e.g. of ``Motor.translation``), as a (6, N)
+        array."""
         return b.T
-
-    @staticmethod
-    def bivector_array(b: Sequence[Scalar]) -> np.ndarray:
-        """An (N, 6) array of 6 bivector components."""
-        return rows_of(b).T
 
 
 Ops = type[FloatOps] | type[ArrayOps]
