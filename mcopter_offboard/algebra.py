@@ -253,8 +253,11 @@ def _exp(bv: Comps, xp: Any) -> tuple:
 
 def _log(c: Comps, xp: Any) -> tuple:
     """Inverse of ``_exp`` on unit motors, taking the sign of M with a0 >= 0 (eq. 33)."""
-    sign = xp.where(c[0] < 0.0, -1.0, 1.0)
-    a0, a1, a2, a3, b1, b2, b3, b0 = (sign * x for x in c)
+    if xp is _Floats and c[0] >= 0.0:  # one motor, the sign kept: 1.0 * x is x
+        a0, a1, a2, a3, b1, b2, b3, b0 = c
+    else:
+        sign = xp.where(c[0] < 0.0, -1.0, 1.0)
+        a0, a1, a2, a3, b1, b2, b3, b0 = (sign * x for x in c)
     n = xp.sqrt(a1 * a1 + a2 * a2 + a3 * a3)
     phi = xp.arctan2(n, a0)  # half angle in [0, pi/2], accurate near 0 and pi/2
     has_axis = n > 0.0
@@ -521,7 +524,8 @@ class Motor:
     def exp_components(cls, bivector: Sequence[Any]) -> Motor:
         """:meth:`exp` of a 6-bivector given as 6 components: Python floats (one motor) or
         arrays that broadcast together (a batch of that shape)."""
-        if all(type(x) is float for x in bivector):
+        u1, u2, u3, v1, v2, v3 = bivector
+        if type(u1) is type(u2) is type(u3) is type(v1) is type(v2) is type(v3) is float:
             return cls._wrap(_exp(bivector, _Floats))
         return cls._wrap(_batched(_exp_np, 8, bivector))
 

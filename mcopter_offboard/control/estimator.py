@@ -43,7 +43,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from operator import mul
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -124,10 +124,9 @@ class EstimatorState:
         return self.C[:, :, o[l] : o[l + 1]].reshape(3, -1)
 
 
-@dataclass(frozen=True, slots=True)
-class EstimatorOutput:
+class EstimatorOutput(NamedTuple):
     """Estimates at the current step (before the update), world bivector coefficients, as
-    tuples of components (rows for matrices).
+    tuples of components (rows for matrices); a named tuple (built on every step).
 
     ``f`` (3,) f_hat [rad/s], ``B2`` (3, 3) B2_hat, ``f_dot`` and ``B2_dot`` their time
     derivatives (eq. 52 and the motion of R_s), ``error`` (3,) g~ [rad], ``xi`` (3,) the

@@ -482,8 +482,12 @@ class MotorSTALaw:
         age = law.sample_age_s + dt
         held = (p[0] == ps[0]) & (p[1] == ps[1]) & (p[2] == ps[2])  # predict only
         k = ops.where(held, 0.0, 1.0 - ops.exp(-lp * age))
-        fresh = tuple(ops.where(on, pred[i] + k * (p[i] - pred[i]), p[i]) for i in range(3))
-        return fresh, p, ops.where(on & held, age, 0.0)  # type: ignore[return-value]
+        fresh = (
+            ops.where(on, pred[0] + k * (p[0] - pred[0]), p[0]),
+            ops.where(on, pred[1] + k * (p[1] - pred[1]), p[1]),
+            ops.where(on, pred[2] + k * (p[2] - pred[2]), p[2]),
+        )
+        return fresh, p, ops.where(on & held, age, 0.0)
 
     def _twist(self, s: Vec, nu: Vec, dt: Scalar, *, rotation: bool) -> tuple[Vec, Vec]:
         """Eq. (56) on one block: super-twisting (or the linear ablation) of ``s``."""
@@ -583,10 +587,14 @@ class MotorSTALaw:
         )
         gv = (f[0] + k1[0] * z[0], f[1] + k1[1] * z[1], f[2] + k1[2] * z[2])
         w_sd = _neg(mat_vec(a_inv, gv))
-        z1_dot = tuple(xi[i] - 0.5 * w_s[i] for i in range(3))
+        z1_dot = (xi[0] - 0.5 * w_s[0], xi[1] - 0.5 * w_s[1], xi[2] - 0.5 * w_s[2])
         ad = mat_vec(est.B2_dot, w_sd)
         fd = est.f_dot
-        rhs = tuple(ad[i] + fd[i] + k1[i] * z1_dot[i] for i in range(3))
+        rhs = (
+            ad[0] + fd[0] + k1[0] * z1_dot[0],
+            ad[1] + fd[1] + k1[1] * z1_dot[1],
+            ad[2] + fd[2] + k1[2] * z1_dot[2],
+        )
         return w_sd, _neg(mat_vec(a_inv, rhs))
 
     def _omega_sd_rate(self, z1: Sequence[Scalar], w_s: Vec, xi: Vec) -> tuple[Vec, Vec]:
