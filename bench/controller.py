@@ -2,11 +2,14 @@
 and of the batched step of N vehicles at once.
 
     .venv/bin/python bench/controller.py [--controllers se3,pid] [--steps 2500] [--repeat 5]
+                                         [--vehicle configs/paper_quad.yaml]
                                          [--batch 1,10,100,1000] [--batch-steps 500]
                                          [--batch-controllers motor_sta,se3,pid]
                                          [--write docs/benchmarks.md]
 
-For each controller the states come from its own closed-loop flight of the paper scenario
+``--vehicle``: the vehicle file whose gains the controllers take (default the paper's;
+``configs/paper_quad_sensing.yaml`` times the law with its sensing switches). For each
+controller the states come from its own closed-loop flight of the paper scenario
 (``configs/scenarios/paper_square.yaml``, the first ``--steps`` controller instants, so the
 states and the law's internal state are realistic); the timed call is
 ``ctrl.update(state, trajectory.reference(t))`` for that sequence, replayed ``--repeat``
@@ -130,7 +133,8 @@ def report(
         SECTION,
         "",
         "One controller step in CPython (state in, setpoint out, trajectory reference",
-        f"included): {steps} states of each controller's own paper_square flight replayed",
+        f"included), gains of {VEHICLE}: {steps} states of each controller's own",
+        "paper_square flight replayed",
         f"{repeat} times; median and 90th percentile per call ({clock} clock: "
         + ("the CPU time of this process)." if clock == "process" else "wall time)."),
         f"Target for motor_sta: <= {TARGET_US:g} us median (RotorPy's SE(3) controller +",
@@ -171,6 +175,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--steps", type=int, default=2500, help="states per replay")
     p.add_argument("--repeat", type=int, default=5, help="replays per controller")
     p.add_argument("--clock", choices=sorted(CLOCKS), default="process", help="timer per call")
+    p.add_argument("--vehicle", default=VEHICLE, help="vehicle file (gains)")
     p.add_argument("--batch", default="1,10,100,1000", help="batch sizes N ('' for none)")
     p.add_argument("--batch-steps", type=int, default=500, help="batched steps per N")
     p.add_argument("--batch-controllers", default="motor_sta,se3,pid", help="comma list")
@@ -178,8 +183,9 @@ def main(argv: list[str] | None = None) -> int:
         "--write", type=Path, help="markdown file whose ## Controller section to replace"
     )
     args = p.parse_args(argv)
-    global CLOCK
+    global CLOCK, VEHICLE
     CLOCK = CLOCKS[args.clock]
+    VEHICLE = args.vehicle
     rows = []
     states: dict[str, list[VehicleState]] = {}
     for name in args.controllers.split(","):

@@ -530,9 +530,9 @@ def test_lockstep_paper_scenario_with_half_the_setpoints_duplicated(tmp_path, mo
     proxies: list[DuplicatingProxy] = []
     start = demo.start_simulator
 
-    def through_proxy(port, scenario_file, personality, log):
+    def through_proxy(port, scenario_file, personality, log, extra=()):
         proxies.append(DuplicatingProxy(port))
-        return start(proxies[-1].port, scenario_file, personality, log)
+        return start(proxies[-1].port, scenario_file, personality, log, extra)
 
     monkeypatch.setattr(demo, "start_simulator", through_proxy)
     scenario_file = demo.write_mavlink_scenario(

@@ -26,7 +26,7 @@ import math
 import subprocess
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -179,13 +179,16 @@ def write_mavlink_scenario(scenario: object, start_s: float, path: Path) -> Path
     return path
 
 
-def start_simulator(port: int, scenario_file: Path, personality: str, log: Path) -> object:
-    """``mcopter-sim`` in lockstep sending to ``udpout:127.0.0.1:port``."""
+def start_simulator(
+    port: int, scenario_file: Path, personality: str, log: Path, extra: Sequence[str] = ()
+) -> object:
+    """``mcopter-sim`` in lockstep sending to ``udpout:127.0.0.1:port`` (``extra``: more of
+    its options, e.g. ``--seed``)."""
     log.parent.mkdir(parents=True, exist_ok=True)
     cmd = [
         sys.executable, "-m", "mcopter_sim.cli", "--mavlink", f"udpout:127.0.0.1:{port}",
         "--config", str(VEHICLE), "--scenario", str(scenario_file), "--lockstep",
-        "--personality", personality,
+        "--personality", personality, *extra,
     ]  # fmt: skip
     with open(log, "w") as sink:
         return subprocess.Popen(cmd, stdout=sink, stderr=subprocess.STDOUT, cwd=ROOT)
@@ -212,8 +215,10 @@ def fly_once(
     log_dir: Path,
     *,
     figures: bool = True,
+    sim_args: Sequence[str] = (),
 ) -> dict:
-    """One flight; returns its summary row (with ``metrics``; figures drawn if asked)."""
+    """One flight; returns its summary row (with ``metrics``; figures drawn if asked);
+    ``sim_args`` are passed on to ``mcopter-sim``."""
     from tqdm import tqdm
 
     from ..config import load_scenario
@@ -225,7 +230,7 @@ def fly_once(
 
     link = open_link("udpin:127.0.0.1:0", signing_key=None, log_dir=log_dir)
     sim = start_simulator(
-        link.local_address[1], scenario_file, args.personality, log_dir / "sim.log"
+        link.local_address[1], scenario_file, args.personality, log_dir / "sim.log", sim_args
     )
     bar = tqdm(total=100, desc=f"{output:>13}", unit="%", file=sys.stderr, leave=True)
     options = FlyOptions(

@@ -278,6 +278,7 @@ class VehicleCore:
             "attitude": self._measure("attitude"),
         }
         self._est_seq += 1
+        self._est_t_s = self.plant.t_s
 
     # -- construction helpers --------------------------------------------------------
     def _init_sensors(self, scenario: ScenarioConfig | None, seed: int) -> None:
@@ -371,6 +372,12 @@ class VehicleCore:
     def t_s(self) -> float:
         """Simulated time since boot [s]."""
         return self.plant.t_s
+
+    @property
+    def estimate_time_s(self) -> float:
+        """When the state the streams carry was formed [s]: ``--firmware`` the estimator's
+        last publication, else now (the newest delivered samples are read when sent)."""
+        return self._est_t_s if self._est_every else self.plant.t_s
 
     @property
     def dt_s(self) -> float:

@@ -4,7 +4,8 @@ Every ENU/FLU -> NED/FRD conversion goes through :mod:`mcopter_offboard.frames`.
 Sources: ATTITUDE*, ODOMETRY's attitude, GLOBAL_POSITION_INT's heading from the
 ``attitude`` sensor; LOCAL_POSITION_NED, ODOMETRY, GLOBAL_POSITION_INT, GPS_RAW_INT from
 ``position``; HIGHRES_IMU from ``imu`` (the scenario's sensor model; exact by default), each
-stamped with its sample's time of validity. ATTITUDE_TARGET / POSITION_TARGET_LOCAL_NED /
+stamped with its sample's time of validity (ODOMETRY, the estimator's output: when the estimate
+was formed). ATTITUDE_TARGET / POSITION_TARGET_LOCAL_NED /
 SERVO_OUTPUT_RAW / ACTUATOR_OUTPUT_STATUS show the autopilot's setpoints and outputs.
 """
 
@@ -224,7 +225,13 @@ class Telemetry:
         return self.mav.local_position_ned_encode(self._ms(t), *map(float, p), *map(float, v))
 
     def odometry(self) -> mavlink.MAVLink_odometry_message:
-        t, p, v = self._pos()
+        """The estimator's output: the newest delivered position and attitude samples (their
+        latency is in their content), stamped when the estimate was formed, as an autopilot
+        stamps it; so each lockstep period ends with a fresh one whatever the sample rates
+        (stamped with the position sample, a 50 Hz stream repeated its stamp for four 4 ms
+        periods and a lockstep client, which steps on fresh state, stalled)."""
+        t = self.core.estimate_time_s
+        _, p, v = self._pos()
         _, q, w = self._att()
         sensors = self.core.sensor_sigmas
         pose = [NAN] * 21
