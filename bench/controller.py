@@ -170,6 +170,7 @@ def report(
 
 
 def main(argv: list[str] | None = None) -> int:
+    global CLOCK, VEHICLE
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--controllers", default=",".join(controller_names()), help="comma list")
     p.add_argument("--steps", type=int, default=2500, help="states per replay")
@@ -183,7 +184,6 @@ def main(argv: list[str] | None = None) -> int:
         "--write", type=Path, help="markdown file whose ## Controller section to replace"
     )
     args = p.parse_args(argv)
-    global CLOCK, VEHICLE
     CLOCK = CLOCKS[args.clock]
     VEHICLE = args.vehicle
     rows = []
