@@ -43,7 +43,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from operator import mul
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -124,10 +124,9 @@ class EstimatorState:
         return self.C[:, :, o[l] : o[l + 1]].reshape(3, -1)
 
 
-@dataclass(frozen=True, slots=True)
-class EstimatorOutput:
+class EstimatorOutput(NamedTuple):
     """Estimates at the current step (before the update), world bivector coefficients, as
-    tuples of components (rows for matrices).
+    tuples of components (rows for matrices); a named tuple (built on every step).
 
     ``f`` (3,) f_hat [rad/s], ``B2`` (3, 3) B2_hat, ``f_dot`` and ``B2_dot`` their time
     derivatives (eq. 52 and the motion of R_s), ``error`` (3,) g~ [rad], ``xi`` (3,) the
@@ -201,7 +200,7 @@ def estimator_step(
     ``w`` (3,) S{Omega_S} (world angular velocity bivector, = -omega) [rad/s].
     """
     R_hat = state.rotor if state.rotor is not None else R_d
-    e0, e1, e2 = ops.bivector((R_d * R_hat.reverse()).log())[:3]  # g~, eq. (50)
+    e0, e1, e2 = (R_d * R_hat.reverse()).log_components()[:3]  # g~, eq. (50)
     w0, w1, w2 = w
     phi, dphi = _stacked(r_s, r_s_dot, state.order)
     g1, g2 = gains.gamma1, gains.gamma2
@@ -238,7 +237,7 @@ def estimator_step(
     )
     # R_hat' = gamma_hat' R_hat, one exponential step; the product of unit rotors stays unit to
     # rounding (the logarithm rescales the rotor part anyway)
-    R_next = Motor.exp(ops.bivector_array((*rate, 0.0, 0.0, 0.0))) * R_hat
+    R_next = Motor.exp_components((*rate, 0.0, 0.0, 0.0)) * R_hat
     nxt = EstimatorState(rotor=R_next, W=new, order=state.order)
     out = EstimatorOutput(
         f=(f0, f1, f2),

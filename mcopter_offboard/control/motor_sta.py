@@ -168,15 +168,15 @@ class Diagnostics:
     torque_request_nm: Vec
 
 
-def check_finite(state: VehicleState, ref: Reference) -> None:
-    """Raise ValueError naming the first non-finite field of the state or the reference."""
-    q = state.q_enu_flu
+def check_finite(x: Inputs, state: VehicleState, ref: Reference) -> None:
+    """Raise ValueError naming the first non-finite field of the state (``x`` its
+    components, :func:`~.batch.inputs_of`) or the reference."""
     total = (
-        float(state.t_s)
-        + sum(state.p_enu.tolist())
-        + sum(state.v_enu.tolist())
-        + sum(q.tolist())
-        + sum(state.w_flu.tolist())
+        x.t_s
+        + sum(x.p)
+        + sum(x.v)
+        + sum(x.q)
+        + sum(x.w)
         + sum(ref.p_enu.tolist())
         + sum(ref.v_enu.tolist())
         + sum(ref.a_enu.tolist())
@@ -192,8 +192,8 @@ def check_finite(state: VehicleState, ref: Reference) -> None:
                 values = np.atleast_1d(np.asarray(getattr(owner, name), dtype=float))
                 if not np.all(np.isfinite(values)):
                     raise ValueError(f"motor_sta: non-finite {kind}.{name} = {values.tolist()}")
-    w, x, y, z = q.tolist()
-    n = math.sqrt(w * w + x * x + y * y + z * z)
+    qw, qx, qy, qz = x.q
+    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
     if not 0.5 < n < 2.0:
         raise ValueError(f"motor_sta: state.q_enu_flu is not a rotation (norm {n:.6g})")
 
@@ -380,7 +380,7 @@ class MotorSTALaw:
         thrust = mass * ops.sqrt(a_lim[0] ** 2 + a_lim[1] ** 2 + a_lim[2] ** 2)
         # 3. tracking error M_e = M_r ~M, z1 = log(M_e) (six components, control/motor_form.py):
         # its rotation part is log(R_d ~R_s) about either moment point
-        z1_r = ops.bivector(error_motor(q_d, ref.p_enu.tolist(), q, p, self._moment, ops).log())[:3]
+        z1_r = error_motor(q_d, ref.p_enu.tolist(), q, p, self._moment, ops).log_components()[:3]
         R_d = rotor_of(q_d, ops)
         R_s = rotor_of(q, ops)
         # 4-5. estimator (eqs. 49-52), rotational pseudo-control, super-twisting (eq. 56)
@@ -482,8 +482,12 @@ class MotorSTALaw:
         age = law.sample_age_s + dt
         held = (p[0] == ps[0]) & (p[1] == ps[1]) & (p[2] == ps[2])  # predict only
         k = ops.where(held, 0.0, 1.0 - ops.exp(-lp * age))
-        fresh = tuple(ops.where(on, pred[i] + k * (p[i] - pred[i]), p[i]) for i in range(3))
-        return fresh, p, ops.where(on & held, age, 0.0)  # type: ignore[return-value]
+        fresh = (
+            ops.where(on, pred[0] + k * (p[0] - pred[0]), p[0]),
+            ops.where(on, pred[1] + k * (p[1] - pred[1]), p[1]),
+            ops.where(on, pred[2] + k * (p[2] - pred[2]), p[2]),
+        )
+        return fresh, p, ops.where(on & held, age, 0.0)
 
     def _twist(self, s: Vec, nu: Vec, dt: Scalar, *, rotation: bool) -> tuple[Vec, Vec]:
         """Eq. (56) on one block: super-twisting (or the linear ablation) of ``s``."""
@@ -583,10 +587,14 @@ class MotorSTALaw:
         )
         gv = (f[0] + k1[0] * z[0], f[1] + k1[1] * z[1], f[2] + k1[2] * z[2])
         w_sd = _neg(mat_vec(a_inv, gv))
-        z1_dot = tuple(xi[i] - 0.5 * w_s[i] for i in range(3))
+        z1_dot = (xi[0] - 0.5 * w_s[0], xi[1] - 0.5 * w_s[1], xi[2] - 0.5 * w_s[2])
         ad = mat_vec(est.B2_dot, w_sd)
         fd = est.f_dot
-        rhs = tuple(ad[i] + fd[i] + k1[i] * z1_dot[i] for i in range(3))
+        rhs = (
+            ad[0] + fd[0] + k1[0] * z1_dot[0],
+            ad[1] + fd[1] + k1[1] * z1_dot[1],
+            ad[2] + fd[2] + k1[2] * z1_dot[2],
+        )
         return w_sd, _neg(mat_vec(a_inv, rhs))
 
     def _omega_sd_rate(self, z1: Sequence[Scalar], w_s: Vec, xi: Vec) -> tuple[Vec, Vec]:
@@ -642,9 +650,10 @@ class MotorSTAController(MotorSTALaw):
 
     def update(self, state: VehicleState, ref: Reference) -> Setpoint:
         """One control step; ValueError on a non-finite state or reference."""
-        check_finite(state, ref)
-        setpoint, self.state, self._diagnostics = self.step(self.state, state, ref)
-        return setpoint
+        x = inputs_of(state)
+        check_finite(x, state, ref)
+        out, self.state, self._diagnostics = self.advance(self.state, x, ref)
+        return setpoint_of(out)
 
     def step(
         self, law: LawState, state: VehicleState, ref: Reference
