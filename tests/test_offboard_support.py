@@ -69,6 +69,17 @@ class Knobs:
     #: each ODOMETRY is followed by a HEARTBEAT (POSCTL, disarmed) and an ODOMETRY 100 m east
     #: from this component of the vehicle's system (0: none)
     foreign_component: int = 0
+    #: HIGHRES_IMU at 50 Hz: the true specific force, body FRD [m/s^2]
+    imu: bool = False
+    #: a land detector that never agrees: EXTENDED_SYS_STATE IN_AIR at 10 Hz and a disarm
+    #: refused (TEMPORARILY_REJECTED) unless forced (param2 21196), as PX4's Commander does
+    land_detector_in_air: bool = False
+    #: after touching down from a flight, the reported height climbs at this rate [m/s]
+    #: (and so does the reported vertical speed): PX4 SIH's EKF2 after an impact
+    drift_up_m_s: float = 0.0
+    #: coming down below this true height after 0.3 m above it [m], the vehicle hovers there
+    #: on its rotors and the reported position stays what it was, the velocity 0 (stuck)
+    stuck_hover_m: float | None = None
 
 
 @dataclass
@@ -129,6 +140,14 @@ class FakeVehicle(threading.Thread):
         self.odo_interval = 1.0 / 30.0
         self.next_odo = 0.0
         self.landing = False
+        self.flown = False  # has been 0.3 m up
+        self.peak_m = 0.0  # the highest true height so far
+        self.touchdown_t: float | None = None  # first ground contact after flying
+        self.stuck: tuple[np.ndarray, np.ndarray] | None = None  # reported p, v (ENU)
+        self.disarmed_at_height_m: float | None = None  # true height at our disarm
+        self.f_enu = np.array([0.0, 0.0, G])  # true specific force [m/s^2]
+        self.next_imu = 0.0
+        self.next_sys_state = 0.0
         self.forged: list[str] = []  # what was forged, in order
         self._delayed: list[tuple[float, object]] = []  # (due wall time, message)
         self._halt = threading.Event()
@@ -234,6 +253,12 @@ class FakeVehicle(threading.Thread):
             if m.param1 == 1.0 and self.knobs.refuse_arm:
                 self._ack(m.command, mavlink.MAV_RESULT_DENIED)
                 return
+            forced = round(m.param2) == 21196
+            if m.param1 == 0.0 and self.knobs.land_detector_in_air and not forced:
+                self._ack(m.command, mavlink.MAV_RESULT_TEMPORARILY_REJECTED)
+                return
+            if m.param1 == 0.0 and self.armed:
+                self.disarmed_at_height_m = float(self.p[2])
             self.armed = m.param1 == 1.0
             self._ack(m.command, ok)
             self._heartbeat()
@@ -248,6 +273,7 @@ class FakeVehicle(threading.Thread):
             )
         elif m.command == mavlink.MAV_CMD_NAV_LAND:
             self.custom_mode, self.landing = PX4_LAND_MODE, True
+            self.knobs.stuck_hover_m, self.stuck = None, None  # it lands on its own estimate
             self._ack(m.command, ok)
         else:
             self._ack(m.command, rej)
@@ -317,32 +343,80 @@ class FakeVehicle(threading.Thread):
             half = 0.5 * dt * self.w
             dq = np.concatenate([[1.0], half])
             self.q = frames.quat_multiply(self.q, dq / np.linalg.norm(dq))
-        if self.landing:
-            thrust_acc = np.zeros(3)
+        knobs = self.knobs
+        stuck_at = knobs.stuck_hover_m
+        if stuck_at is not None and self.peak_m > stuck_at + 0.3 and self.p[2] < stuck_at:
+            self.stuck = self.stuck or (self.p.copy(), np.zeros(3))
+        if self.stuck is not None:  # hovering on its rotors, whatever it is told
+            self.v = np.zeros(3)
+            self.f_enu = np.array([0.0, 0.0, G])
+        elif self.landing:
             self.v = np.array([0.0, 0.0, -0.5])
+            self.f_enu = np.array([0.0, 0.0, G])
         else:
             rel = self.u if self.armed else 0.0
             zb = frames.quat_rotate(self.q, [0.0, 0.0, 1.0])
-            thrust_acc = MAX_THRUST_N * rel / MASS_KG * zb - np.array([0.0, 0.0, G])
-            self.v = self.v + thrust_acc * dt
+            self.f_enu = MAX_THRUST_N * rel / MASS_KG * zb
+            self.v = self.v + (self.f_enu - np.array([0.0, 0.0, G])) * dt
         self.p = self.p + self.v * dt
+        self.flown |= bool(self.p[2] > 0.3)
+        self.peak_m = max(self.peak_m, float(self.p[2]))
         if self.p[2] <= 0.0:
             self.p[2] = 0.0
+            if self.f_enu[2] < G:  # the ground bears the rest of the weight
+                self.f_enu = np.array([0.0, 0.0, G])
             self.v = np.zeros(3)
+            if self.flown and self.touchdown_t is None:
+                self.touchdown_t = self.t
             if self.landing:
                 self.armed, self.landing = False, False
         self.t += dt
         if self.t + 1e-9 >= self.next_odo:
             self.next_odo = self.t + self.odo_interval - 1e-9
             self._odometry()
+        if knobs.imu and self.t + 1e-9 >= self.next_imu:
+            self.next_imu = self.t + 0.02 - 1e-9
+            self._imu()
+        if knobs.land_detector_in_air and self.t + 1e-9 >= self.next_sys_state:
+            self.next_sys_state = self.t + 0.1 - 1e-9
+            landed = (
+                mavlink.MAV_LANDED_STATE_IN_AIR
+                if self.armed
+                else mavlink.MAV_LANDED_STATE_ON_GROUND
+            )
+            self._send(self.conn.mav.extended_sys_state_encode(0, landed))
+
+    def _imu(self) -> None:
+        """HIGHRES_IMU: the specific force in body FRD (gyro, the body rates)."""
+        f_flu = Rotation.from_quat(self.q[[1, 2, 3, 0]]).inv().apply(self.f_enu)
+        f = frames.flu_to_frd(f_flu)
+        w = frames.flu_to_frd(self.w)
+        t_usec = int((self.t + self.clock_offset_s) * 1e6)
+        self._send(
+            self.conn.mav.highres_imu_encode(
+                t_usec, *map(float, f), *map(float, w), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 20.0, 63
+            )
+        )
+
+    def _reported(self) -> tuple[np.ndarray, np.ndarray]:
+        """The position and velocity the estimate reports (ENU): the truth, drifting up after
+        touchdown (``drift_up_m_s``), or stuck (``stuck_hover_m``)."""
+        if self.stuck is not None:
+            return self.stuck
+        drift = self.knobs.drift_up_m_s
+        if drift and self.touchdown_t is not None:
+            up = np.array([0.0, 0.0, drift])
+            return self.p + up * (self.t - self.touchdown_t), self.v + up
+        return self.p, self.v
 
     def _odometry(self) -> None:
         if self.knobs.drop_state:
             return
-        p = frames.enu_to_ned(self.p)
+        p_enu, v_enu = self._reported()
+        p = frames.enu_to_ned(p_enu)
         if self.knobs.nan_state:
             p = np.full(3, np.nan)
-        v = frames.enu_to_ned(self.v)
+        v = frames.enu_to_ned(v_enu)
         q_report, w_report = self.q, self.w
         if self.t < self.knobs.spike_until_t and self.knobs.spike_kind == "rate":
             w_report = np.array([0.0, 6.0, 0.0])  # 6 rad/s pitch rate (limit 5)
@@ -407,8 +481,13 @@ class FakeVehicle(threading.Thread):
             mav.srcComponent = own
 
 
+#: the PD law's least vertical demand, a fraction of g (a law's rotor-speed minimum)
+IDLE_FRACTION = 0.05
+
+
 class PDController:
-    """Position PD with gravity feed-forward -> attitude + thrust (test controller)."""
+    """Position PD with gravity feed-forward -> attitude + thrust (test controller); the
+    vertical demand is at least ``IDLE_FRACTION`` g (the rotors cannot pull down)."""
 
     name = "pd_test"
 
@@ -431,6 +510,7 @@ class PDController:
             raise RuntimeError("injected controller fault")
         e_p = ref.p_enu - state.p_enu
         a = ref.a_enu + self.kp * e_p + self.kd * (ref.v_enu - state.v_enu) + [0.0, 0.0, G]
+        a[2] = max(a[2], IDLE_FRACTION * G)  # rotors only push up
         thrust = self.m * float(np.linalg.norm(a))
         zb = a / np.linalg.norm(a)
         xc = np.array([math.cos(ref.yaw_rad), math.sin(ref.yaw_rad), 0.0])

@@ -45,6 +45,7 @@ from ..vehicle.view import VehicleView
 from .plan import Plan, PlanPoint
 from .reactions import Reactions
 from .safety import SafetyMonitor
+from .support import LOW_THRUST_WEIGHT_FRACTION, SUPPORTED_S, SupportEvidence
 
 #: height above the take-off point from which the hover-thrust estimator learns [m]
 HOVER_LEARN_HEIGHT_M = 0.15
@@ -53,6 +54,9 @@ HOVER_LEARN_HEIGHT_M = 0.15
 NOT_DESCENDING_GRACE_S = 2.0
 #: height above the take-off point that counts as lift-off [m]
 LIFTOFF_HEIGHT_M = 0.05
+#: a support run (:mod:`.support`) defers the not-descending hand-over while it is shorter
+#: than this [s]: long enough to complete (``SUPPORTED_S``), not for ever
+SUPPORT_DEFER_S = SUPPORTED_S + 1.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -96,9 +100,11 @@ class ControlStep:
         echo: Callable[[str], None],
         hover_correction: bool,
         feedforward_lead_s: float = 0.0,
+        support: SupportEvidence | None = None,
     ) -> None:
         """``feedforward_lead_s``: the reference's acceleration is taken this far ahead
-        (the autopilot's attitude lag, for the outputs it stabilises) [s]."""
+        (the autopilot's attitude lag, for the outputs it stabilises) [s]; ``support``: the
+        accelerometer's touchdown evidence (shared with the disarm, :mod:`.ground`)."""
         self.mission = mission
         self.controller = controller
         self.safety = safety
@@ -110,10 +116,14 @@ class ControlStep:
         self.echo = echo
         self.hover_correction = hover_correction
         self.feedforward_lead_s = feedforward_lead_s
-        self._last_thrust_n = 0.0
+        self._last_thrust_n = 0.0  # the law's [N]
+        self._last_sent_n = 0.0  # after the hover-thrust correction [N]
         self._touchdown_since: float | None = None
         self._lifted_off = False
         self._high_since: float | None = None
+        self.support = support if support is not None else SupportEvidence()
+        #: how touchdown was detected (meta.json ``touchdown``), "" before
+        self.touchdown_by = ""
 
     def run(self, sample: StateSample, plan: Plan, events: Events) -> StepResult:
         """One step on ``sample``: what was sent, and whether the vehicle touched down; what
@@ -153,7 +163,7 @@ class ControlStep:
             self.reactions.react(thrust_fault, st, plan, events)
         self._hover_update(st, plan)
         cmd = self.hover.corrected_thrust_n(thrust) if self.hover_correction else thrust
-        self._last_thrust_n = thrust
+        self._last_thrust_n, self._last_sent_n = thrust, cmd
         self.stream.setpoint(sp, cmd, st.q_enu_flu)
         return StepResult(Commanded(ref, sp, cmd))
 
@@ -207,17 +217,29 @@ class ControlStep:
         land = self.mission.land
         height = st.p_enu[2] - ground_z_m
         above = st.p_enu[2] - point.ref.p_enu[2]
+        weight_n = self.hover.mass_kg * self.hover.g
+        # the law's thrust and the one sent differ by the hover-thrust scale, which a hard
+        # touchdown can upset (2.27 seen on SIH): the larger of the two must be low
+        thrust_n = max(self._last_thrust_n, self._last_sent_n)
+        low = thrust_n <= LOW_THRUST_WEIGHT_FRACTION * weight_n
+        on_bottom = point.ref.p_enu[2] <= ground_z_m  # the descent reference is down
+        self.support.observe(self.view, low_thrust=low and on_bottom, v_up_m_s=float(st.v_enu[2]))
+        gathering = 0.0 < self.support.run_s < SUPPORT_DEFER_S
         if above <= land.max_height_error_m or st.v_enu[2] < 0.0:
             self._high_since = None
         elif self._high_since is None:
             self._high_since = st.t_s
-        elif st.t_s - self._high_since > NOT_DESCENDING_GRACE_S:
+        elif st.t_s - self._high_since > NOT_DESCENDING_GRACE_S and not gathering:
             self.reactions.autopilot_land(
                 f"not descending: {above:.2f} m above the descent reference (limit "
                 f"{land.max_height_error_m:g} m) for {st.t_s - self._high_since:.1f} s",
                 events,
             )
             return NOTHING_SENT
+        if self.support.held_s() >= SUPPORTED_S:
+            return self._touchdown(
+                "support", f"{self.support.describe()}; height estimate {height:.2f} m"
+            )
         down = height < land.touchdown_height_m and abs(st.v_enu[2]) < land.touchdown_speed_m_s
         if down or self.view.on_ground:
             if self._touchdown_since is None:
@@ -229,5 +251,10 @@ class ControlStep:
                 self.reactions.autopilot_land("touchdown not detected in time", events)
                 return NOTHING_SENT
             return None
-        self.echo(f"touchdown at height {height:.3f} m: disarming")
+        by = "height" if down else "land detector"
+        return self._touchdown(by, f"height {height:.3f} m")
+
+    def _touchdown(self, by: str, detail: str) -> StepResult:
+        self.touchdown_by = by
+        self.echo(f"touchdown ({by}: {detail}): disarming")
         return TOUCHDOWN

@@ -76,6 +76,7 @@ from .handshake import Handshake
 from .plan import Plan
 from .reactions import Reactions
 from .safety import SafetyMonitor
+from .support import SupportEvidence
 
 INTERRUPT_HOLD_S = 1.0
 #: state sample intervals whose median sets the watchdog's period
@@ -250,7 +251,10 @@ class Flight:
     def _build_phases(self) -> None:
         """The phase handlers (they need what set-up found)."""
         echo = self.options.echo
-        self.ground = GroundSequence(self.exchange, self.stream, self.cfg.prestream_s)
+        support = SupportEvidence()
+        self.ground = GroundSequence(
+            self.exchange, self.stream, self.cfg.prestream_s, support=support, echo=echo
+        )
         self.reactions = Reactions(self.exchange, self.stream, self.mission, self.controller, echo)
         self.control = ControlStep(
             mission=self.mission,
@@ -266,6 +270,7 @@ class Flight:
                 self.interface.attitude_time_constant_s if self.stream.stabilised else 0.0
             ),
             echo=echo,
+            support=support,
         )
 
     def _stream(self) -> None:
@@ -501,6 +506,8 @@ class Flight:
             "trajectory_t0_vehicle_s": self.plan.trajectory_t0_s if self.plan else None,
             "trajectory_duration_s": self.plan.trajectory_duration_s if self.plan else None,
             "statustexts": list(self.view.texts),
+            "touchdown": self.control.touchdown_by if self.control else None,
+            "forced_disarm": self.ground.forced_disarm if self.ground else None,
         }
         meta.update(self.options.meta_extra)
         return FlightResult(status.exit_code, status.outcome, status.message, columns, meta)

@@ -13,13 +13,19 @@ reports no landed state is asked at once) and sends the disarm at most once per
 ACCEPTED COMMAND_ACK without one, and
 ``DISARM_TIMEOUT_S`` without either gives exit 7 (unless the result is already not 0).
 PX4 refuses a disarm ("Disarming denied: not landed") until its land detector agrees,
-seconds after touchdown; so does ArduPilot. Times are ``time.monotonic()`` [s] unless
-named vehicle time.
+seconds after touchdown; so does ArduPilot. After a touchdown, if the land detector still
+disagrees once the accelerometer has shown the vehicle supported at idle thrust for
+``FORCE_DISARM_SUPPORTED_S`` (:mod:`.support`: on SIH a drifting height estimate keeps
+PX4's detector from ever seeing ground contact), the disarm is forced (param2 21196: PX4's
+Commander::disarm skips its landed check and stops the motors); logged as
+``forced_disarm``. Times are ``time.monotonic()`` [s] unless named vehicle time.
 """
 
 from __future__ import annotations
 
+import math
 import time
+from collections.abc import Callable
 
 from .. import errors
 from ..errors import Fault
@@ -29,6 +35,7 @@ from ..phase import Event, Kind, Phase
 from ..vehicle.exchange import Exchange
 from ..vehicle.state import StateSample
 from ..vehicle.view import ACCEPTED, PENDING, PendingCommand
+from .support import SupportEvidence
 
 GROUND_STALE_ABORT_S = 3.0
 #: the level prefixes of decoded PX4 EVENTs that name a failing check
@@ -42,6 +49,10 @@ DISARM_RETRY_S = 1.0
 #: an accepted disarm: the HEARTBEAT that shows it is awaited this long, then the ACK is
 #: taken as the vehicle's word [s] (PX4 and ArduPilot send HEARTBEAT at 1 Hz)
 DISARM_CONFIRM_S = 1.5
+#: after a touchdown, supported at idle thrust this long (IMU clock, :mod:`.support`) with
+#: the land detector still not saying ON_GROUND: the disarm is forced [s] (PX4's detector
+#: agrees 2-4 s after touchdown when its height estimate holds)
+FORCE_DISARM_SUPPORTED_S = 6.0
 
 
 class GroundSequence:
@@ -52,7 +63,11 @@ class GroundSequence:
         exchange: Exchange,
         stream: SetpointStream,
         prestream_s: float,
+        support: SupportEvidence | None = None,
+        echo: Callable[[str], None] = print,
     ) -> None:
+        """``support``: the accelerometer's evidence, shared with the landing (ControlStep);
+        ``echo``: where a forced disarm is told."""
         self.exchange = exchange
         self.view = exchange.view
         self.stream = stream
@@ -63,6 +78,11 @@ class GroundSequence:
         #: a refusal waiting for its reason: (text, texts counted at the command, when)
         self._refusal: tuple[str, int, float] | None = None
         self._texts_at_command = 0
+        self.support = support if support is not None else SupportEvidence()
+        self.echo = echo
+        self._after_touchdown = False
+        #: why the disarm was forced (meta.json ``forced_disarm``), "" if it was not
+        self.forced_disarm = ""
 
     def step(
         self, stale: Fault | None, latest: StateSample, phase: Phase, since_mono_s: float
@@ -98,6 +118,7 @@ class GroundSequence:
 
     def start_disarm(self) -> Event:
         """Touchdown: disarm, streaming idle setpoints until the vehicle confirms it."""
+        self._after_touchdown = True
         self._disarm()
         self.stream.idle()
         return Event(Kind.TOUCHDOWN)
@@ -123,7 +144,33 @@ class GroundSequence:
             return Event(Kind.DISARM_UNCONFIRMED)
         if self._may_ask_disarm(pc, now):
             self._pending = self.exchange.disarm(now)
+        elif self._must_force(pc, now):
+            self._pending = self.exchange.disarm(now, forced=True)
         return None
+
+    def _must_force(self, pc: PendingCommand | None, now: float) -> bool:
+        """After touchdown, the land detector disagrees but the vehicle has been supported at
+        idle thrust for ``FORCE_DISARM_SUPPORTED_S``: the forced disarm is due (again at most
+        every ``DISARM_RETRY_S``)."""
+        if not self._after_touchdown:
+            return False
+        latest = self.exchange.states.latest
+        v_up = float(latest.state.v_enu[2]) if latest is not None else math.nan
+        self.support.observe(self.view, low_thrust=True, v_up_m_s=v_up)  # idle: no thrust
+        if self.support.held_s() < FORCE_DISARM_SUPPORTED_S:
+            return False
+        if pc is not None and not (pc.done and now - pc.sent_mono_s >= DISARM_RETRY_S):
+            return False
+        if not self.forced_disarm:
+            self.forced_disarm = (
+                f"the land detector said {self._landed_name()}; {self.support.describe()}"
+            )
+            self.echo(f"forcing the disarm: {self.forced_disarm}")
+        return True
+
+    def _landed_name(self) -> str:
+        entry = mavlink.enums["MAV_LANDED_STATE"].get(self.view.landed_state)
+        return entry.name.removeprefix("MAV_LANDED_STATE_") if entry else "nothing"
 
     def _may_ask_disarm(self, pc: PendingCommand | None, now: float) -> bool:
         """No disarm in flight, the land detector agrees (or reports nothing), and the

@@ -8,8 +8,9 @@ not armed, ArduPilot's GUID_OPTIONS thrust bit, SET_ACTUATOR_CONTROL_TARGET supp
 thrust input (the hover thrust parameter, ArduPilot's angle boost) -> the autopilot's
 attitude P gains (rates output, and attitude output with ``autopilot.attitude_lead``) ->
 SET_MESSAGE_INTERVAL (ODOMETRY, else ATTITUDE_QUATERNION +
-LOCAL_POSITION_NED, at the loop rate; EXTENDED_SYS_STATE at 10 Hz; unused default streams
-off) -> first state sample. A SIGINT / SIGTERM during set-up raises
+LOCAL_POSITION_NED, at the loop rate; EXTENDED_SYS_STATE at 10 Hz; HIGHRES_IMU at
+``IMU_INTERVAL_US``, the landing's support evidence (:mod:`.support`); unused default
+streams off) -> first state sample. A SIGINT / SIGTERM during set-up raises
 :class:`SetupInterrupted`; every expected failure is an :class:`~..errors.OffboardError`.
 Times are ``time.monotonic()`` [s].
 """
@@ -45,11 +46,14 @@ ARDUCOPTER_ARMING_DELAY_S = 2.0
 UNUSED_STREAMS = tuple(
     getattr(mavlink, f"MAVLINK_MSG_ID_{name}")
     for name in (
-        "ATTITUDE", "ATTITUDE_QUATERNION", "HIGHRES_IMU", "GLOBAL_POSITION_INT",
+        "ATTITUDE", "ATTITUDE_QUATERNION", "GLOBAL_POSITION_INT",
         "LOCAL_POSITION_NED", "GPS_RAW_INT", "VFR_HUD", "ATTITUDE_TARGET",
         "POSITION_TARGET_LOCAL_NED", "SERVO_OUTPUT_RAW",
     )
 )  # fmt: skip
+#: HIGHRES_IMU interval [us]: 50 Hz, PX4's default on the onboard link (the accelerometer
+#: that tells a vehicle resting on the ground from one falling, :mod:`.support`)
+IMU_INTERVAL_US = 20000.0
 #: AUTOPILOT_VERSION.flight_custom_version of mcopter-sim.
 SIMULATOR_CUSTOM_VERSION = b"mcopter"
 
@@ -344,7 +348,8 @@ class Handshake:
 
     # -- telemetry ------------------------------------------------------------------------------
     def request_telemetry(self) -> None:
-        """State streams at the loop rate, the landed state at 10 Hz, unused streams off."""
+        """State streams at the loop rate, the landed state at 10 Hz, the IMU at 50 Hz, unused
+        streams off."""
         interval_us = 1.0e6 / self.rate_hz
         odo = self._command_blocking(
             mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAVLINK_MSG_ID_ODOMETRY, interval_us
@@ -358,6 +363,11 @@ class Handshake:
                 self._command_blocking(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, interval_us)
         self._command_blocking(
             mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE, 1e5
+        )
+        self._command_blocking(
+            mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,
+            mavlink.MAVLINK_MSG_ID_HIGHRES_IMU,
+            IMU_INTERVAL_US,
         )
         if self.cfg.quiet_streams:
             unused = [m for m in UNUSED_STREAMS if odo.status == ACCEPTED or m not in pair]

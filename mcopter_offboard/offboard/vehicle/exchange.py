@@ -43,6 +43,10 @@ RTT_WINDOW = 5
 AGE_WINDOW = 32
 #: receipts kept for it: more than a TIMESYNC period of state samples at 250 Hz
 RECEIPTS_KEPT = 256
+#: MAV_CMD_COMPONENT_ARM_DISARM param2 that forces a disarm: PX4 Commander::handle_command
+#: (``forced = lroundf(cmd.param2) == 21196``, then Commander::disarm skips its landed check),
+#: ArduPilot the same number
+FORCE_DISARM = 21196.0
 
 
 class Exchange:
@@ -178,6 +182,10 @@ class Exchange:
             self.link.send(self.link.mav.timesync_encode(tc1, ts1))
         self.commander.poll(now)
 
-    def disarm(self, now: float) -> PendingCommand:
-        """Send MAV_CMD_COMPONENT_ARM_DISARM(0); its acknowledgement is polled, not awaited."""
-        return self.commander.send(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0.0, 0.0, now_mono_s=now)
+    def disarm(self, now: float, *, forced: bool = False) -> PendingCommand:
+        """Send MAV_CMD_COMPONENT_ARM_DISARM(0), ``forced``: param2 ``FORCE_DISARM`` (PX4 and
+        ArduPilot then skip their landed check); its acknowledgement is polled, not awaited."""
+        param2 = FORCE_DISARM if forced else 0.0
+        return self.commander.send(
+            mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0.0, param2, now_mono_s=now
+        )

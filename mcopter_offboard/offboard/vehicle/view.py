@@ -80,6 +80,11 @@ class VehicleView:
     events: EventCatalog = field(default_factory=EventCatalog.empty)
     #: texts received so far (``texts`` keeps the last 20)
     text_count: int = 0
+    #: HIGHRES_IMU samples received, and the latest one's specific-force norm [m/s^2] and
+    #: vehicle time [s] (the accelerometer: about g at rest or hovering, about 0 falling)
+    imu_count: int = 0
+    specific_force_m_s2: float = math.nan
+    imu_t_s: float = math.nan
 
     @property
     def armed(self) -> bool:
@@ -189,6 +194,10 @@ def update_view(view: VehicleView, msg: object, rx_mono_s: float) -> None:
             view.text_count += 1
     elif kind == "AUTOPILOT_VERSION":
         view.version = msg
+    elif kind == "HIGHRES_IMU":
+        view.specific_force_m_s2 = math.sqrt(msg.xacc**2 + msg.yacc**2 + msg.zacc**2)
+        view.imu_t_s = msg.time_usec * 1e-6
+        view.imu_count += 1
 
 
 #: MAVLink integer parameter types
