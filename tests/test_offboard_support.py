@@ -8,7 +8,10 @@ rule, arm / disarm, NAV_LAND), PARAM_VALUE, TIMESYNC answers, and ODOMETRY. Its 
 a point mass whose attitude follows the SET_ATTITUDE_TARGET attitude at once (or integrates
 the commanded rates), with thrust ``T_max (f u^2 + (1 - f) u)`` and a ground at z = 0. It
 runs in lockstep: one 4 ms step per setpoint, or the wall time elapsed when none comes for
-20 ms. Knobs let a test drop state, go silent or corrupt values. The real simulator is
+20 ms. Knobs let a test drop state, go silent or corrupt values, send HIGHRES_IMU (the true
+specific force), play a land detector that never agrees (EXTENDED_SYS_STATE IN_AIR, only a
+forced disarm accepted), and let the height estimate drift after touchdown or stick while
+the vehicle hovers. The real simulator is
 ``mcopter-sim``; this fake only exists so that link-layer tests need nothing else.
 """
 
