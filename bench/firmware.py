@@ -39,12 +39,13 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))  # the loopback client of the tests
 
 import firmware_fleet  # noqa: E402
+from mavclient import free_udp_port  # noqa: E402
 from sections import write_section  # noqa: E402
 
 from mcopter_offboard.commands.demo import stop_simulator  # noqa: E402
-from mcopter_sim.mavlink.harness import free_udp_port  # noqa: E402
 
 HEADING = "## Firmware and mcopter-sim side by side"
 OUTPUTS = {"px4": ("attitude", "rates", "thrust_torque"), "ardupilot": ("attitude", "rates")}

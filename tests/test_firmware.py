@@ -202,7 +202,7 @@ def _probe_firmware(tmp_path: Path, autopilot: str) -> dict:
 
 def _probe_sim(autopilot: str) -> dict:
     """The same probe against ``mcopter-sim --firmware`` with the autopilot's vehicle file."""
-    from mcopter_sim.mavlink.harness import free_udp_port
+    from mavclient import free_udp_port
 
     port = free_udp_port()
     config = "px4_sih_quadx" if autopilot == "px4" else "arducopter_sitl_quad"

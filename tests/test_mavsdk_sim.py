@@ -8,6 +8,7 @@ import os
 import time
 
 import pytest
+from mavclient import free_udp_port
 from mavsdk import ComponentType, Configuration, Mavsdk
 from mavsdk.plugins.action import Action
 from mavsdk.plugins.offboard import Attitude, Offboard
@@ -15,7 +16,6 @@ from mavsdk.plugins.telemetry import FlightMode, Telemetry
 
 from mcopter_offboard.config import load_vehicle_file
 from mcopter_sim.mavlink import SimServer, VehicleCore
-from mcopter_sim.mavlink.harness import free_udp_port
 
 os.environ["MAVLINK20"] = "1"
 

@@ -27,6 +27,7 @@ import pytest
 
 os.environ["MAVLINK20"] = "1"
 
+from mavclient import free_udp_port
 from pymavlink import mavutil
 
 from mcopter_offboard.config import ScenarioConfig, load_vehicle_file
@@ -35,7 +36,6 @@ from mcopter_sim.mavlink import SimServer, VehicleCore
 from mcopter_sim.mavlink import core as core_mod
 from mcopter_sim.mavlink.dialect import mavlink as M
 from mcopter_sim.mavlink.dialect import signing_timestamp
-from mcopter_sim.mavlink.harness import free_udp_port
 
 ROOT = Path(__file__).resolve().parents[1]
 VEHICLE_PATH = ROOT / "configs/paper_quad.yaml"
@@ -157,7 +157,7 @@ def test_setpoints_of_another_system_are_not_followed(vehicle):
     assert hostile_steps == 0 and core.counters.source == 500
     # level at the hover thrust: no acceleration (the hostile one's would be ~ -19.6 m/s)
     np.testing.assert_allclose(core.plant.state.v_enu, v0, atol=0.05)
-    assert core.autopilot.setpoint.thrust == pytest.approx(u)
+    assert core.autopilot.commander.setpoint.thrust_norm == pytest.approx(u)
     assert not core.plant.landed and core.counters.setpoints == 550
 
 
@@ -457,7 +457,7 @@ def test_duplicates_and_resends_do_not_step(vehicle):
     b = gcs.frame(gcs.attitude(0.6, 12))
     assert core.receive(b, source=gcs.address) == 1
     assert core.receive(a, source=gcs.address) == 0  # an old duplicate, reordered
-    assert core.autopilot.setpoint.thrust == pytest.approx(0.6)  # ...and not applied
+    assert core.autopilot.commander.setpoint.thrust_norm == pytest.approx(0.6)  # ...and not applied
     # unstamped (time_boot_ms 0) equal setpoints are fresh unless the sequence repeats
     assert gcs.send(gcs.attitude(0.5, 0)) == 1 and gcs.send(gcs.attitude(0.5, 0)) == 1
     assert c.duplicate == 6 and param(core, "SIM_ERR_DUP") == 6 and c.setpoints == 5

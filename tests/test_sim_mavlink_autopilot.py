@@ -11,7 +11,7 @@ import pytest
 
 from mcopter_offboard.config import VehicleConfig, load_vehicle_file
 from mcopter_sim.autopilot import quat
-from mcopter_sim.autopilot.allocation import Allocation
+from mcopter_sim.autopilot.allocation import ControlAllocator
 from mcopter_sim.autopilot.attitude_control import AttitudeGains, rate_setpoint
 from mcopter_sim.autopilot.autopilot import Autopilot, Estimate
 from mcopter_sim.autopilot.modes import (
@@ -19,7 +19,7 @@ from mcopter_sim.autopilot.modes import (
     PX4_LAND,
     PX4_OFFBOARD,
     PX4_POSCTL,
-    Personality,
+    SimPersonality,
     ardupilot_mode,
     px4_custom_mode,
     px4_mode,
@@ -36,7 +36,7 @@ def vehicle() -> VehicleConfig:
 
 
 def test_allocation_normalisation_of_the_paper_quad(vehicle):
-    a = Allocation.from_vehicle(vehicle)
+    a = ControlAllocator.from_vehicle(vehicle)
     f_max = vehicle.thrust_coefficient * vehicle.omega_max_rad_s**2  # 24.138 N
     # "+" quad: u_roll = 1 moves the two side rotors by +-1/sqrt(2) of full thrust
     tau_rp = 2 * 0.45 * f_max / math.sqrt(2)
@@ -60,7 +60,7 @@ def test_unsaturated_allocation_is_exact(vehicle, layout):
         vehicle = VehicleConfig.model_validate(
             {**vehicle.model_dump(), "rotors": rotors, "name": "hexa"}
         )
-    a = Allocation.from_vehicle(vehicle)
+    a = ControlAllocator.from_vehicle(vehicle)
     torque_n = np.array([0.05, -0.03, 0.2])
     t, saturated = a.allocate(torque_n, 0.5)
     assert not saturated
@@ -72,7 +72,7 @@ def test_unsaturated_allocation_is_exact(vehicle, layout):
 
 
 def test_desaturation_keeps_roll_and_gives_up_yaw_then_thrust(vehicle):
-    a = Allocation.from_vehicle(vehicle)
+    a = ControlAllocator.from_vehicle(vehicle)
     # full thrust plus roll: thrust is reduced so the roll torque is produced exactly
     t, sat = a.allocate(np.array([0.5, 0.0, 0.0]), 0.95)
     w = a.wrench(t)
@@ -122,10 +122,10 @@ def test_param_store_validates_and_encodes_like_the_autopilots():
     assert not store.set("THR_MDL_FAC", math.nan) and not store.set("NO_SUCH", 1.0)
     assert store.set("COM_OBL_RC_ACT", 4) and store.get("COM_OBL_RC_ACT") == 4
     # PX4 sends an INT32's bytes in the float field; ArduPilot casts
-    wire = encode_value(4, "i", Personality.PX4)
+    wire = encode_value(4, "i", SimPersonality.PX4)
     assert struct.unpack("<i", struct.pack("<f", wire))[0] == 4 and wire != 4.0
-    assert decode_value(wire, "i", Personality.PX4) == 4
-    assert encode_value(8, "i", Personality.ARDUPILOT) == 8.0
+    assert decode_value(wire, "i", SimPersonality.PX4) == 4
+    assert encode_value(8, "i", SimPersonality.ARDUPILOT) == 8.0
     ap = ParamStore(ardupilot_specs(0.5))
     assert ap.get("GUID_TIMEOUT") == 3.0 and ap.get("GUID_OPTIONS") == 0
 
@@ -144,7 +144,7 @@ def _autopilot(vehicle, plant) -> Autopilot:
     s = plant.state
     est = Estimate(tuple(s.p_enu), tuple(s.v_enu), tuple(s.q_enu_flu), tuple(s.w_flu))
     params = ParamStore(px4_specs(0.5))
-    ap = Autopilot(vehicle, Personality.PX4, params, plant.dt_s, initial=est)
+    ap = Autopilot(vehicle, SimPersonality.PX4, params, plant.dt_s, initial=est)
     params.force("MPC_THR_HOVER", ap.true_hover_thrust())
     return ap
 
@@ -153,7 +153,7 @@ def test_offboard_position_setpoint_is_reached_with_px4_cascade(vehicle):
     plant = Plant(vehicle)
     ap = _autopilot(vehicle, plant)
     assert ap.hover_thrust == pytest.approx(vehicle.mass_kg * 9.81 / vehicle.max_thrust_n)
-    target = PositionTarget(p=(1.0, 2.0, 3.0), yaw=0.5)
+    target = PositionTarget(p_enu_m=(1.0, 2.0, 3.0), yaw_enu_rad=0.5)
     _fly(plant, ap, 0.1, target)
     assert ap.set_mode(PX4_OFFBOARD, plant.t_s).code == 0
     assert ap.arm(plant.t_s).code == 0

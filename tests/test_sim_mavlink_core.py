@@ -388,7 +388,7 @@ def test_thrust_torque_message_is_exact(vehicle):
     link.run(0.01, sp)
     # rotor forces and drag torques only (no gyroscopic term: body rates set to 0)
     force, torque = core.plant.rotors.wrench_flu(core.plant.state.omega_rad_s, np.zeros(3))
-    tau = core.autopilot.alloc.torque_per_unit_nm
+    tau = core.autopilot.cascade.alloc.torque_per_unit_nm
     c = np.float32(ctl[:4]).astype(float)
     assert force[2] == pytest.approx(c[3] * vehicle.max_thrust_n, rel=1e-9)
     # FRD roll, pitch, yaw -> FLU roll, -pitch, -yaw (no gyroscopic torque: w = 0 at start)
@@ -405,7 +405,7 @@ def test_offboard_loss_failsafe_timing_and_fallback(vehicle):
     assert link.ack(176, 1, 6, 0)[0].result == M.MAV_RESULT_ACCEPTED
     link.ack(400, 1)
     link.run(1.0, sp)
-    t_last = core.autopilot.setpoint_t
+    t_last = core.autopilot.commander.setpoint_t
     seen = None
     while seen is None and core.t_s < t_last + 2.0:
         core.step()

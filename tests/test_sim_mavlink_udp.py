@@ -19,10 +19,11 @@ import pytest
 
 os.environ["MAVLINK20"] = "1"
 
+from mavclient import Q_EAST, LockstepPilot, MavClient, free_udp_port, serve
+
 from mcopter_offboard.config import load_vehicle_file
 from mcopter_sim.mavlink import VehicleCore
 from mcopter_sim.mavlink.dialect import mavlink as M
-from mcopter_sim.mavlink.harness import Q_EAST, LockstepPilot, MavClient, free_udp_port, serve
 from mcopter_sim.mavlink.server import CHUNK_S, MAX_LAG_S
 
 

@@ -14,7 +14,7 @@ from mcopter_offboard.config import load_vehicle_file
 from mcopter_offboard.offboard.output.actuators import px4_torque_per_unit
 from mcopter_offboard.offboard.vehicle import autopilot as fly_modes
 from mcopter_sim.autopilot import modes as sim_modes
-from mcopter_sim.autopilot.allocation import Allocation
+from mcopter_sim.autopilot.allocation import ControlAllocator
 from mcopter_sim.autopilot.firmware import inverse_thrust_curve
 
 
@@ -40,7 +40,7 @@ def test_px4_torque_normalisation_both_copies_against_px4s_closed_form(path, lay
         roll = 2.0 * math.sqrt(2.0) * a * f_max
     closed = np.array([roll, roll, 4 * kappa * f_max])
     np.testing.assert_allclose(
-        Allocation.from_vehicle(vehicle).torque_per_unit_nm, closed, rtol=1e-9
+        ControlAllocator.from_vehicle(vehicle).torque_per_unit_nm, closed, rtol=1e-9
     )
     np.testing.assert_allclose(px4_torque_per_unit(vehicle), closed, rtol=1e-9)
     if path.endswith("paper_quad.yaml"):

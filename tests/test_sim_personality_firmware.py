@@ -23,7 +23,7 @@ from mcopter_sim.autopilot.firmware import (
     inverse_thrust_curve,
     thrust_curve,
 )
-from mcopter_sim.autopilot.modes import Personality
+from mcopter_sim.autopilot.modes import SimPersonality
 from mcopter_sim.mavlink import VehicleCore
 from mcopter_sim.mavlink.dialect import mavlink as M
 
@@ -140,7 +140,7 @@ def test_px4_disarm_refused_until_the_land_detector_says_landed(sih):
     link = px4(sih)
     hover = link.core.autopilot.true_hover_thrust()
     t_down = _px4_land(link, hover)
-    assert link.core.autopilot.land_detector.landed is False  # touched, not yet detected
+    assert link.core.autopilot.commander.land_detector.landed is False  # touched, not yet detected
     link.run(2.8 - (link.core.t_s - t_down), lambda: link.attitude(thrust=0.0))
     msgs = link.command(ARM, 0) + link.run(0.002)
     assert of(msgs, "COMMAND_ACK")[0].result == M.MAV_RESULT_TEMPORARILY_REJECTED
@@ -185,7 +185,7 @@ def test_px4_thr_mdl_fac_the_motor_lacks_bends_the_thrust(sih):
     """THR_MDL_FAC 0.5 on SIH's linear motor (SIM_THR_CURVE 0): a rotor's 0.5 becomes
     (-(1-f) + sqrt((1-f)^2 + 4 f 0.5)) / 2f = 0.618 of its force, 0.25 -> 0.366."""
     core = VehicleCore(sih, scenario(), firmware=True, params={"THR_MDL_FAC": 0.5})
-    fraction = core.autopilot.motor_force_fraction
+    fraction = core.autopilot.cascade.motor_force_fraction
     assert fraction(0.5) == pytest.approx(0.6180340, abs=1e-6)
     assert fraction(0.25) == pytest.approx(0.3660254, abs=1e-6)
     assert (fraction(0.0), fraction(1.0)) == (0.0, 1.0)
@@ -293,7 +293,7 @@ def test_ardupilot_gcs_failsafe_lands_after_fs_gcs_timeout(sitl):
 def test_estimator_velocity_error_statistics():
     """PX4 SIH's EKF2 velocity error: 0.25 m/s horizontally (docs/firmware.md: 0.2-0.6 m/s
     for seconds), smooth (derivative about 0.2 m/s^2 RMS at 125 Hz), same seed same series."""
-    spec = ESTIMATE_ERRORS[Personality.PX4]
+    spec = ESTIMATE_ERRORS[SimPersonality.PX4]
     err = EstimateError(spec, 3)
     x = np.array([err.at(k * 0.008).copy() for k in range(1, 100_000)])[2000:]
     assert x.std(axis=0) == pytest.approx([0.25, 0.25, 0.05], rel=0.15)

@@ -10,7 +10,7 @@ MC_AIRMODE = 0), computed here in body FLU from the vehicle config:
 - ``mix = pinv(B)``, then PX4's normalisation: roll and pitch columns share the scale
   ``sqrt(|col|^2 / (nonzero / 2))`` (the larger of the two), yaw is scaled by its column's
   maximum, thrust by the mean of the non-zero entries. One unit of normalised torque is
-  therefore ``1 / scale`` N m (:attr:`Allocation.torque_per_unit_nm`); for the paper's
+  therefore ``1 / scale`` N m (:attr:`ControlAllocator.torque_per_unit_nm`); for the paper's
   "+" quad sqrt(2) d F_max = 15.3613 N m roll/pitch and 4 (c / b) F_max = 0.36936 N m yaw.
   This is the simulator's own copy of PX4's normalisation (fly's is
   mcopter_offboard/offboard/actuators.py ``px4_torque_per_unit``), kept apart on purpose
@@ -71,7 +71,7 @@ def _scales(mix: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class Allocation:
+class ControlAllocator:
     """PX4-style allocation for one vehicle (nominal parameters; frames FLU)."""
 
     effectiveness: np.ndarray
@@ -82,7 +82,7 @@ class Allocation:
     max_thrust_n: float
 
     @classmethod
-    def from_vehicle(cls, vehicle: VehicleConfig) -> Allocation:
+    def from_vehicle(cls, vehicle: VehicleConfig) -> ControlAllocator:
         b = effectiveness_matrix(vehicle)
         raw = np.linalg.pinv(b, rcond=1e-9)
         raw[np.abs(raw) < 1e-12 * np.abs(raw).max()] = 0.0

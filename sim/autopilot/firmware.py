@@ -64,7 +64,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .modes import Personality
+from .modes import SimPersonality
 
 #: PX4 EKF2's output period on SIH: EKF2_PREDICT_US 10 ms in whole 4 ms IMU samples [s].
 PX4_ESTIMATOR_PERIOD_S = 0.008
@@ -97,14 +97,14 @@ class EstimateErrorSpec:
 #: PX4 SIH / EKF2: 0.25 m/s horizontally over 3 s (docs/firmware.md: 0.2-0.6 m/s for
 #: seconds); ArduCopter SITL / EKF3 tracks its ideal sensors to a few cm/s.
 ESTIMATE_ERRORS = {
-    Personality.PX4: EstimateErrorSpec((0.25, 0.25, 0.05), 3.0, 0.5),
-    Personality.ARDUPILOT: EstimateErrorSpec((0.02, 0.02, 0.01), 3.0, 0.5),
+    SimPersonality.PX4: EstimateErrorSpec((0.25, 0.25, 0.05), 3.0, 0.5),
+    SimPersonality.ARDUPILOT: EstimateErrorSpec((0.02, 0.02, 0.01), 3.0, 0.5),
 }
 
 
-def estimator_period_s(personality: Personality) -> float:
+def estimator_period_s(personality: SimPersonality) -> float:
     """How often the estimator publishes the state the state streams carry [s]."""
-    if personality is Personality.PX4:
+    if personality is SimPersonality.PX4:
         return PX4_ESTIMATOR_PERIOD_S
     return ARDUPILOT_ESTIMATOR_PERIOD_S
 
@@ -175,7 +175,7 @@ class LandDetector:
     boot) and drops at once when the vehicle leaves the ground.
     """
 
-    def __init__(self, personality: Personality) -> None:
+    def __init__(self, personality: SimPersonality) -> None:
         self.personality = personality
         self.landed = True
         self.stage = 3  # PX4: 0 air, 1 ground contact, 2 maybe landed, 3 landed
@@ -199,7 +199,7 @@ class LandDetector:
         if not on_ground:
             self.landed, self.stage, self._since = False, 0, None
             return False
-        if self.personality is Personality.PX4:
+        if self.personality is SimPersonality.PX4:
             calm = (
                 abs(v_enu[2]) < 0.25
                 and math.hypot(v_enu[0], v_enu[1]) < 1.5
@@ -210,7 +210,7 @@ class LandDetector:
             ok = low_thrust and accel < AP_LAND_ACCEL_MAX_M_S2
         if not ok:
             self._since = None
-            if self.personality is Personality.PX4 and not self.landed:
+            if self.personality is SimPersonality.PX4 and not self.landed:
                 self.stage = 0
             return False
         if self.landed:
@@ -218,7 +218,7 @@ class LandDetector:
         if self._since is None:
             self._since = t_s
         held = t_s - self._since
-        if self.personality is Personality.PX4:
+        if self.personality is SimPersonality.PX4:
             stage_s = trigger_s / 3.0 * PX4_HYSTERESIS_FACTOR
             self.stage = min(3, int(held / stage_s))
             done = held >= 3.0 * stage_s

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from pymavlink import mavutil
 
 
-class Personality(enum.StrEnum):
+class SimPersonality(enum.StrEnum):
     PX4 = "px4"
     ARDUPILOT = "ardupilot"
 
@@ -100,9 +100,9 @@ ARDUPILOT_MODES: dict[int, Mode] = {
 }
 
 
-def boot_mode(personality: Personality) -> Mode:
+def boot_mode(personality: SimPersonality) -> Mode:
     """Mode at power-on: PX4 POSCTL, ArduPilot STABILIZE."""
-    return PX4_POSCTL if personality is Personality.PX4 else ARDUPILOT_MODES[AP_STABILIZE]
+    return PX4_POSCTL if personality is SimPersonality.PX4 else ARDUPILOT_MODES[AP_STABILIZE]
 
 
 def px4_mode(main: int, sub: int) -> Mode | None:
@@ -117,16 +117,16 @@ def ardupilot_mode(number: int) -> Mode | None:
     return ARDUPILOT_MODES.get(number)
 
 
-def hold_mode(personality: Personality) -> Mode:
+def hold_mode(personality: SimPersonality) -> Mode:
     """The mode a failsafe or a finished take-off holds in."""
-    return PX4_HOLD if personality is Personality.PX4 else ARDUPILOT_MODES[AP_LOITER]
+    return PX4_HOLD if personality is SimPersonality.PX4 else ARDUPILOT_MODES[AP_LOITER]
 
 
-def land_mode(personality: Personality) -> Mode:
+def land_mode(personality: SimPersonality) -> Mode:
     """The landing mode: PX4 AUTO.LAND, ArduPilot LAND."""
-    return PX4_LAND if personality is Personality.PX4 else ARDUPILOT_MODES[AP_LAND]
+    return PX4_LAND if personality is SimPersonality.PX4 else ARDUPILOT_MODES[AP_LAND]
 
 
-def rtl_mode(personality: Personality) -> Mode:
+def rtl_mode(personality: SimPersonality) -> Mode:
     """The return-to-launch mode: PX4 AUTO.RTL, ArduPilot RTL."""
-    return PX4_RTL if personality is Personality.PX4 else ARDUPILOT_MODES[AP_RTL]
+    return PX4_RTL if personality is SimPersonality.PX4 else ARDUPILOT_MODES[AP_RTL]

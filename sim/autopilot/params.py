@@ -80,6 +80,10 @@ class ParamStore:
     def __getitem__(self, name: str) -> float:
         return self.get(name)
 
+    def value(self, name: str, default: float) -> float:
+        """:meth:`get`, or ``default`` for a parameter this personality does not have."""
+        return self.get(name) if name in self._specs else default
+
     def set(self, name: str, value: float) -> bool:
         """Write ``value``; False (and no change) if unknown, read-only, non-finite,
         non-integer for an int, or outside [lo, hi]."""

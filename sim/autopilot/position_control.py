@@ -48,15 +48,16 @@ class PositionGains:
 class PositionTarget:
     """What the position controller tracks, world ENU; NaN = not controlled.
 
-    ``p`` [m], ``v`` feedforward [m/s], ``a`` feedforward [m/s^2], ``yaw`` ENU heading
-    [rad] (NaN: keep the current one), ``yaw_rate`` ENU [rad/s] (NaN: none).
+    ``p_enu_m`` [m], ``v_enu_m_s`` feedforward [m/s], ``a_enu_m_s2`` feedforward [m/s^2],
+    ``yaw_enu_rad`` ENU heading [rad] (NaN: keep the current one), ``yaw_rate_enu_rad_s``
+    ENU [rad/s] (NaN: none).
     """
 
-    p: Vec = NAN3
-    v: Vec = NAN3
-    a: Vec = NAN3
-    yaw: float = NAN
-    yaw_rate: float = NAN
+    p_enu_m: Vec = NAN3
+    v_enu_m_s: Vec = NAN3
+    a_enu_m_s2: Vec = NAN3
+    yaw_enu_rad: float = NAN
+    yaw_rate_enu_rad_s: float = NAN
 
 
 @dataclass(frozen=True, slots=True)
@@ -159,8 +160,8 @@ class PositionController:
         """Velocity setpoint ENU (NaN on axes with neither position nor velocity)."""
         g = self.gains
         kp = (g.xy_p, g.xy_p, g.z_p)
-        vel_pos = [(target.p[k] - p[k]) * kp[k] for k in range(3)]
-        vel = [_add_if_not_nan(target.v[k], vel_pos[k]) for k in range(3)]
+        vel_pos = [(target.p_enu_m[k] - p[k]) * kp[k] for k in range(3)]
+        vel = [_add_if_not_nan(target.v_enu_m_s[k], vel_pos[k]) for k in range(3)]
         vp0 = [x if _finite(x) else 0.0 for x in vel_pos]
         if _finite(vel[0]) and _finite(vel[1]):
             ff = (vel[0] - vp0[0], vel[1] - vp0[1])
@@ -196,7 +197,7 @@ class PositionController:
         acc_v = [
             vel_err[k] * kvp[k] + self.vel_int[k] - self._vel_dot[k] * kvd[k] for k in range(3)
         ]
-        acc = [_add_if_not_nan(target.a[k], acc_v[k]) for k in range(3)]
+        acc = [_add_if_not_nan(target.a_enu_m_s2[k], acc_v[k]) for k in range(3)]
         acc = [x if _finite(x) else 0.0 for x in acc]
         thr = self._acceleration_to_thrust(acc, hover_thrust)
         # vertical anti-windup (ENU: thrust up is +z)
@@ -218,10 +219,10 @@ class PositionController:
         if not landed:
             for k in range(3):
                 self.vel_int[k] += vel_err[k] * kvi[k] * dt_s
-        yaw = target.yaw if _finite(target.yaw) else yaw_now
+        yaw = target.yaw_enu_rad if _finite(target.yaw_enu_rad) else yaw_now
         q_sp = body_z_to_attitude(thr, yaw)
         norm = math.sqrt(thr[0] ** 2 + thr[1] ** 2 + thr[2] ** 2)
-        yaw_rate = target.yaw_rate if _finite(target.yaw_rate) else None
+        yaw_rate = target.yaw_rate_enu_rad_s if _finite(target.yaw_rate_enu_rad_s) else None
         return AttitudeCommand(q_sp, norm, yaw_rate, (thr[0], thr[1], thr[2]))
 
     def _acceleration_to_thrust(self, acc: list[float], hover: float) -> list[float]:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from ..autopilot.autopilot import ACCEPTED, DENIED, FAILED, TEMPORARILY_REJECTED, UNSUPPORTED
-from ..autopilot.modes import Personality, ardupilot_mode, px4_mode
+from ..autopilot.modes import SimPersonality, ardupilot_mode, px4_mode
 from .dialect import mavlink
 from .streams import NAME_OF
 
@@ -178,12 +178,14 @@ HANDLERS: dict[int, Callable[[VehicleCore, Command], int]] = {
 _BROADCAST_OK = (M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, M.MAV_CMD_REQUEST_PROTOCOL_VERSION)
 
 
-def target_ok(personality: Personality, command: int, target_system: int, target_comp: int) -> bool:
+def target_ok(
+    personality: SimPersonality, command: int, target_system: int, target_comp: int
+) -> bool:
     """Whether a command is for us: PX4's evaluate_target_ok; ArduPilot also takes 0."""
     from .dialect import COMPONENT_ID, SYSTEM_ID
 
     comp_ok = target_comp in (COMPONENT_ID, M.MAV_COMP_ID_ALL)
-    if personality is Personality.PX4:
+    if personality is SimPersonality.PX4:
         if command in _BROADCAST_OK:
             return target_system in (0, SYSTEM_ID)
         return target_system == SYSTEM_ID and comp_ok

@@ -46,9 +46,9 @@ from dataclasses import dataclass, field
 from mcopter_offboard.config import ScenarioConfig, VehicleConfig
 from mcopter_offboard.config.scenario import whole_multiple  # lockstep: advance() rounds
 
-from ..autopilot.autopilot import ACCEPTED, FAILED, Autopilot, Estimate, Event
+from ..autopilot.autopilot import ACCEPTED, FAILED, Announcement, Autopilot, Estimate
 from ..autopilot.firmware import ESTIMATE_ERRORS, EstimateError, estimator_period_s
-from ..autopilot.modes import Personality
+from ..autopilot.modes import SimPersonality
 from ..autopilot.params import (
     ParamSpec,
     ParamStore,
@@ -169,7 +169,7 @@ class VehicleCore:
         vehicle: VehicleConfig,
         scenario: ScenarioConfig | None = None,
         *,
-        personality: Personality | str = Personality.PX4,
+        personality: SimPersonality | str = SimPersonality.PX4,
         seed: int = 0,
         physics_rate_hz: float | None = None,
         control_rate_hz: float | None = None,
@@ -185,7 +185,7 @@ class VehicleCore:
         #: the real firmware's behaviours (sim/autopilot/firmware.py, docs/mavlink_sim.md)
         self.firmware = firmware
         self.scenario = scenario
-        self.personality = Personality(personality)
+        self.personality = SimPersonality(personality)
         self.origin = origin or GeoOrigin()
         self.plant = Plant(vehicle, scenario, seed=seed, physics_rate_hz=physics_rate_hz)
         self.counters = Counters()
@@ -209,13 +209,13 @@ class VehicleCore:
             position_loop_hz=position_loop_hz,
             firmware=firmware,
         )
-        hover = "MPC_THR_HOVER" if self.personality is Personality.PX4 else "MOT_THST_HOVER"
+        hover = "MPC_THR_HOVER" if self.personality is SimPersonality.PX4 else "MOT_THST_HOVER"
         self.params.force(hover, self.autopilot.true_hover_thrust())
         for name, value in (params or {}).items():
             if not self.params.set(name, value):
                 raise ValueError(f"parameter {name} = {value!r}: unknown, read-only or invalid")
         self.unstreamed: frozenset[str] = frozenset()
-        if firmware and self.personality is Personality.ARDUPILOT:
+        if firmware and self.personality is SimPersonality.ARDUPILOT:
             self.unstreamed = ARDUPILOT_UNSTREAMED
         self.streams = StreamScheduler(
             self.plant.dt_s,
@@ -314,14 +314,14 @@ class VehicleCore:
 
     def _make_params(self, control_rate_hz: float) -> ParamStore:
         v = self.vehicle
-        px4 = self.personality is Personality.PX4
+        px4 = self.personality is SimPersonality.PX4
         specs = (px4_specs if px4 else ardupilot_specs)(0.5)
         if self.firmware:
             specs += firmware_specs(px4)
         c = self.counters
-        from ..autopilot.allocation import Allocation
+        from ..autopilot.allocation import ControlAllocator
 
-        alloc = Allocation.from_vehicle(v)
+        alloc = ControlAllocator.from_vehicle(v)
         tau = alloc.torque_per_unit_nm
 
         def ro(name: str, value: float, kind: str = "f", doc: str = "") -> ParamSpec:
@@ -383,13 +383,7 @@ class VehicleCore:
         return 1.0 / self.params.get("SIM_CTRL_HZ")
 
     def _estimate(self) -> Estimate:
-        s = self.plant.state
-        return Estimate(
-            tuple(s.p_enu.tolist()),
-            tuple(s.v_enu.tolist()),
-            tuple(s.q_enu_flu.tolist()),
-            tuple(s.w_flu.tolist()),
-        )
+        return Estimate.exact(self.plant.state)
 
     def measurement(self, kind: str) -> Measurement:
         """The newest ``kind`` sample the vehicle reports (``--firmware``: position and
@@ -448,11 +442,11 @@ class VehicleCore:
         self._stream_seq[name] = self._est_seq
         return True
 
-    def _announce(self, event: Event) -> None:
+    def _announce(self, event: Announcement) -> None:
         """An autopilot announcement: PX4 ``--firmware`` sends its EVENT (id 410) and a
         STATUSTEXT only once a GCS heartbeat was heard (STATUSTEXT.hpp); otherwise the
         STATUSTEXT."""
-        if self.firmware and self.personality is Personality.PX4:
+        if self.firmware and self.personality is SimPersonality.PX4:
             if event.px4_event:
                 self.send(px4_event(event.px4_event, event.args, round(self.t_s * 1e3),
                                     self._event_seq))  # fmt: skip
@@ -501,7 +495,7 @@ class VehicleCore:
             | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
             | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
         )
-        px4 = self.personality is Personality.PX4
+        px4 = self.personality is SimPersonality.PX4
         if px4:
             caps |= M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
             version = (1 << 24) | (14 << 16) | (0 << 8) | M.FIRMWARE_VERSION_TYPE_OFFICIAL
@@ -676,7 +670,7 @@ class VehicleCore:
             self.personality, cmd.command, msg.target_system, msg.target_component
         ):
             self.counters.wrong_target += 1
-            if self.personality is Personality.PX4:
+            if self.personality is SimPersonality.PX4:
                 self._ack(msg, cmd.command, FAILED)
             return 0
         self._ack(msg, cmd.command, commands.execute(self, cmd))
@@ -693,7 +687,7 @@ class VehicleCore:
             self.counters.wrong_target += 1
             return 0
         custom = int(msg.custom_mode)
-        if self.personality is Personality.PX4:
+        if self.personality is SimPersonality.PX4:
             result = commands.set_custom_mode(self, (custom >> 16) & 0xFF, (custom >> 24) & 0xFF)
             self._ack(msg, M.MAV_CMD_DO_SET_MODE, result)
         else:
@@ -751,7 +745,7 @@ class VehicleCore:
 
     # -- parameters ------------------------------------------------------------------
     def _param_target_ok(self, msg: mavlink.MAVLink_message) -> bool:
-        systems = (SYSTEM_ID,) if self.personality is Personality.PX4 else (0, SYSTEM_ID)
+        systems = (SYSTEM_ID,) if self.personality is SimPersonality.PX4 else (0, SYSTEM_ID)
         ok = msg.target_system in systems and msg.target_component in (0, COMPONENT_ID)
         if not ok:
             self.counters.wrong_target += 1

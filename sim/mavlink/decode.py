@@ -20,10 +20,15 @@ from mcopter_offboard import frames
 from mcopter_offboard.config import VehicleConfig
 
 from ..autopilot import quat
-from ..autopilot.autopilot import GUID_OPTIONS_THRUST
-from ..autopilot.modes import Personality
+from ..autopilot.commander import GUID_OPTIONS_THRUST
+from ..autopilot.modes import SimPersonality
 from ..autopilot.position_control import NAN, NAN3, PositionTarget
-from ..autopilot.setpoints import ActuatorSetpoint, AttitudeSetpoint, RotorSetpoint, Setpoint
+from ..autopilot.setpoints import (
+    ActuatorSetpoint,
+    AttitudeSetpoint,
+    ClientSetpoint,
+    RotorSetpoint,
+)
 from .dialect import mavlink
 
 if TYPE_CHECKING:
@@ -37,7 +42,7 @@ GROUP_CONTROLS, GROUP_ROTORS = 0, 1
 @dataclass(frozen=True, slots=True)
 class Decoded:
     status: str
-    setpoint: Setpoint | None = None
+    setpoint: ClientSetpoint | None = None
     clipped: int = 0
 
 
@@ -54,10 +59,10 @@ def _clip(x: float, lo: float, hi: float) -> tuple[float, int]:
 
 
 def attitude_target(
-    msg: mavlink.MAVLink_message, personality: Personality, params: ParamStore
+    msg: mavlink.MAVLink_message, personality: SimPersonality, params: ParamStore
 ) -> Decoded:
     """SET_ATTITUDE_TARGET (q is q_ned_frd, body rates FRD, thrust normalised)."""
-    if personality is Personality.PX4:
+    if personality is SimPersonality.PX4:
         return _attitude_px4(msg)
     return _attitude_ardupilot(msg, params)
 
@@ -94,11 +99,11 @@ def _attitude_px4(msg: mavlink.MAVLink_message) -> Decoded:
         if sum(c * c for c in msg.q) < 1e-12:
             return Decoded("range")
         yaw_ff = -msg.body_yaw_rate if use_yaw else None  # NED yaw rate -> ENU
-        sp = AttitudeSetpoint(_q_enu_flu(msg.q), yaw_rate_ff=yaw_ff, thrust=thrust)
+        sp = AttitudeSetpoint(_q_enu_flu(msg.q), yaw_rate_enu_rad_s=yaw_ff, thrust_norm=thrust)
         return Decoded("ok", sp, clipped)
     yaw_rate = msg.body_yaw_rate if use_yaw else 0.0
     w_flu = frames.frd_to_flu(np.array([msg.body_roll_rate, msg.body_pitch_rate, yaw_rate]))
-    sp = AttitudeSetpoint(None, rates=tuple(float(c) for c in w_flu), thrust=thrust)
+    sp = AttitudeSetpoint(None, w_flu_rad_s=tuple(float(c) for c in w_flu), thrust_norm=thrust)
     return Decoded("ok", sp, clipped)
 
 
@@ -132,7 +137,7 @@ def _attitude_ardupilot(msg: mavlink.MAVLink_message, params: ParamStore) -> Dec
         rates = (0.0, 0.0, 0.0)
     if int(params.get("GUID_OPTIONS")) & GUID_OPTIONS_THRUST:
         thrust, clipped = _clip(msg.thrust, -1.0, 1.0)
-        return Decoded("ok", AttitudeSetpoint(q, rates=rates, thrust=thrust), clipped)
+        return Decoded("ok", AttitudeSetpoint(q, w_flu_rad_s=rates, thrust_norm=thrust), clipped)
     t, clipped = _clip(msg.thrust, 0.0, 1.0)
     if t == 0.5:
         climb = 0.0
@@ -140,7 +145,7 @@ def _attitude_ardupilot(msg: mavlink.MAVLink_message, params: ParamStore) -> Dec
         climb = (t - 0.5) * 2.0 * params.get("WPNAV_SPEED_UP") / 100.0
     else:
         climb = (0.5 - t) * 2.0 * -params.get("WPNAV_SPEED_DN") / 100.0
-    sp = AttitudeSetpoint(q, rates=rates, thrust=None, climb_rate=climb)
+    sp = AttitudeSetpoint(q, w_flu_rad_s=rates, thrust_norm=None, climb_rate_m_s=climb)
     return Decoded("ok", sp, clipped)
 
 
@@ -155,7 +160,7 @@ def _ned_vec(
 
 
 def position_target(
-    msg: mavlink.MAVLink_message, personality: Personality, q_enu_flu: quat.Quat, p_enu: quat.Vec
+    msg: mavlink.MAVLink_message, personality: SimPersonality, q_enu_flu: quat.Quat, p_enu: quat.Vec
 ) -> Decoded:
     """SET_POSITION_TARGET_LOCAL_NED (frames LOCAL_NED, BODY_NED; ArduPilot also *_OFFSET)."""
     mask = msg.type_mask
@@ -175,7 +180,7 @@ def position_target(
         M.POSITION_TARGET_TYPEMASK_AZ_IGNORE,
     )
     frame = msg.coordinate_frame
-    px4 = personality is Personality.PX4
+    px4 = personality is SimPersonality.PX4
     allowed = (
         (M.MAV_FRAME_LOCAL_NED, M.MAV_FRAME_BODY_NED)
         if px4
@@ -228,7 +233,10 @@ def position_target(
             return Decoded("reinit")
         if use_p and use_a and not use_v:
             return Decoded("reinit")
-    return Decoded("ok", PositionTarget(p=p, v=v, a=a, yaw=yaw, yaw_rate=yaw_rate))
+    target = PositionTarget(
+        p_enu_m=p, v_enu_m_s=v, a_enu_m_s2=a, yaw_enu_rad=yaw, yaw_rate_enu_rad_s=yaw_rate
+    )
+    return Decoded("ok", target)
 
 
 def _body_to_world(q: quat.Quat, v_enu_like: tuple) -> tuple:

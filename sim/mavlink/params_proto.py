@@ -18,23 +18,23 @@ from __future__ import annotations
 import math
 import struct
 
-from ..autopilot.modes import Personality
+from ..autopilot.modes import SimPersonality
 from ..autopilot.params import ParamStore
 from .dialect import mavlink
 
 TYPE_OF_KIND = {"f": mavlink.MAV_PARAM_TYPE_REAL32, "i": mavlink.MAV_PARAM_TYPE_INT32}
 
 
-def encode_value(value: float, kind: str, personality: Personality) -> float:
+def encode_value(value: float, kind: str, personality: SimPersonality) -> float:
     """``param_value`` on the wire for a parameter of ``kind`` ("f" or "i")."""
-    if kind == "i" and personality is Personality.PX4:
+    if kind == "i" and personality is SimPersonality.PX4:
         return struct.unpack("<f", struct.pack("<i", int(value)))[0]
     return float(value)
 
 
-def decode_value(wire: float, kind: str, personality: Personality) -> float | None:
+def decode_value(wire: float, kind: str, personality: SimPersonality) -> float | None:
     """The value a PARAM_SET carries; None if it cannot be decoded."""
-    if kind == "i" and personality is Personality.PX4:
+    if kind == "i" and personality is SimPersonality.PX4:
         try:
             return struct.unpack("<i", struct.pack("<f", wire))[0]
         except (OverflowError, struct.error):
@@ -45,7 +45,7 @@ def decode_value(wire: float, kind: str, personality: Personality) -> float | No
 
 
 def param_value(
-    mav: mavlink.MAVLink, store: ParamStore, name: str, personality: Personality
+    mav: mavlink.MAVLink, store: ParamStore, name: str, personality: SimPersonality
 ) -> mavlink.MAVLink_param_value_message:
     """PARAM_VALUE of parameter ``name``."""
     spec = store.spec(name)

@@ -288,27 +288,30 @@ class Telemetry:
         )
 
     def attitude_target(self) -> mavlink.MAVLink_attitude_target_message:
-        ap = self.core.autopilot
-        q = frames.q_ned_frd_from_enu_flu(np.array(ap.q_sp))
-        w = frames.flu_to_frd(np.array(ap.rates_sp))
+        cascade = self.core.autopilot.cascade
+        q = frames.q_ned_frd_from_enu_flu(np.array(cascade.q_enu_flu_sp))
+        w = frames.flu_to_frd(np.array(cascade.w_flu_sp_rad_s))
         return self.mav.attitude_target_encode(
-            self._t_ms, 0, [float(c) for c in q], *map(float, w), float(ap.thrust_sp)
+            self._t_ms, 0, [float(c) for c in q], *map(float, w), float(cascade.thrust_norm_sp)
         )
 
     def position_target_local_ned(self) -> mavlink.MAVLink_position_target_local_ned_message | None:
-        sp = self.core.autopilot.position_sp
+        sp = self.core.autopilot.cascade.position_sp
         if sp is None:
             return None
         M = mavlink
         mask = 0
         vecs = []
         bits = (
-            (sp.p, (M.POSITION_TARGET_TYPEMASK_X_IGNORE, M.POSITION_TARGET_TYPEMASK_Y_IGNORE,
-                    M.POSITION_TARGET_TYPEMASK_Z_IGNORE)),
-            (sp.v, (M.POSITION_TARGET_TYPEMASK_VX_IGNORE, M.POSITION_TARGET_TYPEMASK_VY_IGNORE,
-                    M.POSITION_TARGET_TYPEMASK_VZ_IGNORE)),
-            (sp.a, (M.POSITION_TARGET_TYPEMASK_AX_IGNORE, M.POSITION_TARGET_TYPEMASK_AY_IGNORE,
-                    M.POSITION_TARGET_TYPEMASK_AZ_IGNORE)),
+            (sp.p_enu_m, (M.POSITION_TARGET_TYPEMASK_X_IGNORE,
+                          M.POSITION_TARGET_TYPEMASK_Y_IGNORE,
+                          M.POSITION_TARGET_TYPEMASK_Z_IGNORE)),
+            (sp.v_enu_m_s, (M.POSITION_TARGET_TYPEMASK_VX_IGNORE,
+                            M.POSITION_TARGET_TYPEMASK_VY_IGNORE,
+                            M.POSITION_TARGET_TYPEMASK_VZ_IGNORE)),
+            (sp.a_enu_m_s2, (M.POSITION_TARGET_TYPEMASK_AX_IGNORE,
+                             M.POSITION_TARGET_TYPEMASK_AY_IGNORE,
+                             M.POSITION_TARGET_TYPEMASK_AZ_IGNORE)),
         )  # fmt: skip
         for vec_enu, flags in bits:
             ned = frames.enu_to_ned(np.array(vec_enu, dtype=float))
@@ -316,13 +319,13 @@ class Telemetry:
                 if not math.isfinite(c):
                     mask |= flag
                 vecs.append(float(c) if math.isfinite(c) else 0.0)
-        if math.isfinite(sp.yaw):
-            yaw = float(frames.yaw_ned_from_enu(sp.yaw))
+        if math.isfinite(sp.yaw_enu_rad):
+            yaw = float(frames.yaw_ned_from_enu(sp.yaw_enu_rad))
         else:
             yaw = 0.0
             mask |= M.POSITION_TARGET_TYPEMASK_YAW_IGNORE
-        yaw_rate = -sp.yaw_rate if math.isfinite(sp.yaw_rate) else 0.0
-        if not math.isfinite(sp.yaw_rate):
+        yaw_rate = -sp.yaw_rate_enu_rad_s if math.isfinite(sp.yaw_rate_enu_rad_s) else 0.0
+        if not math.isfinite(sp.yaw_rate_enu_rad_s):
             mask |= M.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
         return self.mav.position_target_local_ned_encode(
             self._t_ms, M.MAV_FRAME_LOCAL_NED, mask, *vecs, yaw, yaw_rate
@@ -358,7 +361,7 @@ class Telemetry:
             speed,
             speed,
             heading,
-            round(100.0 * self.core.autopilot.thrust_sp),
+            round(100.0 * self.core.autopilot.cascade.thrust_norm_sp),
             self.core.origin.alt_m - float(p[2]),
             -float(v[2]),
         )

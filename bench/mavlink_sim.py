@@ -1,6 +1,6 @@
 """Speed and rates of the MAVLink simulator (numbers for docs/benchmarks.md).
 
-    .venv/bin/python -m mcopter_sim.mavlink.bench [--seconds 20] [--repeat 3]
+    .venv/bin/python bench/mavlink_sim.py [--seconds 20] [--repeat 3]
 
 1. Lockstep over UDP: a pymavlink client at 250 Hz (one SET_ATTITUDE_TARGET per fresh
    LOCAL_POSITION_NED, altitude PD) hovering the paper quad at 1 m, physics 1 kHz:
@@ -21,17 +21,20 @@ import statistics
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 os.environ["MAVLINK20"] = "1"
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))  # the loopback client of the tests
 
-from mcopter_offboard.config import load_vehicle_file
+from mavclient import LockstepPilot, MavClient, free_udp_port, serve  # noqa: E402
 
-from .core import VehicleCore
-from .dialect import mavlink
-from .harness import LockstepPilot, MavClient, free_udp_port, serve
-from .streams import DEFAULT_RATES_HZ
+from mcopter_offboard.config import load_vehicle_file  # noqa: E402
+from mcopter_sim.mavlink.core import VehicleCore  # noqa: E402
+from mcopter_sim.mavlink.dialect import mavlink  # noqa: E402
+from mcopter_sim.mavlink.streams import DEFAULT_RATES_HZ  # noqa: E402
 
-CONFIG = "configs/paper_quad.yaml"
+CONFIG = str(ROOT / "configs" / "paper_quad.yaml")
 
 
 def _hover_speed(client: MavClient, seconds: float) -> float:

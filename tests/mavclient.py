@@ -1,4 +1,4 @@
-"""Client-side helpers for flying the simulator over loopback (tests, benchmarks, demos).
+"""Client-side helpers for flying the simulator over loopback (tests and bench/; not shipped).
 
 :func:`free_udp_port` picks a free port on 127.0.0.1; :class:`MavClient` is a pymavlink
 ``udpin`` client (MAVLink 2, system 255 / component 190 like a ground station) with
@@ -21,11 +21,11 @@ os.environ["MAVLINK20"] = "1"
 
 from pymavlink import mavutil
 
-from .core import VehicleCore
-from .server import SimServer
+from mcopter_sim.mavlink.core import VehicleCore
+from mcopter_sim.mavlink.server import SimServer
 
 if TYPE_CHECKING:
-    from .dialect import mavlink
+    from mcopter_sim.mavlink.dialect import mavlink
 
 
 def free_udp_port() -> int:
