@@ -12,6 +12,14 @@ RotorPy's) with the controller as its policy. At each controller instant t_k = k
 3. the plant integrates ``physics_rate / controller_rate`` RK4 steps holding the setpoint's
    rotor speeds (zero-order hold).
 
+``through=Through(output, autopilot)`` (``simulate --output attitude|rates --autopilot
+px4|ardupilot``) flies the law as a vehicle would: step 3 holds instead what the attitude
+or rates output sends (the controller package's
+:meth:`~.offboard.output.outputs.AttitudeOutput.command`, as ``fly --output`` builds its
+SET_ATTITUDE_TARGET) and the simulator's autopilot cascade
+(:class:`mcopter_sim.autopilot.stage.CascadeStage`, no MAVLink, no commander) turns it into
+rotor speeds at every physics step, from the true state.
+
 Everything is recorded at the controller instants in a :class:`FlightLog` (columns in
 :data:`COLUMNS`, with units and frames). The harness joins ``control`` and ``mcopter_sim``;
 ``control`` itself never imports the simulator.
@@ -38,6 +46,33 @@ from .logschema import (
     setpoint_columns,
 )
 from .trajectory import make_trajectory
+
+#: ``simulate --output``: the outputs a law can be flown through in-process
+THROUGH_OUTPUTS = ("attitude", "rates")
+#: ``simulate --autopilot``: whose cascade follows them (mcopter_sim's personalities)
+THROUGH_AUTOPILOTS = ("px4", "ardupilot")
+
+
+@dataclass(frozen=True, slots=True)
+class Through:
+    """Fly the law through an autopilot's ``output`` (attitude | rates) in-process, with
+    the ``autopilot``'s (px4 | ardupilot) simulated cascade; ValueError on other values."""
+
+    output: str
+    autopilot: str = "px4"
+
+    def __post_init__(self) -> None:
+        for flag, value, allowed in (
+            ("--output", self.output, THROUGH_OUTPUTS),
+            ("--autopilot", self.autopilot, THROUGH_AUTOPILOTS),
+        ):
+            if value not in allowed:
+                raise ValueError(f"{flag}: {value!r} is not one of {', '.join(allowed)}")
+
+    @property
+    def label(self) -> str:
+        return f"{self.autopilot} {self.output}"
+
 
 #: Recorded columns: name -> (shape per sample, unit, meaning and frame); the reference and
 #: setpoint columns are the shared ones of :mod:`.logschema` (``fly`` writes them too).
@@ -109,6 +144,8 @@ class FlightLog:
     wind_enu_m_s: np.ndarray
     mass_scale: np.ndarray
     diagnostics: Mapping[str, np.ndarray] = field(default_factory=dict)
+    #: the autopilot output flown through in-process ("px4 rates" ...; "": the rotors)
+    through: str = ""
 
     @property
     def n_samples(self) -> int:
@@ -132,6 +169,7 @@ class FlightLog:
             "crashed": self.crashed,
             "landed": self.landed,
             "n_samples": self.n_samples,
+            **({"through": self.through} if self.through else {}),
         }
 
     def save_npz(self, path: str | Path) -> Path:
@@ -194,15 +232,77 @@ class _StateFeed:
         return VehicleState(t_s, pos.p_enu, pos.v_enu, att.q_enu_flu, att.w_flu)
 
 
-class _ControllerPolicy:
-    """The simulate loop's policy: measurements -> state, reference, setpoint; records."""
+class _AutopilotLink:
+    """The law's setpoint as the in-process autopilot receives it: the attitude or rates
+    output's target (ENU / FLU, normalised thrust) as the simulator's AttitudeSetpoint."""
 
-    def __init__(self, ctrl: Controller, sc: ScenarioConfig, plant: Any, rec: _Recorder) -> None:
-        self.ctrl, self.plant, self.rec = ctrl, plant, rec
+    def __init__(self, through: Through, vehicle: Any, stage: Any) -> None:
+        from mcopter_sim.autopilot.setpoints import AttitudeSetpoint
+
+        from .config.mission import SafetyConfig
+        from .offboard.output.outputs import AttitudeOutput
+        from .offboard.output.thrust import ThrustModel
+        from .offboard.vehicle.autopilot import ARDUPILOT, PX4
+
+        self._setpoint = AttitudeSetpoint
+        personality = PX4 if through.autopilot == "px4" else ARDUPILOT
+        params = stage.params  # what fly reads from the vehicle: hover thrust, attitude P
+        self.hover_norm = params.get(personality.hover_thrust_param)
+        gains = tuple(
+            params.value(name, default)
+            for name, default in zip(
+                personality.attitude_p_params, personality.attitude_p_defaults, strict=True
+            )
+        )
+        limits = SafetyConfig.model_fields  # the mission defaults fly clips with
+        self.output = AttitudeOutput(
+            through.output,
+            None,
+            (0, 0),
+            ThrustModel(vehicle.mass_kg * vehicle.gravity_m_s2 / self.hover_norm),
+            max_tilt_rad=math.radians(limits["max_tilt_deg"].default),
+            max_rate_rad_s=limits["max_rate_rad_s"].default,
+            attitude_gain=gains,
+        )
+
+    def target(self, sp: Setpoint, state: VehicleState) -> Any:
+        """The autopilot's target for the law's setpoint at the measured ``state``."""
+        return self._as_setpoint(self.output.command(sp, sp.demanded_thrust_n, state.q_enu_flu))
+
+    def level_hold(self, yaw_enu_rad: float) -> Any:
+        """Before the first state: level at ``yaw_enu_rad``, hover thrust (as fly holds)."""
+        from .offboard.vehicle.state import level_attitude
+
+        q = level_attitude(yaw_enu_rad)
+        return self._as_setpoint(self.output.target(q, np.zeros(3), self.hover_norm, None))
+
+    def _as_setpoint(self, sent: Any) -> Any:
+        if self.output.mode == "attitude":
+            return self._setpoint(tuple(sent.q_enu_flu.tolist()), thrust_norm=sent.thrust_norm)
+        w = tuple(sent.w_flu.tolist())
+        return self._setpoint(None, w_flu_rad_s=w, thrust_norm=sent.thrust_norm)
+
+
+class _ControllerPolicy:
+    """The simulate loop's policy: measurements -> state, reference, setpoint; records.
+    It holds the setpoint's rotor speeds, or with ``link`` what the output sends."""
+
+    def __init__(
+        self,
+        ctrl: Controller,
+        sc: ScenarioConfig,
+        plant: Any,
+        rec: _Recorder,
+        link: _AutopilotLink | None = None,
+    ) -> None:
+        self.ctrl, self.plant, self.rec, self.link = ctrl, plant, rec, link
         self.trajectory = make_trajectory(sc.trajectory)
         self.accel = sc.disturbances.acceleration_enu
         self.feed = _StateFeed()
-        self.hold = np.array(plant.state.omega_rad_s)
+        if link is None:
+            self.hold: Any = np.array(plant.state.omega_rad_s)
+        else:
+            self.hold = link.level_hold(sc.initial.yaw_rad)
         self.k = 0
 
     def __call__(self, t_s: float, true_state: Any, inbox: Sequence[Any]) -> np.ndarray:
@@ -211,7 +311,10 @@ class _ControllerPolicy:
         ref = self.trajectory.reference(t_s)
         setpoint = self.ctrl.update(state, ref) if state is not None else None
         if setpoint is not None:
-            self.hold = setpoint.rotor_speeds_rad_s
+            if self.link is None:
+                self.hold = setpoint.rotor_speeds_rad_s
+            else:
+                self.hold = self.link.target(setpoint, state)
             self.rec.diagnostics(self.k, self.ctrl.diagnostics())
         _record(self.rec.buf, self.k, t_s, self.plant, self.feed, state, ref, setpoint)
         self.rec.buf["dist_accel_enu_m_s2"][self.k] = self.accel.at(t_s)
@@ -239,12 +342,14 @@ def run_closed_loop(
     controller: Controller | str,
     *,
     seed: int = 0,
+    through: Through | None = None,
 ) -> FlightLog:
     """Fly ``scenario`` with ``controller`` (an object or a registry name) on the plant.
 
     ``vehicle_file`` and ``scenario`` are loaded objects or YAML paths; ``seed`` drives the
-    turbulence and the sensor noise. The controller is reset first. Returns the log of
-    ``round(duration * controller_rate)`` controller instants from t = 0.
+    turbulence and the sensor noise; ``through``: fly through an autopilot output (see the
+    module docstring; None: the law's rotor speeds). The controller is reset first.
+    Returns the log of ``round(duration * controller_rate)`` controller instants from t = 0.
     """
     from mcopter_sim.plant import Plant
     from mcopter_sim.sensors import SensorModel
@@ -256,9 +361,21 @@ def run_closed_loop(
     ctrl.reset()
     n = round(sc.duration_s * sc.controller_rate_hz)
     rec = _Recorder(n, vf.vehicle.n_rotors)
-    policy = _ControllerPolicy(ctrl, sc, plant, rec)
+    stage = link = None
+    if through is not None:
+        from mcopter_sim.autopilot.stage import CascadeStage
+
+        q0 = tuple(plant.state.q_enu_flu.tolist())
+        stage = CascadeStage(vf.vehicle, through.autopilot, plant.dt_s, q_enu_flu=q0)
+        link = _AutopilotLink(through, vf.vehicle, stage)
+    policy = _ControllerPolicy(ctrl, sc, plant, rec, link)
     sim = simulate(
-        plant, policy, sc.duration_s, control_rate_hz=sc.controller_rate_hz, sensors=sensors
+        plant,
+        policy,
+        sc.duration_s,
+        control_rate_hz=sc.controller_rate_hz,
+        sensors=sensors,
+        stage=stage,
     )
     if sim.t_s.shape[0] != n:
         raise RuntimeError(f"simulate returned {sim.t_s.shape[0]} instants, expected {n}")
@@ -279,6 +396,7 @@ def run_closed_loop(
         crashed=plant.crashed,
         landed=plant.landed,
         diagnostics=diag,
+        through="" if through is None else through.label,
         **buf,
     )
 

@@ -2,14 +2,17 @@
 
 ``policy(t_s, state, measurements) -> omega_cmd (n,)`` is called every control period with
 the true state and the measurements the sensor model delivered since the last call; the
-command is held (zero-order hold) over the period's physics steps. Everything is logged
-at the control rate.
+command is held (zero-order hold) over the period's physics steps. With a ``stage``
+(``stage(plant, held) -> omega_cmd``, e.g. :class:`mcopter_sim.autopilot.stage.CascadeStage`)
+the policy returns whatever the stage follows and the stage gives the rotor speeds at
+every physics step. Everything is logged at the control rate.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -17,14 +20,17 @@ from .plant import Plant, whole_steps
 from .sensors import Measurement, SensorModel
 from .state import RigidBodyState
 
-Policy = Callable[[float, RigidBodyState, Sequence[Measurement]], Sequence[float]]
+Policy = Callable[[float, RigidBodyState, Sequence[Measurement]], Any]
+#: between the policy and the rotors, every physics step: (plant, held command) -> omega
+Stage = Callable[[Plant, Any], Sequence[float]]
 
 
 @dataclass(frozen=True, slots=True)
 class SimLog:
     """Time series at the control rate: ``t_s`` (K,), ``p_enu``/``v_enu``/``w_flu`` (K, 3),
     ``q_enu_flu`` (K, 4), ``omega_rad_s``/``cmd_rad_s`` (K, n); row k is the state at
-    ``t_s[k]`` and the command then issued. ``landed``/``crashed`` (K,) bool."""
+    ``t_s[k]`` and the rotor command then issued (with a stage: its first physics step's).
+    ``landed``/``crashed`` (K,) bool."""
 
     t_s: np.ndarray
     p_enu: np.ndarray
@@ -44,11 +50,13 @@ def simulate(
     *,
     control_rate_hz: float,
     sensors: SensorModel | None = None,
+    stage: Stage | None = None,
 ) -> SimLog:
     """Fly ``plant`` for ``duration_s`` under ``policy`` at ``control_rate_hz``.
 
     The physics rate must be a whole multiple of the control rate. Sensors (default exact)
-    are polled every physics step.
+    are polled every physics step; ``stage`` (default none: the policy's output is the
+    rotor command) runs at every physics step.
     """
     substeps = whole_steps(1.0 / control_rate_hz, plant.dt_s)
     if substeps < 1:
@@ -59,10 +67,13 @@ def simulate(
     inbox: list[Measurement] = sensors.poll(plant.t_s, plant)
     for _ in range(n_ticks):
         s = plant.state
-        cmd = np.asarray(policy(plant.t_s, s, inbox), dtype=float)
+        held = policy(plant.t_s, s, inbox)
+        cmd = np.asarray(held if stage is None else stage(plant, held), dtype=float)
         rows.append((plant.t_s, s, cmd, plant.landed, plant.crashed))
         inbox = []
-        for _ in range(substeps):
+        for i in range(substeps):
+            if stage is not None and i > 0:
+                cmd = np.asarray(stage(plant, held), dtype=float)
             plant.step(cmd)
             inbox.extend(sensors.poll(plant.t_s, plant))
     states = [r[1] for r in rows]

@@ -31,7 +31,8 @@ exit codes:
   0  flown; metrics.json, timeseries.npz, columns.json and the figures written
   1  the vehicle crashed (all the files are still written, to look at) or the
      controller faulted (nothing written)
-  2  bad input: unreadable or invalid YAML, unknown controller, bad --out
+  2  bad input: unreadable or invalid YAML, unknown controller, bad --out,
+     --output / --autopilot not one of their values
 """
 
 #: exit code of a flight that crashed or whose controller faulted
@@ -61,6 +62,17 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--seed", type=seed, default=0, help="seed of turbulence and sensor noise (0 .. 2^64 - 1)"
     )
+    p.add_argument(
+        "--output",
+        default=None,
+        help="fly the law through the autopilot's attitude or rates loop in-process "
+        "(attitude | rates; default: the law's rotor speeds straight to the rotors)",
+    )
+    p.add_argument(
+        "--autopilot",
+        default=None,
+        help="whose simulated cascade follows --output (px4 | ardupilot; default px4)",
+    )
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.set_defaults(run=run)
 
@@ -88,8 +100,9 @@ def summary_line(metrics: dict, run: dict) -> str:
         return "n/a" if v is None else f"{1000.0 * v:.2f} mm"
 
     rec = metrics["recovery_time_s"]
+    via = f" through {run['through']}" if "through" in run else ""
     return (
-        f"{run['controller']} on {run['scenario']} (seed {run['seed']}): "
+        f"{run['controller']}{via} on {run['scenario']} (seed {run['seed']}): "
         f"rmse {mm('rmse_position_m')}, max after 10 s {mm('max_error_after_perturbation_m')}, "
         f"recovery {'never' if rec is None else f'{rec:.2f} s'}, "
         f"saturation {100.0 * metrics['saturation_fraction']:.1f} %, "
@@ -101,9 +114,17 @@ def summary_line(metrics: dict, run: dict) -> str:
 def run(args: argparse.Namespace) -> int:
     from ..config import load_scenario, load_vehicle_file
     from ..control.registry import make_controller, unknown_controller
-    from ..harness import run_closed_loop
+    from ..harness import Through, run_closed_loop
     from ..metrics import compute_metrics
 
+    through = None
+    if args.output is None and args.autopilot is not None:
+        return _error("--autopilot: needs --output attitude | rates")
+    if args.output is not None:
+        try:
+            through = Through(args.output, args.autopilot or "px4")
+        except ValueError as exc:
+            return _error(str(exc))
     vehicle_file = load_vehicle_file(args.config)
     scenario = load_scenario(args.scenario)
     if (unknown := unknown_controller(args.controller)) is not None:
@@ -113,7 +134,7 @@ def run(args: argparse.Namespace) -> int:
         return _error(why)
     controller = make_controller(args.controller, vehicle_file, scenario.controller_rate_hz)
     try:
-        log = run_closed_loop(vehicle_file, scenario, controller, seed=args.seed)
+        log = run_closed_loop(vehicle_file, scenario, controller, seed=args.seed, through=through)
     except ValueError as exc:  # the controller refused a state (NaN ...): a fault, not a setpoint
         print(f"mcopter-offboard simulate: controller fault: {exc}", file=sys.stderr)
         return EXIT_FLIGHT_FAILED

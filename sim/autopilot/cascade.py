@@ -84,7 +84,7 @@ class Cascade:
     def __init__(
         self,
         vehicle: VehicleConfig,
-        personality: SimPersonality,
+        personality: SimPersonality | str,
         params: ParamStore,
         dt_s: float,
         *,
@@ -96,7 +96,7 @@ class Cascade:
         """``params``: the personality's store (gains read from it whenever it changes);
         ``q_enu_flu``: the initial attitude (the first attitude setpoint)."""
         self.vehicle = vehicle
-        self.personality = personality
+        self.personality = SimPersonality(personality)
         self.params = params
         self.firmware = firmware
         self.dt_s = float(dt_s)

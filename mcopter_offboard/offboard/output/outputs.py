@@ -168,10 +168,16 @@ class AttitudeOutput:
     def setpoint(
         self, sp: Setpoint, thrust_n: float, q_enu_flu: np.ndarray, time_ms: int
     ) -> tuple[object, SentOutput]:
+        return self._encode(time_ms, self.command(sp, thrust_n, q_enu_flu))
+
+    def command(self, sp: Setpoint, thrust_n: float, q_enu_flu: np.ndarray) -> SentOutput:
+        """What :meth:`setpoint` sends, without the message: the attitude (or body rates)
+        and normalised thrust an autopilot is asked for (the in-process stage of
+        ``simulate --output`` hands it to the simulator's cascade)."""
         u = self.thrust_model.normalise(thrust_n)
         if self._boost:
             u *= max(tilt_cos(q_enu_flu), MIN_BOOST_COS)
-        return self.attitude_target(time_ms, sp.q_enu_flu_d, sp.w_flu_d, u, q_enu_flu)
+        return self.target(sp.q_enu_flu_d, sp.w_flu_d, u, q_enu_flu)
 
     def idle(self, yaw_enu_rad: float, time_ms: int) -> tuple[object, SentOutput]:
         return self.attitude_target(time_ms, level_attitude(yaw_enu_rad), np.zeros(3), 0.0, None)
@@ -192,6 +198,17 @@ class AttitudeOutput:
     ) -> tuple[object, SentOutput]:
         """SET_ATTITUDE_TARGET from a desired attitude, rate feedforward, thrust in [0, 1];
         ``q_enu_flu`` (measured) closes the attitude loop of the rates form (None: open)."""
+        return self._encode(time_ms, self.target(q_enu_flu_d, w_flu_d, thrust_norm, q_enu_flu))
+
+    def target(
+        self,
+        q_enu_flu_d: np.ndarray,
+        w_flu_d: np.ndarray,
+        thrust_norm: float,
+        q_enu_flu: np.ndarray | None,
+    ) -> SentOutput:
+        """The target of :meth:`attitude_target` in ENU / FLU: the tilt-clipped attitude
+        (attitude form, led if configured) or the body rates (rates form), thrust in [0, 1]."""
         q_d, _ = clip_tilt(q_enu_flu_d, self._max_tilt)
         u = float(min(max(thrust_norm, 0.0), 1.0))
         w_cmd = np.asarray(w_flu_d, dtype=float)
@@ -205,11 +222,13 @@ class AttitudeOutput:
                     lead_attitude(q_enu_flu, w_cmd, self._p_autopilot), self._max_tilt
                 )
             w_cmd = np.zeros(3)
-            mask = MASK_IGNORE_RATES
-        else:
-            mask = MASK_IGNORE_ATTITUDE
-        q_ned_frd = frames.q_ned_frd_from_enu_flu(q_d)
-        w_frd = frames.flu_to_frd(w_cmd)
+        return SentOutput(u, q_d, w_cmd, NO_CONTROLS)
+
+    def _encode(self, time_ms: int, sent: SentOutput) -> tuple[object, SentOutput]:
+        """SET_ATTITUDE_TARGET of ``sent`` (NED / FRD), type_mask of the form."""
+        mask = MASK_IGNORE_RATES if self.mode == "attitude" else MASK_IGNORE_ATTITUDE
+        q_ned_frd = frames.q_ned_frd_from_enu_flu(sent.q_enu_flu)
+        w_frd = frames.flu_to_frd(sent.w_flu)
         msg = self._mav.set_attitude_target_encode(
             time_ms & 0xFFFFFFFF,
             self._target[0],
@@ -219,6 +238,6 @@ class AttitudeOutput:
             float(w_frd[0]),
             float(w_frd[1]),
             float(w_frd[2]),
-            u,
+            sent.thrust_norm,
         )
-        return msg, SentOutput(u, q_d, w_cmd, NO_CONTROLS)
+        return msg, sent
