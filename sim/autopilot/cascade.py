@@ -34,6 +34,7 @@ from mcopter_offboard.config import VehicleConfig
 
 from . import quat
 from .allocation import ControlAllocator
+from .ardupilot_input import AttitudeTarget, InputShaping
 from .attitude_control import AttitudeGains, rate_setpoint
 from .firmware import angle_boost, inverse_thrust_curve, spool_fraction, thrust_curve
 from .modes import SimPersonality
@@ -109,6 +110,9 @@ class Cascade:
         self.rate_ctrl = RateController()
         self.pos_ctrl = PositionController(gravity_m_s2=vehicle.gravity_m_s2)
         self.att_gains = AttitudeGains()
+        self.input_shaping = InputShaping()
+        #: ArduCopter firmware: the attitude target its inputs steer (None: not in use)
+        self._ap_target: AttitudeTarget | None = None
         self._param_version = -1
         self.refresh_params()
         #: outputs of the last loop (telemetry): attitude, body rates, normalised thrust,
@@ -177,6 +181,50 @@ class Cascade:
                 z_vel_max_dn=p("WPNAV_SPEED_DN", 150.0) / 100.0,
                 xy_vel_max=p("WPNAV_SPEED", 1000.0) / 100.0,
             )
+            if self.firmware:
+                self._refresh_ardupilot_attitude()
+
+    def _refresh_ardupilot_attitude(self) -> None:
+        """Firmware: ArduCopter's rate PIDs (ATC_RAT_*, in the cascade's torque units
+        through the two normalisations of :mod:`.allocation`, the yaw error low-passed at
+        ATC_RAT_YAW_FLTE), its angle P gains (ATC_ANG_*_P, no yaw weighting: its
+        thrust-heading split equals the full error for small angles) and input shaping."""
+        p = self.params.value
+        unit = self.alloc.ardupilot_torque_per_unit_nm / self.alloc.torque_per_unit_nm
+
+        def rate(term: str, defaults: Vec) -> Vec:
+            """ATC_RAT_{RLL,PIT,YAW}_<term> in the cascade's (PX4's) torque units."""
+            names = ("ATC_RAT_RLL_", "ATC_RAT_PIT_", "ATC_RAT_YAW_")
+            k = [p(n + term, d) for n, d in zip(names, defaults, strict=True)]
+            return (k[0] * unit[0], k[1] * unit[1], k[2] * unit[2])
+
+        self.rate_ctrl.gains = RateGains(
+            p=rate("P", (0.135, 0.135, 0.18)),
+            i=rate("I", (0.135, 0.135, 0.018)),
+            d=rate("D", (0.0036, 0.0036, 0.0)),
+            ff=rate("FF", (0.0, 0.0, 0.0)),
+            int_lim=rate("IMAX", (0.5, 0.5, 0.5)),
+            dgyro_cutoff_hz=p("ATC_RAT_RLL_FLTD", 20.0),
+            error_filter_hz=(
+                p("ATC_RAT_RLL_FLTE", 0.0),
+                p("ATC_RAT_PIT_FLTE", 0.0),
+                p("ATC_RAT_YAW_FLTE", 2.5),
+            ),
+        )
+        self.att_gains = AttitudeGains(
+            p=(p("ATC_ANG_RLL_P", 4.5), p("ATC_ANG_PIT_P", 4.5), p("ATC_ANG_YAW_P", 4.5)),
+            yaw_weight=1.0,
+            rate_max=AttitudeGains().rate_max,
+        )
+        self.input_shaping = InputShaping(
+            accel_max_rad_s2=(
+                math.radians(p("ATC_ACC_R_MAX", 1100.0)),
+                math.radians(p("ATC_ACC_P_MAX", 1100.0)),
+                math.radians(p("ATC_ACC_Y_MAX", 270.0)),
+            ),
+            input_tc_s=p("ATC_INPUT_TC", 0.15),
+            feedforward=bool(p("ATC_RATE_FF_ENAB", 1)),
+        )
 
     @property
     def position_gains(self) -> PositionGains:
@@ -300,11 +348,29 @@ class Cascade:
             thrust = sp.thrust_norm if sp.thrust_norm is not None else 0.0
             if self.firmware and not self.is_px4 and self.params.value("ATC_ANGLE_BOOST", 0):
                 thrust = angle_boost(thrust, quat.dcm_z(est.q_enu_flu)[2])
+        if self.firmware and not self.is_px4:
+            self._rates(est, self._ardupilot_input(est, sp, landed, dt), thrust, landed, dt)
+            return
         if sp.q_enu_flu is None:
             self.q_enu_flu_sp = est.q_enu_flu
             self._rates(est, sp.w_flu_rad_s or (0.0, 0.0, 0.0), thrust, landed, dt)
             return
         self._attitude(est, sp.q_enu_flu, thrust, sp.yaw_rate_enu_rad_s, sp.w_flu_rad_s, landed, dt)
+
+    def _ardupilot_input(self, est: Estimate, sp: AttitudeSetpoint, landed: bool, dt: float) -> Vec:
+        """Firmware: the rate loop's setpoint from ArduCopter's attitude target, which a
+        quaternion or a body-rate input steers (:mod:`.ardupilot_input`), relaxed to the
+        attitude while landed."""
+        if self._ap_target is None or landed:
+            self._ap_target = AttitudeTarget.relaxed(est.q_enu_flu)
+        w = sp.w_flu_rad_s or (0.0, 0.0, 0.0)
+        args = (est.q_enu_flu, self.att_gains, self.input_shaping, dt)
+        if sp.q_enu_flu is None:
+            self._ap_target, w_sp = self._ap_target.rate_input(w, *args)
+        else:
+            self._ap_target, w_sp = self._ap_target.quaternion_input(sp.q_enu_flu, w, *args)
+        self.q_enu_flu_sp = self._ap_target.q_target_enu_flu
+        return w_sp
 
     def _attitude(
         self,
@@ -350,6 +416,7 @@ class Cascade:
         """Armed on the ground: motors at idle, loops reset."""
         self.reset_loops()
         self._att_cmd = None
+        self._ap_target = None
         self.thrust_norm_sp = 0.0
         self.w_flu_sp_rad_s = (0.0, 0.0, 0.0)
         self._force_cmd = [0.0] * self.n
