@@ -37,11 +37,12 @@ from .allocation import ControlAllocator
 from .ardupilot_input import AttitudeTarget, InputShaping
 from .attitude_control import AttitudeGains, rate_setpoint
 from .firmware import angle_boost, inverse_thrust_curve, spool_fraction, thrust_curve
+from .gains import cascade_gains
 from .modes import SimPersonality
 from .params import ParamStore
 from .position_control import NAN, PositionController, PositionGains, PositionTarget
 from .quat import Quat, Vec
-from .rate_control import RateController, RateGains
+from .rate_control import RateController
 from .setpoints import ActuatorSetpoint, AttitudeSetpoint, RotorSetpoint
 
 if TYPE_CHECKING:
@@ -134,97 +135,15 @@ class Cascade:
         return self.personality is SimPersonality.PX4
 
     def refresh_params(self) -> None:
-        """Gains from the parameter store, if it changed since the last call."""
+        """Gains from the parameter store (:mod:`.gains`), if it changed since the last call."""
         if self.params.version == self._param_version:
             return
         self._param_version = self.params.version
-        p = self.params.value
-        if self.is_px4:
-            self.rate_ctrl.gains = RateGains(
-                p=(p("MC_ROLLRATE_P", 0.15), p("MC_PITCHRATE_P", 0.15), p("MC_YAWRATE_P", 0.2)),
-                i=(p("MC_ROLLRATE_I", 0.2), p("MC_PITCHRATE_I", 0.2), p("MC_YAWRATE_I", 0.1)),
-                d=(p("MC_ROLLRATE_D", 0.003), p("MC_PITCHRATE_D", 0.003), p("MC_YAWRATE_D", 0)),
-                ff=(p("MC_ROLLRATE_FF", 0), p("MC_PITCHRATE_FF", 0), p("MC_YAWRATE_FF", 0)),
-                int_lim=(p("MC_RR_INT_LIM", 0.3), p("MC_PR_INT_LIM", 0.3), p("MC_YR_INT_LIM", 0.3)),
-            )
-            self.att_gains = AttitudeGains(
-                p=(p("MC_ROLL_P", 6.5), p("MC_PITCH_P", 6.5), p("MC_YAW_P", 2.8)),
-                yaw_weight=p("MC_YAW_WEIGHT", 0.4),
-                rate_max=tuple(
-                    math.radians(p(n, d))
-                    for n, d in (
-                        ("MC_ROLLRATE_MAX", 220.0),
-                        ("MC_PITCHRATE_MAX", 220.0),
-                        ("MC_YAWRATE_MAX", 200.0),
-                    )
-                ),
-            )
-            self.pos_ctrl.gains = PositionGains(
-                xy_p=p("MPC_XY_P", 0.95),
-                z_p=p("MPC_Z_P", 1.0),
-                xy_vel_p=p("MPC_XY_VEL_P_ACC", 1.8),
-                xy_vel_i=p("MPC_XY_VEL_I_ACC", 0.4),
-                xy_vel_d=p("MPC_XY_VEL_D_ACC", 0.2),
-                z_vel_p=p("MPC_Z_VEL_P_ACC", 4.0),
-                z_vel_i=p("MPC_Z_VEL_I_ACC", 2.0),
-                z_vel_d=p("MPC_Z_VEL_D_ACC", 0.0),
-                xy_vel_max=p("MPC_XY_VEL_MAX", 12.0),
-                z_vel_max_up=p("MPC_Z_VEL_MAX_UP", 3.0),
-                z_vel_max_dn=p("MPC_Z_VEL_MAX_DN", 1.5),
-                tilt_max_rad=math.radians(p("MPC_TILTMAX_AIR", 45.0)),
-                thr_min=p("MPC_THR_MIN", 0.05),
-                thr_max=p("MPC_THR_MAX", 1.0),
-            )
-        else:
-            self.pos_ctrl.gains = PositionGains(
-                z_vel_max_up=p("WPNAV_SPEED_UP", 250.0) / 100.0,
-                z_vel_max_dn=p("WPNAV_SPEED_DN", 150.0) / 100.0,
-                xy_vel_max=p("WPNAV_SPEED", 1000.0) / 100.0,
-            )
-            if self.firmware:
-                self._refresh_ardupilot_attitude()
-
-    def _refresh_ardupilot_attitude(self) -> None:
-        """Firmware: ArduCopter's rate PIDs (ATC_RAT_*, in the cascade's torque units
-        through the two normalisations of :mod:`.allocation`, the yaw error low-passed at
-        ATC_RAT_YAW_FLTE), its angle P gains (ATC_ANG_*_P, no yaw weighting: its
-        thrust-heading split equals the full error for small angles) and input shaping."""
-        p = self.params.value
-        unit = self.alloc.ardupilot_torque_per_unit_nm / self.alloc.torque_per_unit_nm
-
-        def rate(term: str, defaults: Vec) -> Vec:
-            """ATC_RAT_{RLL,PIT,YAW}_<term> in the cascade's (PX4's) torque units."""
-            names = ("ATC_RAT_RLL_", "ATC_RAT_PIT_", "ATC_RAT_YAW_")
-            k = [p(n + term, d) for n, d in zip(names, defaults, strict=True)]
-            return (k[0] * unit[0], k[1] * unit[1], k[2] * unit[2])
-
-        self.rate_ctrl.gains = RateGains(
-            p=rate("P", (0.135, 0.135, 0.18)),
-            i=rate("I", (0.135, 0.135, 0.018)),
-            d=rate("D", (0.0036, 0.0036, 0.0)),
-            ff=rate("FF", (0.0, 0.0, 0.0)),
-            int_lim=rate("IMAX", (0.5, 0.5, 0.5)),
-            dgyro_cutoff_hz=p("ATC_RAT_RLL_FLTD", 20.0),
-            error_filter_hz=(
-                p("ATC_RAT_RLL_FLTE", 0.0),
-                p("ATC_RAT_PIT_FLTE", 0.0),
-                p("ATC_RAT_YAW_FLTE", 2.5),
-            ),
-        )
-        self.att_gains = AttitudeGains(
-            p=(p("ATC_ANG_RLL_P", 4.5), p("ATC_ANG_PIT_P", 4.5), p("ATC_ANG_YAW_P", 4.5)),
-            yaw_weight=1.0,
-            rate_max=AttitudeGains().rate_max,
-        )
-        self.input_shaping = InputShaping(
-            accel_max_rad_s2=(
-                math.radians(p("ATC_ACC_R_MAX", 1100.0)),
-                math.radians(p("ATC_ACC_P_MAX", 1100.0)),
-                math.radians(p("ATC_ACC_Y_MAX", 270.0)),
-            ),
-            input_tc_s=p("ATC_INPUT_TC", 0.15),
-            feedforward=bool(p("ATC_RATE_FF_ENAB", 1)),
-        )
+        g = cascade_gains(self.params, px4=self.is_px4, firmware=self.firmware, alloc=self.alloc)
+        self.rate_ctrl.gains = g.rate
+        self.att_gains = g.attitude
+        self.pos_ctrl.gains = g.position
+        self.input_shaping = g.shaping
 
     @property
     def position_gains(self) -> PositionGains:
