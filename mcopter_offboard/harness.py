@@ -234,9 +234,16 @@ class _StateFeed:
 
 class _AutopilotLink:
     """The law's setpoint as the in-process autopilot receives it: the attitude or rates
-    output's target (ENU / FLU, normalised thrust) as the simulator's AttitudeSetpoint."""
+    output's target (ENU / FLU, normalised thrust) as the simulator's AttitudeSetpoint.
 
-    def __init__(self, through: Through, vehicle: Any, stage: Any) -> None:
+    The output is configured as ``fly`` configures it (``mission.handshake.make_output``):
+    the vehicle file's ``autopilot:`` section (hover thrust, ``attitude_gain``,
+    ``attitude_lead``), else what fly reads from the vehicle (its hover thrust parameter,
+    its attitude P gains), and the mission schema's default tilt and rate limits. Not
+    applied in-process: the online hover-thrust correction and ``attitude_time_constant_s``
+    (the simulator's thrust is exact; the law sees the reference at the sample time)."""
+
+    def __init__(self, through: Through, vehicle_file: VehicleFile, stage: Any) -> None:
         from mcopter_sim.autopilot.setpoints import AttitudeSetpoint
 
         from .config.mission import SafetyConfig
@@ -245,15 +252,17 @@ class _AutopilotLink:
         from .offboard.vehicle.autopilot import ARDUPILOT, PX4
 
         self._setpoint = AttitudeSetpoint
+        vehicle, cfg = vehicle_file.vehicle, vehicle_file.autopilot
         personality = PX4 if through.autopilot == "px4" else ARDUPILOT
-        params = stage.params  # what fly reads from the vehicle: hover thrust, attitude P
-        self.hover_norm = params.get(personality.hover_thrust_param)
-        gains = tuple(
+        params = stage.params  # what fly reads from the vehicle
+        self.hover_norm = cfg.hover_thrust or params.get(personality.hover_thrust_param)
+        autopilot_p = tuple(
             params.value(name, default)
             for name, default in zip(
                 personality.attitude_p_params, personality.attitude_p_defaults, strict=True
             )
         )
+        lead = through.output == "attitude" and cfg.attitude_lead
         limits = SafetyConfig.model_fields  # the mission defaults fly clips with
         self.output = AttitudeOutput(
             through.output,
@@ -262,7 +271,8 @@ class _AutopilotLink:
             ThrustModel(vehicle.mass_kg * vehicle.gravity_m_s2 / self.hover_norm),
             max_tilt_rad=math.radians(limits["max_tilt_deg"].default),
             max_rate_rad_s=limits["max_rate_rad_s"].default,
-            attitude_gain=gains,
+            attitude_gain=cfg.attitude_gain or autopilot_p,
+            autopilot_p=autopilot_p if lead else None,
         )
 
     def target(self, sp: Setpoint, state: VehicleState) -> Any:
@@ -367,7 +377,7 @@ def run_closed_loop(
 
         q0 = tuple(plant.state.q_enu_flu.tolist())
         stage = CascadeStage(vf.vehicle, through.autopilot, plant.dt_s, q_enu_flu=q0)
-        link = _AutopilotLink(through, vf.vehicle, stage)
+        link = _AutopilotLink(through, vf, stage)
     policy = _ControllerPolicy(ctrl, sc, plant, rec, link)
     sim = simulate(
         plant,
