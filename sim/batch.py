@@ -16,7 +16,7 @@ import numpy as np
 
 from mcopter_offboard.config import ScenarioConfig, VehicleConfig
 
-from .dynamics import ArrayOps
+from .dynamics import PlantArrayOps
 from .plant import (
     build_engine,
     initial_state,
@@ -83,7 +83,9 @@ class BatchPlant:
             raise ValueError(f"{len(starts)} initial states for {self.n} vehicles")
         self.n_rotors = vehicles[0].n_rotors
         self.dt_s = 1.0 / resolve_rate(scenario, physics_rate_hz)
-        self._engine = build_engine(vehicles, scenario, self.seeds, self.dt_s, starts, ArrayOps)
+        self._engine = build_engine(
+            vehicles, scenario, self.seeds, self.dt_s, starts, PlantArrayOps
+        )
 
     @property
     def t_s(self) -> float:

@@ -277,7 +277,7 @@ def derivative(
     return (vx, vy, vz, ax, ay, az, dqw, dqx, dqy, dqz, dwx, dwy, dwz, *domegas)
 
 
-class FloatOps:
+class PlantFloatOps:
     """Container operations on a tuple of floats (one vehicle)."""
 
     sqrt = staticmethod(math.sqrt)
@@ -324,7 +324,7 @@ class FloatOps:
     any = staticmethod(bool)
 
 
-class ArrayOps:
+class PlantArrayOps:
     """Container operations on a (components, N) array (a batch, structure of arrays)."""
 
     sqrt = staticmethod(np.sqrt)
@@ -354,10 +354,10 @@ class ArrayOps:
     any = staticmethod(np.any)
 
 
-Ops = type[FloatOps] | type[ArrayOps]
+PlantOps = type[PlantFloatOps] | type[PlantArrayOps]
 
 
-def rk4(f: Callable[[int, State], Sequence[Scalar]], y: State, h: float, ops: Ops) -> State:
+def rk4(f: Callable[[int, State], Sequence[Scalar]], y: State, h: float, ops: PlantOps) -> State:
     """One classical Runge-Kutta step of size ``h``; ``f(stage, y)`` with stage 0, 1, 2 for
     times t, t + h/2, t + h."""
     half = 0.5 * h
@@ -368,7 +368,7 @@ def rk4(f: Callable[[int, State], Sequence[Scalar]], y: State, h: float, ops: Op
     return ops.rk4_sum(y, h / 6.0, k1, k2, k3, k4)
 
 
-def renormalized(y: State, ops: Ops) -> State:
+def renormalized(y: State, ops: PlantOps) -> State:
     """``y`` with a unit attitude quaternion."""
     qw, qx, qy, qz = y[6:10]
     inv = 1.0 / ops.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)

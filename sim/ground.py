@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 from mcopter_offboard.config.scenario import GroundConfig
 
-from .dynamics import Ops, Scalar, State
+from .dynamics import PlantOps, Scalar, State
 from .state import N_RIGID
 
 
@@ -42,7 +42,7 @@ class Ground:
         )
 
     def contact(
-        self, y_prev: State, y_new: State, landed: Scalar, crashed: Scalar, ops: Ops
+        self, y_prev: State, y_new: State, landed: Scalar, crashed: Scalar, ops: PlantOps
     ) -> tuple[State, Scalar, Scalar]:
         """Apply the rules above: returns (state, landed, crashed) after the step."""
         pz = y_new[2]

@@ -25,7 +25,7 @@ from mcopter_offboard.config import ScenarioConfig, VehicleConfig
 from mcopter_offboard.config.scenario import TIME_TOLERANCE_S, ParameterEvent
 
 from .disturbances import AeroAcceleration
-from .dynamics import FloatOps, Ops, Params, Scalar, State, derivative, renormalized, rk4
+from .dynamics import Params, PlantFloatOps, PlantOps, Scalar, State, derivative, renormalized, rk4
 from .ground import Ground
 from .rotors import RotorSet
 from .state import N_RIGID, RigidBodyState, rotation_matrix, yaw_quaternion
@@ -40,7 +40,7 @@ class Engine:
     def __init__(
         self,
         *,
-        ops: Ops,
+        ops: PlantOps,
         make_params: Callable[[float, float], Params],
         events: Sequence[ParameterEvent],
         omega_limits: tuple[Scalar, Scalar],
@@ -198,7 +198,7 @@ class Plant:
         self.rotors = RotorSet.from_vehicle(self.nominal_vehicle)
         start = initial if initial is not None else initial_state(self.nominal_vehicle, scenario)
         self._engine = build_engine(
-            [self.nominal_vehicle], scenario, [self.seed], self.dt_s, [start], FloatOps
+            [self.nominal_vehicle], scenario, [self.seed], self.dt_s, [start], PlantFloatOps
         )
         self._cache: dict[str, Any] = {}
 
@@ -318,12 +318,12 @@ def build_engine(
     seeds: Sequence[int],
     dt_s: float,
     starts: Sequence[RigidBodyState],
-    ops: Ops,
+    ops: PlantOps,
 ) -> Engine:
-    """An :class:`Engine` for one vehicle (FloatOps) or a batch (ArrayOps)."""
-    from .dynamics import ArrayOps, stack_params
+    """An :class:`Engine` for one vehicle (PlantFloatOps) or a batch (PlantArrayOps)."""
+    from .dynamics import PlantArrayOps, stack_params
 
-    scalar = ops is FloatOps
+    scalar = ops is PlantFloatOps
     drag = scenario.disturbances.drag if scenario is not None else None
     ground_cfg = scenario.ground if scenario is not None else None
     ground = Ground.from_config(ground_cfg) if ground_cfg is not None else Ground()
@@ -358,7 +358,7 @@ def build_engine(
         aero = AeroAcceleration()
         wind = WindField((0.0, 0.0, 0.0), None, dt_s, seeds, scalar=scalar)
         events = ()
-    assert ops in (FloatOps, ArrayOps)
+    assert ops in (PlantFloatOps, PlantArrayOps)
     return Engine(
         ops=ops,
         make_params=make_params,
