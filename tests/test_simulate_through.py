@@ -6,7 +6,7 @@ Measured on the paper scenario (configs/scenarios/paper_square.yaml, seed 0, mot
 configs/scenarios/paper_square.yaml --out DIR --output O [--autopilot A]``, position RMSE:
 straight to the rotors 3.13 mm; with the vehicle file's ``autopilot:`` section (attitude
 form led, rates form's own 20 / 20 / 3 1/s attitude loop) PX4 attitude 3.10 mm, PX4 rates
-3.09 mm, ArduPilot rates 3.09 mm, as fly flies it over loopback MAVLink against
+3.09 mm, ArduPilot rates 3.10 mm, as fly flies it over loopback MAVLink against
 mcopter-sim (docs/offboard.md: attitude (lead) 3.10 mm, rates 3.09 mm). With the
 autopilot's own attitude gains and no lead: 22.00 / 23.04 / 53.78 mm (ArduPilot's
 ATC_ANG_*_P 4.5 against PX4's MC_*_P 6.5 / 6.5 / 2.8 in the rates form).
