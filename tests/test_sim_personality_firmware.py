@@ -29,7 +29,7 @@ from mcopter_sim.autopilot.firmware import (
     inverse_thrust_curve,
     thrust_curve,
 )
-from mcopter_sim.autopilot.modes import Personality
+from mcopter_sim.autopilot.modes import SimPersonality
 from mcopter_sim.mavlink import VehicleCore
 from mcopter_sim.mavlink.dialect import mavlink as M
 
@@ -146,7 +146,7 @@ def test_px4_disarm_refused_until_the_land_detector_says_landed(sih):
     link = px4(sih)
     hover = link.core.autopilot.true_hover_thrust()
     t_down = _px4_land(link, hover)
-    assert link.core.autopilot.land_detector.landed is False  # touched, not yet detected
+    assert link.core.autopilot.commander.land_detector.landed is False  # touched, not yet detected
     link.run(2.8 - (link.core.t_s - t_down), lambda: link.attitude(thrust=0.0))
     msgs = link.command(ARM, 0) + link.run(0.002)
     assert of(msgs, "COMMAND_ACK")[0].result == M.MAV_RESULT_TEMPORARILY_REJECTED
@@ -191,7 +191,7 @@ def test_px4_thr_mdl_fac_the_motor_lacks_bends_the_thrust(sih):
     """THR_MDL_FAC 0.5 on SIH's linear motor (SIM_THR_CURVE 0): a rotor's 0.5 becomes
     (-(1-f) + sqrt((1-f)^2 + 4 f 0.5)) / 2f = 0.618 of its force, 0.25 -> 0.366."""
     core = VehicleCore(sih, scenario(), firmware=True, params={"THR_MDL_FAC": 0.5})
-    fraction = core.autopilot.motor_force_fraction
+    fraction = core.autopilot.cascade.motor_force_fraction
     assert fraction(0.5) == pytest.approx(0.6180340, abs=1e-6)
     assert fraction(0.25) == pytest.approx(0.3660254, abs=1e-6)
     assert (fraction(0.0), fraction(1.0)) == (0.0, 1.0)
@@ -299,7 +299,7 @@ def test_ardupilot_gcs_failsafe_lands_after_fs_gcs_timeout(sitl):
 def test_estimator_velocity_error_statistics():
     """PX4 SIH's EKF2 velocity error: 0.25 m/s horizontally (docs/firmware.md: 0.2-0.6 m/s
     for seconds), smooth (derivative about 0.2 m/s^2 RMS at 125 Hz), same seed same series."""
-    spec = ESTIMATE_ERRORS[Personality.PX4]
+    spec = ESTIMATE_ERRORS[SimPersonality.PX4]
     err = EstimateError(spec, 3)
     x = np.array([err.at(k * 0.008).copy() for k in range(1, 100_000)])[2000:]
     assert x.std(axis=0) == pytest.approx([0.25, 0.25, 0.05], rel=0.15)
@@ -344,7 +344,8 @@ def test_ardupilot_rate_input_is_integrated_into_an_attitude_target(sitl):
     _ap_armed(link, 0.0)
     link.run(0.5, lambda: link.attitude(thrust=0.0, mask=rates_only, rates=(0.3, 0.0, 0.0)))
     ap = link.core.autopilot
-    assert ap.landed and ap.q_sp == ap.est.q  # relaxed while landed
+    # relaxed while landed
+    assert ap.landed and ap.cascade.q_enu_flu_sp == ap.commander.est.q_enu_flu
     assert link.param("ATC_ANG_RLL_P")[0].param_value == pytest.approx(4.5)
     for firmware in (True, False):
         core = VehicleCore(
@@ -361,17 +362,18 @@ def test_ardupilot_rate_input_is_integrated_into_an_attitude_target(sitl):
             return lambda: air.attitude(thrust=0.39, mask=mask, rates=rates)
 
         air.run(3.0, send((0.0, 0.0, 0.0), mask=7))
-        roll0 = _roll(core.autopilot.est.q)
+        roll0 = _roll(core.autopilot.commander.est.q_enu_flu)
         air.run(0.5, send((0.3, 0.0, 0.0)))
         air.run(1.0, send((0.0, 0.0, 0.0)))
         ap = core.autopilot
         if firmware:
             # 0.3 rad/s for 0.5 s: the ATC_ACC_R_MAX slew loses on the way up what it
             # gains on the way down
-            assert _roll(ap.q_sp) - roll0 == pytest.approx(0.15, abs=1e-3)
-            assert _roll(ap.est.q) == pytest.approx(_roll(ap.q_sp), abs=0.005)
+            assert _roll(ap.cascade.q_enu_flu_sp) - roll0 == pytest.approx(0.15, abs=1e-3)
+            roll_sp = _roll(ap.cascade.q_enu_flu_sp)
+            assert _roll(ap.commander.est.q_enu_flu) == pytest.approx(roll_sp, abs=0.005)
         else:
-            assert ap.q_sp == ap.est.q
+            assert ap.cascade.q_enu_flu_sp == ap.commander.est.q_enu_flu
 
 
 def _event_sequences(msgs) -> list[int]:
