@@ -92,20 +92,29 @@ def test_command_filter_spreads_a_step_of_r_d():
 
 @pytest.mark.parametrize("kind", ["implicit", "explicit"])
 def test_discretisation_switch_selects_the_step(kind):
-    law = _law(discretization_rotation=kind, horizon_rotation_s=0.016)
-    law.update(_state(0.0, q=(1.0, 0, 0, 0), v=(0, 0, 0), w=(0.01, 0, 0)), _ref())
+    # yaw rate 1e-4 rad/s: inside the implicit zone tau h alpha of both horizons, where the
+    # selection w / (tau h alpha) depends on the horizon
+    law = _law(discretization_rotation=kind, horizon_rotation_s=0.016, horizon_yaw_s=0.1)
+    law.update(_state(0.0, q=(1.0, 0, 0, 0), v=(0, 0, 0), w=(0.01, 0, 1e-4)), _ref())
     z2 = law.diagnostics().z2[:3]
     g = law.gains
     limit = g.integral_limit_rotation
-    implicit = implicit_super_twisting(
-        z2, (0.0,) * 3, g.k2_rotation, g.alpha_rotation, DT, limit, 0.016
-    )[1]
+
+    def implicit_nu(horizons):
+        return implicit_super_twisting(
+            z2, (0.0,) * 3, g.k2_rotation, g.alpha_rotation, DT, limit, horizons
+        )[1]
+
+    implicit = implicit_nu((0.016, 0.016, 0.1))
     explicit = super_twisting(
         z2, (0.0,) * 3, g.k2_rotation, g.alpha_rotation, DT, limit, g.boundary_layer_rotation
     )[1]
     want, other = (implicit, explicit) if kind == "implicit" else (explicit, implicit)
     assert np.allclose(law.state.nu_rotation, want, atol=1e-15)
     assert np.abs(np.subtract(want, other)).max() > 1e-4
+    # the yaw horizon acts on yaw only: with the roll/pitch horizon on yaw, yaw's nu differs
+    same = implicit_nu((0.016,) * 3)
+    assert same[:2] == implicit[:2] and abs(same[2] - implicit[2]) > 1e-3
 
 
 def test_moment_point_switch_moves_the_translational_error_by_the_moment_arm():

@@ -42,7 +42,7 @@ def test_implicit_step_inside_the_zone_is_the_known_two_step_solution():
     # |s0| <= h^2 alpha: (s0, 0) -> (0, s0 / h) -> (0, 0) (to round-off), then exactly 0
     s0 = 0.1
     assert s0 <= H * H * ALPHA[0]
-    traj = _fly(implicit_super_twisting, s0, 4, horizon_s=H)
+    traj = _fly(implicit_super_twisting, s0, 4, horizon_s=(H, H, H))
     assert traj[0] == pytest.approx((0.0, s0 / H), abs=1e-15)
     assert traj[1] == pytest.approx((0.0, 0.0), abs=1e-15)
     assert traj[3] == (0.0, 0.0)
@@ -50,7 +50,9 @@ def test_implicit_step_inside_the_zone_is_the_known_two_step_solution():
 
 def test_implicit_step_solves_its_implicit_equation_outside_the_zone():
     s0 = 2.0
-    (u, *_), (n1, *_) = implicit_super_twisting((s0, 0, 0), (0, 0, 0), K2, ALPHA, H, 100.0, H)
+    (u, *_), (n1, *_) = implicit_super_twisting(
+        (s0, 0, 0), (0, 0, 0), K2, ALPHA, H, 100.0, (H, H, H)
+    )
     s1 = s0 - H * u
     assert n1 == pytest.approx(H * ALPHA[0])
     # s1 = s0 - h k2 |s1|^1/2 sign(s1) - h^2 alpha sign(s1), s1 of the sign of s0
@@ -59,11 +61,11 @@ def test_implicit_step_solves_its_implicit_equation_outside_the_zone():
 
 
 def test_implicit_reaches_exactly_zero_in_finite_time_where_explicit_chatters():
-    implicit = _fly(implicit_super_twisting, 2.0, 40, horizon_s=H)
+    implicit = _fly(implicit_super_twisting, 2.0, 40, horizon_s=(H, H, H))
     first = next(k for k, (s, nu) in enumerate(implicit) if s == 0.0 and nu == 0.0)
     assert first < 15
     assert all(s == 0.0 and nu == 0.0 for s, nu in implicit[first:])
-    semi = _fly(semi_implicit_super_twisting, 2.0, 40, horizon_s=H)
+    semi = _fly(semi_implicit_super_twisting, 2.0, 40, horizon_s=(H, H, H))
     assert max(abs(s) for s, _ in semi[15:]) < 1e-12
     # the explicit Euler step of the same gains keeps a limit cycle of order h^2 alpha
     s, nu = (2.0, 0.0, 0.0), (0.0, 0.0, 0.0)
@@ -79,7 +81,7 @@ def test_implicit_reaches_exactly_zero_in_finite_time_where_explicit_chatters():
 
 def test_implicit_constant_disturbance_fixed_point_is_nu_d_and_s_tau_d():
     d = 1.0  # |d| < alpha
-    traj = _fly(implicit_super_twisting, 0.5, 200, d=d, horizon_s=H)
+    traj = _fly(implicit_super_twisting, 0.5, 200, d=d, horizon_s=(H, H, H))
     s, nu = traj[-1]
     assert nu == pytest.approx(d, abs=1e-12)
     assert s == pytest.approx(H * d, abs=1e-12)
@@ -90,9 +92,9 @@ def test_batched_member_equals_single(step):
     rng = np.random.default_rng(3)
     s = rng.normal(size=(3, 5))
     nu = rng.normal(size=(3, 5))
-    ub, nb = step(tuple(s), tuple(nu), K2, ALPHA, 0.004, 0.5, 0.012, ops=ARRAYS)
+    ub, nb = step(tuple(s), tuple(nu), K2, ALPHA, 0.004, 0.5, (0.012,) * 3, ops=ARRAYS)
     for k in range(5):
-        us, ns = step(tuple(s[:, k]), tuple(nu[:, k]), K2, ALPHA, 0.004, 0.5, 0.012)
+        us, ns = step(tuple(s[:, k]), tuple(nu[:, k]), K2, ALPHA, 0.004, 0.5, (0.012,) * 3)
         assert np.array_equal([b[k] for b in ub], us)
         assert np.array_equal([b[k] for b in nb], ns)
         assert all(abs(x) <= 0.5 for x in ns)  # the integral bound

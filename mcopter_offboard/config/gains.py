@@ -132,6 +132,11 @@ class SensingDesign(Frozen):
         default=0.0,
         description="tau of the implicit translational step [s]; 0 = one loop period; <= 1",
     )
+    horizon_yaw_s: _HORIZON = Field(
+        default=0.0,
+        description="tau of the implicit rotational step on the yaw axis [s] (a lagged "
+        "rotor's yaw torque is mostly its reaction torque); 0 = horizon_rotation_s; <= 1",
+    )
 
 
 class MotorSTAGains(Frozen):

@@ -223,8 +223,8 @@ class _Constants:
     predictor_position: float
     filter_wn: float
     filter_zeta: float
-    horizon_rotation: float
-    horizon_translation: float
+    horizon_rotation: Vec
+    horizon_translation: Vec
 
 
 def _constants(vehicle: VehicleConfig, g: MotorSTAGains, rate_hz: float) -> _Constants:
@@ -237,6 +237,8 @@ def _constants(vehicle: VehicleConfig, g: MotorSTAGains, rate_hz: float) -> _Con
         twist_r = (lin.k_rotation, lin.ki_rotation)
         twist_t = (lin.k_translation, lin.ki_translation)
     dt = 1.0 / float(rate_hz)
+    h_r = float(g.sensing.horizon_rotation_s) or dt
+    h_t = float(g.sensing.horizon_translation_s) or dt
     return _Constants(
         dt=dt,
         max_dt=MAX_STEP_PERIODS * dt,
@@ -255,8 +257,8 @@ def _constants(vehicle: VehicleConfig, g: MotorSTAGains, rate_hz: float) -> _Con
         predictor_position=float(g.sensing.predictor_position_rad_s),
         filter_wn=float(g.sensing.command_filter_rad_s),
         filter_zeta=float(g.sensing.command_filter_damping),
-        horizon_rotation=float(g.sensing.horizon_rotation_s) or dt,
-        horizon_translation=float(g.sensing.horizon_translation_s) or dt,
+        horizon_rotation=(h_r, h_r, float(g.sensing.horizon_yaw_s) or h_r),
+        horizon_translation=(h_t, h_t, h_t),
     )
 
 

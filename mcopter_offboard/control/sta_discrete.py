@@ -82,17 +82,17 @@ def discrete_super_twisting(
     alpha: Sequence[Scalar],
     dt: Scalar,
     limit: Scalar,
-    horizon_s: Scalar,
+    horizon_s: Sequence[Scalar],
     kind: Discretisation,
     ops: Ops = FLOATS,
 ) -> tuple[Vec, Vec]:
     """One implicit or semi-implicit step per axis (module docstring), horizon
-    ``tau = horizon_s`` [s]: ``(u, nu_next)``."""
+    ``tau = horizon_s`` [s] per axis: ``(u, nu_next)``."""
     axis = _implicit if kind == "implicit" else _semi_implicit
     u = []
     nxt = []
-    for si, ni, ki, ai in zip(s, nu, k2, alpha, strict=True):
-        root, sigma = axis(si, si - horizon_s * ni, ki, horizon_s * dt * ai, horizon_s, ops)
+    for si, ni, ki, ai, h in zip(s, nu, k2, alpha, horizon_s, strict=True):
+        root, sigma = axis(si, si - h * ni, ki, h * dt * ai, h, ops)
         n1 = ops.minimum(ops.maximum(ni + dt * ai * sigma, -limit), limit)
         u.append(ki * root * sigma + n1)
         nxt.append(n1)
