@@ -243,8 +243,9 @@ def _loader_for(path: Path) -> object:
         return load_mission
     if path.parent.name == "spreads":
         return load_spread
-    if path.parent.name == "spaces":  # gain paths checked against the paper's vehicle
-        return lambda p: load_space(p, cfg.read_yaml(ROOT / "configs/paper_quad.yaml"))
+    if path.parent.name == "spaces":  # gain paths checked against the paper's vehicle with
+        # its sensing section (paper_quad.yaml's keys and the sensing design's)
+        return lambda p: load_space(p, cfg.read_yaml(ROOT / "configs/paper_quad_sensing.yaml"))
     return load_vehicle_file
 
 

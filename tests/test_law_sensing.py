@@ -117,6 +117,20 @@ def test_discretisation_switch_selects_the_step(kind):
     assert same[:2] == implicit[:2] and abs(same[2] - implicit[2]) > 1e-3
 
 
+def test_yaw_torque_from_yaw_drops_the_tilt_projection_of_roll_and_pitch():
+    # tilted 0.1 rad in roll, 0.1 m behind in x (a pitch demand): off, the body-z torque
+    # carries Jz (R^T alpha_world)_z with the world pitch acceleration's tilt share; on, the
+    # yaw row alone. Level, the two are one law.
+    on, off = _law(yaw_torque_from_yaw=True), _law()
+    for q, tilted in ((Q_TILT, True), ((1.0, 0.0, 0.0, 0.0), False)):
+        for law in (on, off):
+            law.reset()
+            law.update(_state(0.0, q=q), _ref(p=(0.4, -0.2, 1.0)))
+        t_on, t_off = (np.array(law.diagnostics().torque_request_nm) for law in (on, off))
+        assert np.allclose(t_on[:2], t_off[:2], atol=1e-12)
+        assert (abs(t_on[2] - t_off[2]) > 1e-3) == tilted, (t_on, t_off)
+
+
 def test_moment_point_switch_moves_the_translational_error_by_the_moment_arm():
     far = (3.0, -2.0, 1.0)
     com, org = _law(), _law(moment_point="world_origin")
@@ -149,20 +163,34 @@ def test_ablation_names_turn_one_switch_off():
     assert g.ablation("explicit").sensing.discretization_rotation == "explicit"
     assert g.ablation("world_origin").moment_point == "world_origin"
     assert g.ablation("no_command_filter").sensing.command_filter_rad_s == 0.0
+    yaw = g.model_copy(
+        update={"sensing": g.sensing.model_copy(update={"yaw_torque_from_yaw": True})}
+    )
+    assert not yaw.ablation("yaw_coupled").sensing.yaw_torque_from_yaw
     with pytest.raises(ValueError, match="unknown ablation"):
         g.ablation("nonsense")
 
 
-def test_sensing_design_flies_sensing_moderate_where_the_paper_gains_diverge():
+def test_sensing_design_flies_sensing_moderate_within_the_total_variation_bound():
+    """Issue 13's Done-when: a short fleet on a family scenario, no divergence, and the law's
+    rotor-command total variation at most 1.5x the best baseline's (pid_tuned_model_error,
+    the lowest RMSE of the baselines there: 33.7 mm, 20 seeds, docs/results.md); the
+    paper's gains diverge on the same draws."""
     sc = load_scenario(ROOT / "configs" / "scenarios" / "sensing_moderate.yaml")
     sc = sc.model_copy(
         update={"duration_s": 12.0}
     )  # through the +0.5 m/s^2 step and the mass event
     draws = load_spread(ROOT / "configs" / "spreads" / "seeds.yaml").draws(3)
-    law = fly_fleet("motor_sta", [SENSING] * 3, sc, draws)
-    paper = fly_fleet("motor_sta", [VF] * 3, sc, draws)
-    for r in law:
+    pid = load_vehicle_file(ROOT / "configs" / "tuned" / "pid_model_error.yaml")
+    runs = fly_fleet(
+        ["motor_sta"] * 6 + ["pid"] * 3, [SENSING] * 3 + [VF] * 3 + [pid] * 3, sc, draws * 3
+    )
+    law, paper, base = runs[:3], runs[3:6], runs[6:]
+    for r in law + base:
         assert not r.failed
         assert r.metrics.rmse_position_m < 0.05
         assert r.metrics.saturation_fraction <= 0.01
     assert sum(r.failed for r in paper) >= 2  # the paper's gains: 1.1 m / 0.8 m (issue 13)
+    tv_law = np.median([r.metrics.control_total_variation for r in law])
+    tv_base = np.median([r.metrics.control_total_variation for r in base])
+    assert tv_law <= 1.5 * tv_base, (tv_law, tv_base)

@@ -132,6 +132,12 @@ class SensingDesign(Frozen):
         default=0.0,
         description="tau of the implicit translational step [s]; 0 = one loop period; <= 1",
     )
+    yaw_torque_from_yaw: bool = Field(
+        default=False,
+        description="body-z torque from the yaw axis only: the world-frame roll and pitch "
+        "accelerations are not projected onto body z (at a tilt theta they ask theta of "
+        "themselves of the weak yaw torque)",
+    )
     horizon_yaw_s: _HORIZON = Field(
         default=0.0,
         description="tau of the implicit rotational step on the yaw axis [s] (a lagged "
@@ -248,6 +254,7 @@ ABLATIONS: dict[str, tuple[tuple[str, object], ...]] = {
         ("sensing.discretization_translation", "explicit"),
     ),
     "no_command_filter": (("sensing.command_filter_rad_s", 0.0),),
+    "yaw_coupled": (("sensing.yaw_torque_from_yaw", False),),
 }
 
 

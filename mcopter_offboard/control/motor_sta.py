@@ -307,6 +307,9 @@ class MotorSTALaw:
             _same("predict_attitude", [d.predict_attitude for d in sensing])
         )
         self._filter = bool(_same("command filter", [d.command_filter_rad_s > 0 for d in sensing]))
+        self._yaw_from_yaw = bool(
+            _same("yaw_torque_from_yaw", [d.yaw_torque_from_yaw for d in sensing])
+        )
         self._filter_ff = self._filter and bool(
             _same("command_filter_feedforward", [d.command_filter_feedforward for d in sensing])
         )
@@ -401,7 +404,10 @@ class MotorSTALaw:
             -(w_sd_dot[1] + sta_r[1]),
             -(w_sd_dot[2] + sta_r[2]),
         )
-        torque = self._torque(mat_t_vec(rot, alpha_w), w_b, law.rotor_speeds)  # final equation
+        alpha_b = mat_t_vec(rot, alpha_w)
+        if self._yaw_from_yaw:  # body z: the yaw row alone, not the tilt x roll/pitch terms
+            alpha_b = (alpha_b[0], alpha_b[1], rot[2][2] * alpha_w[2])
+        torque = self._torque(alpha_b, w_b, law.rotor_speeds)  # final equation
         # 6. allocation and the rotor commands
         _, speeds, thrust_out, torque_out, saturated = self.allocator.parts(thrust, torque)
 
