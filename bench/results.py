@@ -44,6 +44,7 @@ from mcopter_offboard.fleet.summary import percentile, write_csv
 
 VEHICLE = "configs/paper_quad.yaml"
 SENSING = "configs/paper_quad_sensing.yaml"
+SENSING_MILD = "configs/paper_quad_sensing_mild.yaml"
 SCENARIOS = (
     "paper_square",
     "paper_square_realistic",
@@ -82,6 +83,16 @@ ROWS: list[Row] = [
     Row("motor_sta_sensing", "motor_sta", SENSING),
     Row("motor_sta_sensing_no_predictor", "motor_sta_no_predictor", SENSING),
     Row("motor_sta_sensing_explicit", "motor_sta_explicit", SENSING),
+    Row("motor_sta_sensing_yaw_coupled", "motor_sta_yaw_coupled", SENSING),
+    # the paper's gains with the yaw axis designed for a lagged rotor pair (sensing_mild)
+    Row("motor_sta_sensing_mild", "motor_sta", SENSING_MILD),
+    Row("motor_sta_sensing_mild_yaw_coupled", "motor_sta_yaw_coupled", SENSING_MILD),
+    # pid retuned on the sensing family with the law's cost and budget (configs/spaces/)
+    Row("pid_sensing_family", "pid", "configs/tuned/pid_sensing_family.yaml"),
+    # the law and both baselines on a bandwidth grid of sensing_severe
+    Row("motor_sta_sensing_severe", "motor_sta", "configs/paper_quad_sensing_severe.yaml"),
+    Row("pid_severe", "pid", "configs/tuned/pid_severe.yaml"),
+    Row("se3_severe", "se3", "configs/tuned/se3_severe.yaml"),
     Row("motor_sta_world_origin", "motor_sta_world_origin"),
 ]
 

@@ -1,11 +1,16 @@
 # The quadrotor of configs/paper_quad.yaml with the law designed for sampled, delayed,
-# noisy state (docs/derivation.md, "The law on real sensing"): the same vehicle, gains and
-# baselines, plus the controller.motor_sta.sensing switches: position and velocity predicted
-# between samples from the commanded acceleration (velocity innovation corrected at 20 rad/s,
-# position at 2 rad/s) and the rotational super-twisting discretised implicitly over a
-# 16 ms horizon (near zero a 62 /s gain behind a 16 ms lag instead of the boundary layer's
-# 63 /s PI). The ablations motor_sta_no_predictor / motor_sta_explicit fly this file with one
-# switch off. Everything else as in configs/paper_quad.yaml (comments there).
+# noisy state (docs/derivation.md, "The law on real sensing"), for the sensing family's
+# moderate and severe end: the same vehicle and baselines, plus the
+# controller.motor_sta.sensing switches: position and velocity predicted between samples
+# from the commanded acceleration (velocity innovation corrected at 20 rad/s, position at
+# 2 rad/s); the rotational super-twisting discretised implicitly and lowered against the
+# family's 20-50 ms motor lag and 5-20 ms delay: roll and pitch k1R 20 /s on a 20 ms horizon
+# (near zero a 50 /s rate gain), yaw k1R 1.5 /s, k2 0.3, alpha 0.3 on a 250 ms horizon of its
+# own; the body-z torque from the yaw row alone (a lagged rotor pair's yaw torque is mostly
+# its reaction torque; the tilt share of the roll/pitch corrections made 98 % of the
+# rotor-command total variation). The ablations motor_sta_no_predictor, motor_sta_explicit,
+# motor_sta_yaw_coupled fly this file with one switch off. Everything else as in
+# configs/paper_quad.yaml (comments there).
 vehicle:
   name: paper_quad
   mass_kg: 4.9
@@ -36,12 +41,14 @@ controller:
   # [x, y, z]: rotation gains on the world-frame attitude error (z = yaw), translation gains
   # on ENU. Inside the boundary layers the super-twisting is the linear PI
   # k2 / sqrt(phi) z + alpha / phi int z; the linear ablation uses exactly those gains.
-  # Linearised closed loop: position poles -5 and -5.5 +- 5.5j rad/s (x, y), -4, -3.6,
-  # -27.7 rad/s (z); attitude pole -30 rad/s on a rate loop with poles -3.3, -59.9 rad/s.
+  # Translation as in paper_quad.yaml (position poles -5, -5.5 +- 5.5j rad/s in x, y);
+  # rotation: attitude pole -20 rad/s (roll, pitch), -1.5 rad/s (yaw) on the implicit rate
+  # step (near zero a gain 1 / tau: 50 /s roll, pitch; 4 /s yaw). The boundary layer and
+  # linear: gains serve the explicit and linear ablations.
   motor_sta:
-    k1_rotation: [30.0, 30.0, 4.0]
-    k2_rotation: [20.0, 20.0, 3.0]
-    alpha_rotation: [20.0, 20.0, 2.0]
+    k1_rotation: [20.0, 20.0, 1.5]
+    k2_rotation: [20.0, 20.0, 0.3]
+    alpha_rotation: [20.0, 20.0, 0.3]
     boundary_layer_rotation: [0.1, 0.1, 0.1]
     k1_translation: [5.0, 5.0, 4.0]
     k2_translation: [2.0, 2.0, 14.0]
@@ -58,7 +65,9 @@ controller:
       predictor_velocity_rad_s: 20.0
       predictor_position_rad_s: 2.0
       discretization_rotation: implicit
-      horizon_rotation_s: 0.016
+      horizon_rotation_s: 0.02
+      horizon_yaw_s: 0.25
+      yaw_torque_from_yaw: true
     estimator:
       enabled: true
       order: 1
