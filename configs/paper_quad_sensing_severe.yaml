@@ -3,7 +3,10 @@
 # "The law on real sensing"): configs/paper_quad_sensing.yaml with both blocks lowered: roll
 # and pitch k1R 12 /s on a 40 ms implicit horizon (near zero a 25 /s rate gain), translation
 # k1T 4 /s (x, y), 3 /s (z), k2T 1.6 / 7, alphaT 1.5 / 5 (in-layer PI x, y 8.8 /s, 45 /s^2;
-# z 15.7 /s, 25 /s^2). Everything else as in configs/paper_quad_sensing.yaml.
+# z 15.7 /s, 25 /s^2), and the predictor's corrections faster (velocity 60 rad/s, position
+# 4 rad/s: at 30 Hz with 10 % lost and 20 ms late, the prediction from the commanded
+# acceleration drifts more between samples). Everything else as in
+# configs/paper_quad_sensing.yaml.
 vehicle:
   name: paper_quad
   mass_kg: 4.9
@@ -55,8 +58,8 @@ controller:
       k_translation: [11.0, 11.0, 31.3]
       ki_translation: [60.6, 60.6, 100.0]
     sensing:
-      predictor_velocity_rad_s: 20.0
-      predictor_position_rad_s: 2.0
+      predictor_velocity_rad_s: 60.0
+      predictor_position_rad_s: 4.0
       discretization_rotation: implicit
       horizon_rotation_s: 0.04
       horizon_yaw_s: 0.25

@@ -1,8 +1,8 @@
-# pid for sensing_severe: pid_gains_for_bandwidth(4, 12, 2) (position 4, roll/pitch 12,
+# pid for sensing_severe: pid_gains_for_bandwidth(4, 13, 2) (position 4, roll/pitch 13,
 # yaw 2 rad/s), the lowest median RMSE of a bandwidth grid flown on sensing_severe, 20 seeds
-# (pid: w/a 1/4, 1.5/6, 2/8, 3/10, 3/12, 4/12, 5/12, 4/15; se3: 1.5/6, 2/8, 2.5/10, 3/10, 3/12;
-# the law had 7 designs on the same scenario, docs/derivation.md). Every baseline of
-# docs/results.md fails sensing_severe 20/20 at its own gains. Fly with --controller pid.
+# (w/a 1/4, 1.5/6, 2/8, 3/10, 3/12, 4/12, 5/12, 4/15, 4.5/12, 4/13, 3.5/13; the law had 16
+# designs on the same scenario, docs/derivation.md). Every baseline of docs/results.md
+# fails sensing_severe 20/20 at its own gains. Fly with --controller pid.
 vehicle:
   name: paper_quad
   mass_kg: 4.9
@@ -60,8 +60,8 @@ controller:
     velocity_i_limit_m_s2: 5.0
     velocity_d_cutoff_hz: 5.0
     tilt_max_rad: 0.785
-    attitude_p: [6.0, 6.0, 1.0]
-    rate_p: [24.0, 24.0, 4.0]
+    attitude_p: [6.5, 6.5, 1.0]
+    rate_p: [26.0, 26.0, 4.0]
     rate_i: [0.0, 0.0, 0.0]
     rate_d: [0.0, 0.0, 0.0]
     rate_i_limit_rad_s2: 20.0

@@ -1,7 +1,7 @@
 # se3 for sensing_severe: se3_gains_for_bandwidth(3, 12, 2) (position 3, roll/pitch 12,
 # yaw 2 rad/s), the lowest median RMSE of a bandwidth grid flown on sensing_severe, 20 seeds
-# (pid: w/a 1/4, 1.5/6, 2/8, 3/10, 3/12, 4/12, 5/12, 4/15; se3: 1.5/6, 2/8, 2.5/10, 3/10, 3/12;
-# the law had 7 designs on the same scenario, docs/derivation.md). Every baseline of
+# (w/a 1.5/6, 2/8, 2.5/10, 3/10, 3/12, 3.5/12, 3/14, 2.5/12, 3/11; the law had 16 designs
+# on the same scenario, docs/derivation.md). Every baseline of
 # docs/results.md fails sensing_severe 20/20 at its own gains. Fly with --controller se3.
 vehicle:
   name: paper_quad
