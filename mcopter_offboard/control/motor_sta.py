@@ -223,8 +223,8 @@ class _Constants:
     predictor_position: float
     filter_wn: float
     filter_zeta: float
-    horizon_rotation: float
-    horizon_translation: float
+    horizon_rotation: Vec
+    horizon_translation: Vec
 
 
 def _constants(vehicle: VehicleConfig, g: MotorSTAGains, rate_hz: float) -> _Constants:
@@ -237,6 +237,8 @@ def _constants(vehicle: VehicleConfig, g: MotorSTAGains, rate_hz: float) -> _Con
         twist_r = (lin.k_rotation, lin.ki_rotation)
         twist_t = (lin.k_translation, lin.ki_translation)
     dt = 1.0 / float(rate_hz)
+    h_r = float(g.sensing.horizon_rotation_s) or dt
+    h_t = float(g.sensing.horizon_translation_s) or dt
     return _Constants(
         dt=dt,
         max_dt=MAX_STEP_PERIODS * dt,
@@ -255,8 +257,8 @@ def _constants(vehicle: VehicleConfig, g: MotorSTAGains, rate_hz: float) -> _Con
         predictor_position=float(g.sensing.predictor_position_rad_s),
         filter_wn=float(g.sensing.command_filter_rad_s),
         filter_zeta=float(g.sensing.command_filter_damping),
-        horizon_rotation=float(g.sensing.horizon_rotation_s) or dt,
-        horizon_translation=float(g.sensing.horizon_translation_s) or dt,
+        horizon_rotation=(h_r, h_r, float(g.sensing.horizon_yaw_s) or h_r),
+        horizon_translation=(h_t, h_t, h_t),
     )
 
 
@@ -305,6 +307,9 @@ class MotorSTALaw:
             _same("predict_attitude", [d.predict_attitude for d in sensing])
         )
         self._filter = bool(_same("command filter", [d.command_filter_rad_s > 0 for d in sensing]))
+        self._yaw_from_yaw = bool(
+            _same("yaw_torque_from_yaw", [d.yaw_torque_from_yaw for d in sensing])
+        )
         self._filter_ff = self._filter and bool(
             _same("command_filter_feedforward", [d.command_filter_feedforward for d in sensing])
         )
@@ -399,7 +404,10 @@ class MotorSTALaw:
             -(w_sd_dot[1] + sta_r[1]),
             -(w_sd_dot[2] + sta_r[2]),
         )
-        torque = self._torque(mat_t_vec(rot, alpha_w), w_b, law.rotor_speeds)  # final equation
+        alpha_b = mat_t_vec(rot, alpha_w)
+        if self._yaw_from_yaw:  # body z: the yaw row alone, not the tilt x roll/pitch terms
+            alpha_b = (alpha_b[0], alpha_b[1], rot[2][2] * alpha_w[2])
+        torque = self._torque(alpha_b, w_b, law.rotor_speeds)  # final equation
         # 6. allocation and the rotor commands
         _, speeds, thrust_out, torque_out, saturated = self.allocator.parts(thrust, torque)
 
