@@ -236,7 +236,7 @@ class _AutopilotLink:
     """The law's setpoint as the in-process autopilot receives it: the attitude or rates
     output's target (ENU / FLU, normalised thrust) as the simulator's AttitudeSetpoint.
 
-    The output is configured as ``fly`` configures it (``mission.handshake.make_output``):
+    The output is configured by the function ``fly`` uses (``configured_attitude_output``):
     the vehicle file's ``autopilot:`` section (hover thrust, ``attitude_gain``,
     ``attitude_lead``), else what fly reads from the vehicle (its hover thrust parameter,
     its attitude P gains, ArduPilot's ATC_ACC_*_MAX for the rates form's deceleration),
@@ -248,39 +248,26 @@ class _AutopilotLink:
         from mcopter_sim.autopilot.setpoints import AttitudeSetpoint
 
         from .config.mission import SafetyConfig
-        from .offboard.output.outputs import AttitudeOutput
+        from .offboard.output.outputs import configured_attitude_output
         from .offboard.output.thrust import ThrustModel
-        from .offboard.vehicle.autopilot import ARDUPILOT, PX4, ardupilot_angle_decel_rad_s2
+        from .offboard.vehicle.autopilot import ARDUPILOT, PX4
 
         self._setpoint = AttitudeSetpoint
         vehicle, cfg = vehicle_file.vehicle, vehicle_file.autopilot
         personality = PX4 if through.autopilot == "px4" else ARDUPILOT
         params = stage.params  # what fly reads from the vehicle
         self.hover_norm = cfg.hover_thrust or params.get(personality.hover_thrust_param)
-
-        def read(names: tuple[str, ...], defaults: tuple[float, ...]) -> tuple[float, ...]:
-            return tuple(params.value(n, d) for n, d in zip(names, defaults, strict=True))
-
-        rates = through.output == "rates"
-        lead = not rates and cfg.attitude_lead
-        autopilot_p = None
-        if lead or (rates and cfg.attitude_gain is None):
-            autopilot_p = read(personality.attitude_p_params, personality.attitude_p_defaults)
-        decel = None  # ArduPilot's angle loop decelerates: the rates form's correction too
-        if rates and personality.attitude_accel_params is not None:
-            accel = read(personality.attitude_accel_params, personality.attitude_accel_defaults)
-            decel = ardupilot_angle_decel_rad_s2(accel)
         limits = SafetyConfig.model_fields  # the mission defaults fly clips with
-        self.output = AttitudeOutput(
+        self.output = configured_attitude_output(
             through.output,
             None,
             (0, 0),
             ThrustModel(vehicle.mass_kg * vehicle.gravity_m_s2 / self.hover_norm),
+            interface=cfg,
+            personality=personality,
+            read_param=params.value,
             max_tilt_rad=math.radians(limits["max_tilt_deg"].default),
             max_rate_rad_s=limits["max_rate_rad_s"].default,
-            attitude_gain=cfg.attitude_gain or autopilot_p,
-            autopilot_p=autopilot_p if lead else None,
-            attitude_decel_rad_s2=decel,
         )
 
     def target(self, sp: Setpoint, state: VehicleState) -> Any:

@@ -21,20 +21,17 @@ import signal
 import time
 from collections.abc import Callable
 
-import numpy as np
-
 from ...config import AutopilotInterfaceConfig, VehicleConfig
 from ...config.mission import MissionConfig
 from .. import errors
 from ..errors import LinkError, VehicleRefusedError, no_heartbeat_message
 from ..link.mav import mavlink
-from ..output.outputs import AttitudeOutput, Output
+from ..output.outputs import Output, configured_attitude_output
 from ..output.thrust import ThrustModel
 from ..vehicle.autopilot import (
     ARDUPILOT,
     GUID_OPTIONS_THRUST_BIT,
     PX4,
-    ardupilot_angle_decel_rad_s2,
     identify,
     is_vehicle_heartbeat,
 )
@@ -282,46 +279,26 @@ class Handshake:
         target = (self.view.system, self.view.component)
         s = self.mission.safety
         if mode in ("attitude", "rates"):
-            cfg = self.interface
-            wants_p = mode == "rates" and cfg.attitude_gain is None
-            wants_p = wants_p or (mode == "attitude" and cfg.attitude_lead)
-            autopilot_p = self._autopilot_attitude_p() if wants_p else None
-            return AttitudeOutput(
+            return configured_attitude_output(
                 mode,
                 self.link.mav,
                 target,
                 thrust_model,
+                interface=self.interface,
+                personality=self.view.personality,
+                read_param=self._param_or,
                 max_tilt_rad=s.max_tilt_rad,
                 max_rate_rad_s=s.max_rate_rad_s,
-                attitude_gain=cfg.attitude_gain or autopilot_p,
-                autopilot_p=autopilot_p if mode == "attitude" else None,
-                attitude_decel_rad_s2=self._autopilot_angle_decel() if mode == "rates" else None,
                 angle_boost_compensation=self.angle_boost(),
             )
         from ..output.actuators import ActuatorOutput
 
         return ActuatorOutput(mode, self.link.mav, target, self.vehicle, thrust_model)
 
-    def _autopilot_attitude_p(self) -> tuple[float, float, float]:
-        """The autopilot's attitude P gains (its defaults if a parameter is not answered)."""
-        p = self.view.personality
-        gains = []
-        for name, default in zip(p.attitude_p_params, p.attitude_p_defaults, strict=True):
-            value = self._read_param(name, attempts=2)
-            gains.append(value if value is not None and value > 0 else default)
-        return tuple(gains)
-
-    def _autopilot_angle_decel(self) -> np.ndarray | None:
-        """ArduPilot: its angle loop's deceleration per axis [rad/s^2], from ATC_ACC_*_MAX
-        (its defaults if a parameter is not answered); None for a linear angle loop."""
-        p = self.view.personality
-        if p.attitude_accel_params is None:
-            return None
-        accel = []
-        for name, default in zip(p.attitude_accel_params, p.attitude_accel_defaults, strict=True):
-            value = self._read_param(name, attempts=2)
-            accel.append(value if value is not None and value > 0 else default)
-        return ardupilot_angle_decel_rad_s2((accel[0], accel[1], accel[2]))
+    def _param_or(self, name: str, default: float) -> float:
+        """A positive parameter of the vehicle, or ``default`` if it is not answered."""
+        value = self._read_param(name, attempts=2)
+        return value if value is not None and value > 0 else default
 
     # -- failsafe ------------------------------------------------------------------------------
     def arm_land_failsafe(self) -> None:

@@ -32,13 +32,16 @@ The commanded tilt is clipped to ``safety.max_tilt_deg`` keeping the heading.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 
 from ... import frames
+from ...config import AutopilotInterfaceConfig
 from ...control.interface import Setpoint
+from ..vehicle.autopilot import Personality, ardupilot_angle_decel_rad_s2
 from ..vehicle.state import level_attitude, tilt_cos
 from .thrust import ThrustModel
 
@@ -264,3 +267,48 @@ class AttitudeOutput:
             sent.thrust_norm,
         )
         return msg, sent
+
+
+def configured_attitude_output(
+    mode: str,
+    mav: object,
+    target: tuple[int, int],
+    thrust_model: ThrustModel,
+    *,
+    interface: AutopilotInterfaceConfig,
+    personality: Personality,
+    read_param: Callable[[str, float], float],
+    max_tilt_rad: float,
+    max_rate_rad_s: float,
+    angle_boost_compensation: bool = False,
+) -> AttitudeOutput:
+    """The attitude or rates output as ``fly`` configures it (and ``simulate --output``):
+    the vehicle file's ``attitude_gain`` / ``attitude_lead``, else the autopilot's own
+    attitude P gains where the output needs them (rates; attitude with lead) and, for the
+    rates form on an autopilot whose angle loop decelerates (ArduPilot), that
+    deceleration. ``read_param(name, default)``: the vehicle's value, or ``default``."""
+
+    def read(names: tuple[str, str, str], defaults: tuple[float, float, float]) -> tuple:
+        return tuple(read_param(n, d) for n, d in zip(names, defaults, strict=True))
+
+    rates = mode == "rates"
+    lead = not rates and interface.attitude_lead
+    autopilot_p = None
+    if lead or (rates and interface.attitude_gain is None):
+        autopilot_p = read(personality.attitude_p_params, personality.attitude_p_defaults)
+    decel = None
+    if rates and personality.attitude_accel_params is not None:
+        accel = read(personality.attitude_accel_params, personality.attitude_accel_defaults)
+        decel = ardupilot_angle_decel_rad_s2(accel)
+    return AttitudeOutput(
+        mode,
+        mav,
+        target,
+        thrust_model,
+        max_tilt_rad=max_tilt_rad,
+        max_rate_rad_s=max_rate_rad_s,
+        attitude_gain=interface.attitude_gain or autopilot_p,
+        autopilot_p=autopilot_p if lead else None,
+        attitude_decel_rad_s2=decel,
+        angle_boost_compensation=angle_boost_compensation,
+    )
