@@ -100,8 +100,9 @@ class AttitudeTarget:
             return AttitudeTarget(q_next, w_ff_flu_rad_s), w_sp
         error = _rotation_vector(quat.mul(quat.conj(self.q_target_enu_flu), q_input_enu_flu))
         k = 1.0 / max(shaping.input_tc_s, 0.01)
-        w_desired = tuple(ff + k * e for ff, e in zip(w_ff_flu_rad_s, error, strict=True))
-        return self._run(w_desired, q_enu_flu, gains, shaping, dt_s)  # type: ignore[arg-type]
+        ff = w_ff_flu_rad_s
+        w_desired = (ff[0] + k * error[0], ff[1] + k * error[1], ff[2] + k * error[2])
+        return self._run(w_desired, q_enu_flu, gains, shaping, dt_s)
 
     def _run(
         self, w_desired: Vec, q_enu_flu: Quat, gains: AttitudeGains, shaping: InputShaping,
