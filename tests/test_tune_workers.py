@@ -27,6 +27,14 @@ def inputs(tmp_path_factory):
     return write_inputs(tmp_path_factory.mktemp("tune_inputs"), duration_s=3.0)
 
 
+@pytest.fixture(scope="module")
+def slow_inputs(tmp_path_factory):
+    """Trials of 12 s flight (~ 1.2 s each unloaded): after the second finished trial the
+    rest of the budget outlasts the 0.05 s poll by far, so the SIGINT cannot land after
+    the last trial on an idle machine."""
+    return write_inputs(tmp_path_factory.mktemp("tune_slow_inputs"), duration_s=12.0)
+
+
 def _finish(proc) -> tuple[int, str]:
     try:
         _, err = proc.communicate(timeout=TIMEOUT_S)
@@ -79,17 +87,19 @@ def _wait_for_complete(path, n: int, proc, running: int = 0) -> None:
         done, flying = _counts_in(path)
         if done >= n and flying >= running:
             return
-        time.sleep(0.2)
+        time.sleep(0.05)
     raise AssertionError(f"fewer than {n} finished trials after {TIMEOUT_S} s")
 
 
 @pytest.mark.parametrize("jobs", [1, 2])
-def test_sigint_keeps_finished_trials_and_the_rerun_completes_them(inputs, tmp_path, jobs):
+def test_sigint_keeps_finished_trials_and_the_rerun_completes_them(slow_inputs, tmp_path, jobs):
     """SIGINT to the tune process after >= 2 finished trials: exit 130, the finished trials
     stored, the batch in flight told FAIL (interrupted). The same command then brings the
     study to exactly 8 COMPLETE trials and leaves every earlier one as it was."""
     out = tmp_path / "out"
-    argv = tune_argv(inputs, out, 8, "--jobs", str(jobs), "--batch", "1", "--runs-per-trial", "1")
+    argv = tune_argv(
+        slow_inputs, out, 8, "--jobs", str(jobs), "--batch", "1", "--runs-per-trial", "1"
+    )
     storage = f"sqlite:///{out / 'study.sqlite3'}"
     proc = tune_process(argv)
     _wait_for_complete(out / "study.sqlite3", 2, proc)
