@@ -11,6 +11,7 @@ from pathlib import Path
 from types import FrameType
 
 import numpy as np
+import pytest
 from test_offboard_units import _encoder, _mission
 
 from mcopter_offboard.config import load_vehicle_file
@@ -51,9 +52,9 @@ class _Exchange:
         return None
 
 
-def _step() -> tuple[ControlStep, Plan, _Link]:
+def _step(**mission: object) -> tuple[ControlStep, Plan, _Link]:
     vf = load_vehicle_file(ROOT / "configs/paper_quad.yaml")
-    mission, controller = _mission(), make_controller("se3", vf)
+    mission, controller = _mission(**mission), make_controller("se3", vf)
     hover = HoverThrustEstimator(ThrustModel(96.552), vf.vehicle.mass_kg, 9.81)
     link = _Link()
     stream = SetpointStream(link, _encoder("attitude"), hover, 0.0)
@@ -66,6 +67,29 @@ def _step() -> tuple[ControlStep, Plan, _Link]:
     )  # fmt: skip
     plan = Plan(mission, np.zeros(3), 0.0)
     return step, plan, link
+
+
+def test_the_hover_estimate_learns_from_the_thrust_sent() -> None:
+    """A vehicle whose motors make 10 % more than the thrust model, flown 20 s in hover at
+    50 Hz (vertical point mass, the sent thrust times 1.1): the hover-thrust scale reaches
+    1.1 within 1 %. Learning from the law's thrust instead of the corrected one sent (the
+    bug until 2026-12-18) settles at sqrt(1.1) = 1.049, and the law's integral makes up
+    the rest (ArduCopter SITL: scale 1.028 with the law's vertical STA term -0.27 m/s^2)."""
+    step, plan, _ = _step(trajectory_duration_s=60.0)
+    k_true, mass, g, dt = 1.1, 4.9, 9.81, 0.02
+    t = plan.trajectory_t0_s
+    p = np.array(plan.reference(t)[1].p_enu, dtype=float)
+    v = np.zeros(3)
+    for _ in range(1000):
+        st = VehicleState(t, p.copy(), v.copy(), np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3))
+        sample = StateSample(st, t, 0.0, 0.0, "ODOMETRY", 1)
+        result = step.run(sample, plan, Events(Phase.TRAJECTORY))
+        assert result.sent is not None
+        v[2] += (k_true * result.sent.thrust_n / mass - g) * dt
+        p[2] += v[2] * dt
+        t += dt
+    assert step.hover.scale == pytest.approx(k_true, rel=0.01)
+    assert abs(p[2] - plan.reference(t)[1].p_enu[2]) < 0.02
 
 
 def _entries(run: object) -> tuple[object, Counter]:

@@ -205,7 +205,7 @@ class ControlStep:
     def _hover_update(self, st: VehicleState, plan: Plan) -> None:
         airborne = st.p_enu[2] - plan.ground_enu[2] > HOVER_LEARN_HEIGHT_M
         self.hover.update(
-            st.t_s, float(st.v_enu[2]), self._last_thrust_n, tilt_cos(st.q_enu_flu), airborne
+            st.t_s, float(st.v_enu[2]), self._last_sent_n, tilt_cos(st.q_enu_flu), airborne
         )
 
     def _landing_end(
