@@ -2,9 +2,11 @@
 # noisy state (docs/derivation.md, "The law on real sensing"), for the sensing family's
 # moderate and severe end: the same vehicle and baselines, plus the
 # controller.motor_sta.sensing switches: position and velocity predicted between samples
-# from the commanded acceleration (velocity innovation corrected at 20 rad/s, position at
-# 2 rad/s); the rotational super-twisting discretised implicitly and lowered against the
-# family's 20-50 ms motor lag and 5-20 ms delay: roll and pitch k1R 20 /s on a 20 ms horizon
+# from the commanded acceleration (velocity innovation corrected at 80 rad/s, position at
+# 8 rad/s: at 20 / 2 rad/s the nominal-mass prediction after the +30 % mass step put the
+# height estimate 21-47 mm above the vehicle, docs/derivation.md); the rotational
+# super-twisting discretised implicitly and lowered against the family's 20-50 ms motor lag
+# and 5-20 ms delay: roll and pitch k1R 20 /s on a 20 ms horizon
 # (near zero a 50 /s rate gain), yaw k1R 1.5 /s, k2 0.3, alpha 0.3 on a 250 ms horizon of its
 # own; the body-z torque from the yaw row alone (a lagged rotor pair's yaw torque is mostly
 # its reaction torque; the tilt share of the roll/pitch corrections made 98 % of the
@@ -62,8 +64,8 @@ controller:
       k_translation: [11.0, 11.0, 31.3]
       ki_translation: [60.6, 60.6, 100.0]
     sensing:
-      predictor_velocity_rad_s: 20.0
-      predictor_position_rad_s: 2.0
+      predictor_velocity_rad_s: 80.0
+      predictor_position_rad_s: 8.0
       discretization_rotation: implicit
       horizon_rotation_s: 0.02
       horizon_yaw_s: 0.25

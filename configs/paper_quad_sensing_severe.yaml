@@ -1,11 +1,12 @@
 # The law designed for the severe end of the sensing family (sensing_severe: 50 ms motor
 # lag, 20 ms latency, 100 Hz attitude, 10 % of the position samples lost; docs/derivation.md,
 # "The law on real sensing"): configs/paper_quad_sensing.yaml with both blocks lowered: roll
-# and pitch k1R 12 /s on a 40 ms implicit horizon (near zero a 25 /s rate gain), translation
-# k1T 4 /s (x, y), 3 /s (z), k2T 1.6 / 7, alphaT 1.5 / 5 (in-layer PI x, y 8.8 /s, 45 /s^2;
-# z 15.7 /s, 25 /s^2), and the predictor's corrections faster (velocity 60 rad/s, position
-# 4 rad/s: at 30 Hz with 10 % lost and 20 ms late, the prediction from the commanded
-# acceleration drifts more between samples). Everything else as in
+# and pitch k1R 12 /s on a 35 ms implicit horizon (near zero a 29 /s rate gain), translation
+# k1T 5 /s (x, y), 3 /s (z), k2T 1.6 / 7, alphaT 1.5 / 5 (in-layer PI x, y 8.8 /s, 45 /s^2;
+# z 15.7 /s, 25 /s^2), and the predictor's corrections faster (velocity 120 rad/s, position
+# 8 rad/s: at 30 Hz with 10 % lost and 20 ms late, the prediction from the commanded
+# acceleration drifts more between samples, and after the +30 % mass step its nominal mass
+# is wrong). Everything else as in
 # configs/paper_quad_sensing.yaml.
 vehicle:
   name: paper_quad
@@ -37,16 +38,16 @@ controller:
   # [x, y, z]: rotation gains on the world-frame attitude error (z = yaw), translation gains
   # on ENU. Inside the boundary layers the super-twisting is the linear PI
   # k2 / sqrt(phi) z + alpha / phi int z; the linear ablation uses exactly those gains.
-  # Translation lowered with the rotation (k1T 4 /s; in-layer PI 8.8 /s, 45 /s^2 in x, y);
+  # Translation lowered with the rotation (k1T 5 /s; in-layer PI 8.8 /s, 45 /s^2 in x, y);
   # rotation: attitude pole -12 rad/s (roll, pitch), -1.5 rad/s (yaw) on the implicit rate
-  # step (near zero a gain 1 / tau: 25 /s roll, pitch; 4 /s yaw). The boundary layer and
+  # step (near zero a gain 1 / tau: 29 /s roll, pitch; 4 /s yaw). The boundary layer and
   # linear: gains serve the explicit and linear ablations.
   motor_sta:
     k1_rotation: [12.0, 12.0, 1.5]
     k2_rotation: [20.0, 20.0, 0.3]
     alpha_rotation: [20.0, 20.0, 0.3]
     boundary_layer_rotation: [0.1, 0.1, 0.1]
-    k1_translation: [4.0, 4.0, 3.0]
+    k1_translation: [5.0, 5.0, 3.0]
     k2_translation: [1.6, 1.6, 7.0]
     alpha_translation: [1.5, 1.5, 5.0]
     boundary_layer_translation: [0.033, 0.033, 0.2]
@@ -58,10 +59,10 @@ controller:
       k_translation: [11.0, 11.0, 31.3]
       ki_translation: [60.6, 60.6, 100.0]
     sensing:
-      predictor_velocity_rad_s: 60.0
-      predictor_position_rad_s: 4.0
+      predictor_velocity_rad_s: 120.0
+      predictor_position_rad_s: 8.0
       discretization_rotation: implicit
-      horizon_rotation_s: 0.04
+      horizon_rotation_s: 0.035
       horizon_yaw_s: 0.25
       yaw_torque_from_yaw: true
     estimator:

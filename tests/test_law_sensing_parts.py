@@ -102,3 +102,30 @@ def test_command_filter_batched_equals_single():
     for k in range(3):
         assert np.allclose([c[k] for c in fb.q], fs[k].q, atol=1e-15)
         assert np.allclose([c[k] for c in fb.omega], fs[k].omega, atol=1e-13)
+
+
+@pytest.mark.parametrize("l_v, l_p, want_mm", [(20.0, 2.0, 56.7), (80.0, 8.0, 4.6)])
+def test_a_model_error_shifts_the_estimate_by_its_discrete_steady_state(l_v, l_p, want_mm):
+    """After the +30 % mass step the nominal-mass prediction misses 0.3 g / 1.3 = 2.26 m/s^2
+    of the vehicle's downward acceleration until the law's integral absorbs it. With samples
+    every T the errors after a correction settle where E_v = q_v (E_v + a_e T) and
+    E_p = q_p (E_p + T E_v + a_e T^2 / 2), q = exp(-L T): 56.7 mm of position at L_v, L_p =
+    20, 2 rad/s (the sensing file before, 21-47 mm measured in flight), 4.6 mm at 80, 8."""
+    a_e, every = 0.3 * 9.81 / 1.3, 8
+    t_s = every * DT
+    pred = None
+    for k in range(5000):
+        t = k * DT
+        if k % every == 0:  # the truth falls at a_e; the model predicts no acceleration
+            held = ((0.0, 0.0, -0.5 * a_e * t * t), (0.0, 0.0, -a_e * t))
+        pred = predict_translation(pred, held[0], held[1], (0.0,) * 3, DT, l_v, l_p, FLOATS)
+    q_v, q_p = math.exp(-l_v * t_s), math.exp(-l_p * t_s)
+    e_v = q_v * a_e * t_s / (1.0 - q_v)
+    e_p = q_p * (t_s * e_v + 0.5 * a_e * t_s * t_s) / (1.0 - q_p)
+    assert k % every == every - 1  # the last step is the one before a sample
+    # the estimate is above the truth by the settled error, grown over the 7 held steps
+    late = (every - 1) * DT
+    v_true, p_true = -a_e * t, -0.5 * a_e * t * t
+    assert pred.v_hat[2] - v_true == pytest.approx(e_v + a_e * late, rel=1e-6)
+    assert pred.p_hat[2] - p_true == pytest.approx(e_p + late * e_v + 0.5 * a_e * late**2, rel=1e-6)
+    assert 1000.0 * e_p == pytest.approx(want_mm, abs=0.1)
