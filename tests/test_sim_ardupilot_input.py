@@ -42,30 +42,42 @@ def _rates(w):
     return lambda target, q: target.rate_input(w, q, GAINS, SHAPING, DT)
 
 
-def test_first_tick_is_limited_by_the_angular_acceleration():
+#: attitude_command_model's time constant for a rate input in GUIDED: ten loop periods [s]
+RATE_TC_S = 10 * DT
+#: its jerk limit [rad/s^3]: ATC_ACC_R_MAX / RATE_TC_S
+JERK = math.radians(1100.0) / RATE_TC_S
+
+
+def test_first_tick_is_limited_by_the_angular_jerk():
+    """attitude_command_model from rest: the acceleration rises at most JERK dt per tick, so
+    the first target rate is JERK dt^2 (4.8 mrad/s), not the input (the slew of the older
+    input_shaping_ang_vel gave ATC_ACC_R_MAX dt = 48 mrad/s)."""
     target, w_sp = AttitudeTarget.relaxed(LEVEL).rate_input((1.0, 0, 0), LEVEL, GAINS, SHAPING, DT)
-    step = math.radians(1100.0) * DT  # 0.048 rad/s
-    assert target.w_target_flu_rad_s[0] == pytest.approx(step)
-    assert w_sp[0] == pytest.approx(step)  # no angle error yet: feedforward only
+    assert target.a_target_flu_rad_s2[0] == pytest.approx(JERK * DT)
+    assert target.w_target_flu_rad_s[0] == pytest.approx(JERK * DT * DT)
+    assert w_sp[0] == pytest.approx(JERK * DT * DT)  # no angle error yet: feedforward only
 
 
 def test_a_vehicle_that_does_not_turn_is_pulled_towards_the_integrated_rate_input():
-    """Level vehicle, 0.5 rad/s roll input for 0.2 s: the target rolled by the integral of
-    the (slewed) input, and the setpoint is that angle times ATC_ANG_RLL_P on top of the
-    fed-forward input."""
+    """Level vehicle, 0.5 rad/s roll input for 0.2 s: the target rate has reached the input
+    (first order of RATE_TC_S behind a jerk ramp), the target rolled by the input's
+    integral 30-40 ms late, and the setpoint is that angle times ATC_ANG_RLL_P on top of
+    the fed-forward rate."""
     w_in, seconds = 0.5, 0.2
-    _, w_sp, _ = _run(_rates((w_in, 0.0, 0.0)), seconds, follow=False)
-    ramp_s = w_in / math.radians(1100.0)  # 26 ms to reach the input
-    angle = w_in * (seconds - DT - ramp_s / 2.0)  # the target's roll when w_sp was made
-    assert w_sp[0] == pytest.approx(w_in + 4.5 * angle, rel=0.02)  # 0.93 rad/s
-    assert w_sp[0] > 1.8 * w_in
+    target, w_sp, _ = _run(_rates((w_in, 0.0, 0.0)), seconds, follow=False)
+    angle = _roll(target.q_target_enu_flu)
+    assert target.w_target_flu_rad_s[0] == pytest.approx(w_in, rel=0.01)
+    assert 0.030 < seconds - angle / w_in < 0.040  # 34 ms: RATE_TC_S and the jerk ramp
+    assert w_sp[0] == pytest.approx(w_in + 4.5 * angle, rel=0.02)  # 0.87 rad/s
     assert abs(w_sp[1]) < 1e-9 and abs(w_sp[2]) < 1e-9
 
 
 def test_a_vehicle_that_follows_gets_the_rate_input_back():
+    """The vehicle turns as asked: the setpoint returns to the input, and the roll is the
+    input's integral less the command model's 34 ms lag."""
     _, w_sp, q = _run(_rates((0.3, -0.2, 0.1)), 0.5, follow=True)
     assert w_sp == pytest.approx((0.3, -0.2, 0.1), abs=1e-3)
-    assert _roll(q) == pytest.approx(0.15, abs=0.01)
+    assert _roll(q) == pytest.approx(0.3 * (0.5 - 0.034), abs=0.003)
 
 
 def test_a_quaternion_input_is_shaped_by_atc_input_tc():

@@ -10,8 +10,15 @@ rate loop directly. ArduPilot keeps an attitude target ``q_t`` and a target rate
    forward body rate plus the target's error to the input quaternion over ATC_INPUT_TC
    (``input_shaping_angle``: ``sqrt_controller(error, 1 / ATC_INPUT_TC)``, linear below
    ATC_ACC_R_MAX * ATC_INPUT_TC^2, 0.43 rad at the defaults);
-2. ``w_t`` slews towards it, at most ATC_ACC_{R,P,Y}_MAX [deg/s^2] per second
-   (``input_shaping_ang_vel``; the rate input's Acro time constant is 0 in GUIDED);
+2. ``w_t`` follows it: for a quaternion input it slews towards it, at most
+   ATC_ACC_{R,P,Y}_MAX [deg/s^2] per second (``input_shaping_ang_vel``); a rate input goes
+   through ``attitude_command_model`` as ArduPilot master has it since 2026 (the SITL's
+   4.8.0-dev; ``input_rate_bf_roll_pitch_yaw_rads``): ``shape_vel_accel`` (AP_Math
+   control.cpp) asks the acceleration ``sqrt_controller(w - w_t, 1 / tc, j)`` within
+   ATC_ACC_*_MAX and reaches it at the jerk ``j = ATC_ACC_*_MAX / tc``, with ``tc`` ten
+   loop periods (25 ms at 400 Hz: the Acro rate time constants are 0 in GUIDED), so the
+   target rate lags a rate input by about ``tc`` (:func:`_command_model`), and the target
+   is turned by the previous ``w_t`` first (``update_attitude_target``);
 3. the rate loop's setpoint is ``sqrt_controller(e, P) + R(q^-1 q_t) w_t``
    (``attitude_controller_run_quat``): the error ``e`` from the attitude ``q`` to the
    target split into the thrust-vector tilt and the heading (``thrust_heading_rotation_
@@ -66,11 +73,13 @@ class InputShaping:
 
 @dataclass(frozen=True, slots=True)
 class AttitudeTarget:
-    """The attitude target ``q_target_enu_flu`` and target rate ``w_target_flu_rad_s``
+    """The attitude target ``q_target_enu_flu``, target rate ``w_target_flu_rad_s`` and
+    (for rate inputs) target angular acceleration ``a_target_flu_rad_s2`` [rad/s^2] that
     ArduCopter keeps between inputs."""
 
     q_target_enu_flu: Quat
     w_target_flu_rad_s: Vec = ZERO3
+    a_target_flu_rad_s2: Vec = ZERO3
 
     @classmethod
     def relaxed(cls, q_enu_flu: Quat) -> AttitudeTarget:
@@ -87,7 +96,20 @@ class AttitudeTarget:
             q_next = _turn(self.q_target_enu_flu, w_input_flu_rad_s, dt_s)
             q_next, w_sp = _correction(q_next, q_enu_flu, gains, shaping, dt_s)
             return AttitudeTarget(q_next), w_sp
-        return self._run(w_input_flu_rad_s, q_enu_flu, gains, shaping, dt_s)
+        q_t = _turn(self.q_target_enu_flu, self.w_target_flu_rad_s, dt_s)
+        w_o, a_o = self.w_target_flu_rad_s, self.a_target_flu_rad_s2
+        a_max = shaping.accel_max_rad_s2
+        tc = 10.0 * dt_s  # attitude_command_model: _rate_rp_tc / _rate_y_tc 0 -> 10 dt
+        shaped = [
+            _command_model(w_o[k], a_o[k], w_input_flu_rad_s[k], a_max[k], tc, dt_s)
+            for k in range(3)
+        ]
+        w_t = (shaped[0][0], shaped[1][0], shaped[2][0])
+        a_t = (shaped[0][1], shaped[1][1], shaped[2][1])
+        q_t, correction = _correction(q_t, q_enu_flu, gains, shaping, dt_s)
+        ff = quat.rotate(quat.mul(quat.conj(q_enu_flu), q_t), w_t)
+        w_sp = (correction[0] + ff[0], correction[1] + ff[1], correction[2] + ff[2])
+        return AttitudeTarget(q_t, w_t, a_t), w_sp
 
     def quaternion_input(
         self, q_input_enu_flu: Quat, w_ff_flu_rad_s: Vec, q_enu_flu: Quat,
@@ -183,6 +205,20 @@ def sqrt_controller(error: float, p: float, decel: float, dt_s: float) -> float:
     if dt_s > 0.0:
         return min(max(rate, -abs(error) / dt_s), abs(error) / dt_s)
     return rate
+
+
+def _command_model(
+    w: float, a: float, w_input: float, a_max: float, tc: float, dt_s: float
+) -> tuple[float, float]:
+    """``attitude_command_model`` for a rate input (no angle error): the target rate ``w``
+    and acceleration ``a`` one step on towards ``w_input``. ``shape_vel_accel``: the
+    acceleration asked is ``sqrt_controller(w_input - w, 1 / tc, jerk)`` within +-``a_max``
+    (1800 deg/s^2 where 0), reached at most at the jerk ``a_max / tc``; then ``w += a dt``."""
+    a_max = a_max if a_max > 0.0 else math.radians(1800.0)
+    jerk = a_max / tc
+    wanted = min(max(sqrt_controller(w_input - w, 1.0 / tc, jerk, dt_s), -a_max), a_max)
+    a = a + min(max(wanted - a, -jerk * dt_s), jerk * dt_s)
+    return w + a * dt_s, a
 
 
 def _slew(old: float, new: float, step: float) -> float:
