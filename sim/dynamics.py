@@ -10,12 +10,13 @@ Equations (world ENU, body FLU, R = R(q) body -> world, Omega = body rates):
     p'     = v
     v'     = R (F_rotors + F_drag) / m + a_aero - g e3
     q'     = 1/2 q (0, Omega)                                   (Hamilton product)
-    J Omega' = T_rotors - Omega x (J Omega + h) - sum J_R s_i w_i' a_i
+    J Omega' = T_rotors - K_ang Omega - Omega x (J Omega + h) - sum J_R s_i w_i' a_i
     w_i'   = (w_cmd,i - w_i) / tau                              (tau = 0: w_i = w_cmd,i)
 
 with F_rotors = sum b w_i^2 a_i, T_rotors = sum (r_i x b a_i - s_i c a_i) w_i^2,
 h = sum J_R s_i w_i a_i (rotor angular momentum), F_drag = -(k_lin + k_quad |u|) u on the
-body-frame airspeed u = R^T (v - wind), a_aero the additive aerodynamic acceleration.
+body-frame airspeed u = R^T (v - wind), K_ang = diag(k_ang) the rotational drag [N m s/rad]
+(body FLU), a_aero the additive aerodynamic acceleration.
 """
 
 from __future__ import annotations
@@ -45,7 +46,8 @@ class Params:
     ``inertia`` and ``inertia_inv`` are (xx, xy, xz, yy, yz, zz) of J and J^-1, body FLU
     [kg m^2] and [1/(kg m^2)]; ``rotors`` per rotor :data:`RotorCoefficients`;
     ``inv_tau`` 1/tau [1/s] (0 for ideal motors); ``drag_lin`` [N s/m] and ``drag_quad``
-    [N s^2/m^2] per body axis; ``has_drag`` a plain bool (structure, not data).
+    [N s^2/m^2] per body axis; ``has_drag`` a plain bool (structure, not data);
+    ``drag_ang`` [N m s/rad] per body axis (rotational drag, ``T = -k_ang Omega``).
     """
 
     inv_mass: Scalar
@@ -57,12 +59,14 @@ class Params:
     drag_lin: tuple[Scalar, Scalar, Scalar]
     drag_quad: tuple[Scalar, Scalar, Scalar]
     has_drag: bool
+    drag_ang: tuple[Scalar, Scalar, Scalar] = (0.0, 0.0, 0.0)
     #: Derived structure (plain Python, not data): per rotor the non-zero terms
     #: ((index, coefficient) of w^2, of w, of w'), indices into (fx fy fz tx ty tz hx hy hz).
     rotor_terms: tuple = field(init=False)
     lateral_force: bool = field(init=False)
     diagonal_inertia: bool = field(init=False)
     lagged: bool = field(init=False)
+    rotational_drag: bool = field(init=False)
 
     def __post_init__(self) -> None:
         terms = tuple(
@@ -85,6 +89,7 @@ class Params:
             ),
         )
         object.__setattr__(self, "lagged", _nonzero(self.inv_tau))
+        object.__setattr__(self, "rotational_drag", any(_nonzero(k) for k in self.drag_ang))
 
     @classmethod
     def from_vehicle(
@@ -111,6 +116,7 @@ class Params:
             drag_lin=tuple(float(k) for k in drag.linear_n_s_m),  # type: ignore[arg-type]
             drag_quad=tuple(float(k) for k in drag.quadratic_n_s2_m2),  # type: ignore[arg-type]
             has_drag=not drag.is_zero,
+            drag_ang=tuple(float(k) for k in drag.angular_n_m_s_rad),  # type: ignore[arg-type]
         )
 
     @property
@@ -171,6 +177,7 @@ def stack_params(params: Sequence[Params]) -> Params:
         drag_lin=cols(lambda p: p.drag_lin),  # type: ignore[arg-type]
         drag_quad=cols(lambda p: p.drag_quad),  # type: ignore[arg-type]
         has_drag=any(p.has_drag for p in params),
+        drag_ang=cols(lambda p: p.drag_ang),  # type: ignore[arg-type]
     )
 
 
@@ -211,6 +218,9 @@ def derivative(
             dw_i = zero
         domegas.append(dw_i)
     fx, fy, fz, tx, ty, tz, hx, hy, hz = acc
+    if p.rotational_drag:
+        kax, kay, kaz = p.drag_ang
+        tx, ty, tz = tx - kax * wx, ty - kay * wy, tz - kaz * wz
 
     # Rotation matrix body -> world (only its third column for pure body-z forces).
     xx, yy = qx * qx, qy * qy

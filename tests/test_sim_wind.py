@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
 import numpy as np
 import pytest
+from pydantic import ValidationError
 
 from mcopter_offboard.config import ScenarioConfig
-from mcopter_offboard.config.scenario import DrydenConfig, mil_f_8785c_low_altitude
+from mcopter_offboard.config.scenario import DragConfig, DrydenConfig, mil_f_8785c_low_altitude
 from mcopter_sim import Plant, RigidBodyState
 from mcopter_sim.wind import WindField
 
@@ -101,3 +103,34 @@ def test_constant_wind_acts_through_drag(quad):
     v = p.state.v_enu
     assert v[0] > 1.0 and v[1] < -0.5
     assert np.linalg.norm(v - [2.0, -1.0, 0.0]) < 0.3 * math.sqrt(5.0)
+
+
+def test_rotational_drag_decays_the_body_rates(quad):
+    """``drag.angular_n_m_s_rad`` (0.02, 0.03, 0.08) N m s/rad on a vehicle spun at
+    (0, 0, 1) rad/s with the rotors at hover (no net torque): the yaw rate decays as
+    exp(-k t / J_zz); roll and pitch stay zero."""
+    k = (0.02, 0.03, 0.08)
+    sc = ScenarioConfig.model_validate(
+        {
+            "name": "t",
+            "duration_s": 2.0,
+            "initial": {"position_m": [0, 0, 5.0]},
+            "trajectory": {"kind": "hover", "position_m": [0, 0, 5]},
+            "disturbances": {"drag": {"angular_n_m_s_rad": list(k)}},
+        }
+    )
+    start = dataclasses.replace(
+        RigidBodyState.hover(quad, (0, 0, 5.0)), w_flu=np.array([0.0, 0.0, 1.0])
+    )
+    p = Plant(quad, sc, initial=start)
+    wh = quad.omega_hover_rad_s
+    p.advance(1.0, [wh] * 4)
+    j_zz = quad.inertia[2, 2]
+    assert p.state.w_flu[2] == pytest.approx(math.exp(-k[2] * 1.0 / j_zz), rel=1e-4)
+    np.testing.assert_allclose(p.state.w_flu[:2], 0.0, atol=1e-12)
+    undamped = Plant(quad, None, initial=start)
+    undamped.advance(1.0, [wh] * 4)
+    assert undamped.state.w_flu[2] == pytest.approx(1.0, rel=1e-9)
+    for bad in ([0.0, -0.1, 0.0], [0.0, 0.0, 101.0]):
+        with pytest.raises(ValidationError, match="angular_n_m_s_rad"):
+            DragConfig.model_validate({"angular_n_m_s_rad": bad})

@@ -69,6 +69,7 @@ _SCALE = Annotated[
 _SPEED = Annotated[NonNegative, Field(le=100.0)]
 _DRAG_LIN = Annotated[NonNegative, Field(le=1000.0)]
 _DRAG_QUAD = Annotated[NonNegative, Field(le=100.0)]
+_DRAG_ANG = Annotated[NonNegative, Field(le=100.0)]
 _SIGMA_WIND = Annotated[NonNegative, Field(le=30.0)]
 _LENGTH_SCALE_M = Annotated[
     Positive,
@@ -185,7 +186,8 @@ class AccelerationProfile(Frozen):
 
 
 class DragConfig(Frozen):
-    """Body drag on the airspeed ``u`` (body FLU): ``F = -(k_lin + k_quad |u|) * u`` per axis."""
+    """Body drag on the airspeed ``u`` (body FLU): ``F = -(k_lin + k_quad |u|) * u`` per axis;
+    and rotational drag on the body rates ``Omega`` (body FLU): ``T = -k_ang * Omega``."""
 
     linear_n_s_m: tuple[_DRAG_LIN, _DRAG_LIN, _DRAG_LIN] = Field(
         default=_ZERO3,
@@ -197,8 +199,15 @@ class DragConfig(Frozen):
         description="k_quad per body FLU axis [N s^2/m^2], each <= 100 (10 kN at 10 m/s)",
     )
 
+    angular_n_m_s_rad: tuple[_DRAG_ANG, _DRAG_ANG, _DRAG_ANG] = Field(
+        default=_ZERO3,
+        description="k_ang per body FLU axis [N m s/rad], each <= 100 (1 kN m at 10 rad/s); "
+        "e.g. PX4 SIH's SIH_KDW, the rotors' momentum drag of ArduPilot SITL in yaw",
+    )
+
     @property
     def is_zero(self) -> bool:
+        """No force drag (the rotational drag is :attr:`angular_n_m_s_rad`)."""
         return not any(self.linear_n_s_m) and not any(self.quadratic_n_s2_m2)
 
 
