@@ -81,17 +81,47 @@ def test_a_vehicle_that_follows_gets_the_rate_input_back():
 
 
 def test_a_quaternion_input_is_shaped_by_atc_input_tc():
-    """A 0.1 rad roll step: the target approaches it as 1 - exp(-t / ATC_INPUT_TC) (after
-    the acceleration-limited start), not at once."""
+    """A 0.1 rad roll step: the target approaches it as two first orders of ATC_INPUT_TC
+    in series, 1 - (1 + t / tc) exp(-t / tc) (0.264 at tc, 0.908 at 4 tc), a little later
+    for the jerk-limited start; the vehicle that follows the setpoint is on the target."""
     q_in = (math.cos(0.05), math.sin(0.05), 0.0, 0.0)
 
     def step(target, q):
         return target.quaternion_input(q_in, (0.0, 0.0, 0.0), q, GAINS, SHAPING, DT)
 
-    for seconds, lo, hi in ((0.15, 0.055, 0.0632), (0.6, 0.097, 0.1001)):
+    for seconds, lo, hi in ((0.15, 0.020, 0.0264), (0.6, 0.088, 0.0908)):
         target, _, q = _run(step, seconds, follow=True)
         assert lo < _roll(target.q_target_enu_flu) < hi
         assert _roll(q) == pytest.approx(_roll(target.q_target_enu_flu), abs=1e-3)
+
+
+def test_a_turning_quaternion_input_is_followed_two_input_time_constants_late():
+    """A quaternion input rolling at 0.5 rad/s for 2 s: the target (and the vehicle that
+    follows it) is 2 ATC_INPUT_TC = 0.30 s behind, as ArduCopter SITL's ATT.DesRoll is
+    behind fly's quaternion (0.305 s, docs/firmware.md)."""
+    rate, target, q = 0.5, AttitudeTarget.relaxed(LEVEL), LEVEL
+    for i in range(1, round(2.0 / DT) + 1):
+        half = 0.5 * rate * i * DT
+        q_in = (math.cos(half), math.sin(half), 0.0, 0.0)
+        target, w_sp = target.quaternion_input(q_in, (0.0, 0.0, 0.0), q, GAINS, SHAPING, DT)
+        q = _turn(q, w_sp, DT)
+    assert (2.0 * rate - _roll(target.q_target_enu_flu)) / rate == pytest.approx(0.30, abs=0.005)
+    assert (2.0 * rate - _roll(q)) / rate == pytest.approx(0.30, abs=0.01)
+
+
+def test_a_quaternion_input_is_turned_on_by_its_rate_until_the_next_one():
+    """The same quaternion with a fed-forward roll rate of 0.4 rad/s, held 0.5 s: ArduCopter
+    turns the input it holds by that rate every tick (input_quaternion), so the target
+    heads for 0.2 rad; a new quaternion replaces the turned one."""
+    target, q = AttitudeTarget.relaxed(LEVEL), LEVEL
+    for _ in range(round(0.5 / DT)):
+        target, w_sp = target.quaternion_input(LEVEL, (0.4, 0.0, 0.0), q, GAINS, SHAPING, DT)
+        q = _turn(q, w_sp, DT)
+    assert _roll(target.q_desired_enu_flu) == pytest.approx(0.2, abs=1e-6)
+    assert target.q_input_enu_flu == LEVEL
+    fresh = (math.cos(0.05), math.sin(0.05), 0.0, 0.0)
+    target, _ = target.quaternion_input(fresh, (0.0, 0.0, 0.0), q, GAINS, SHAPING, DT)
+    assert target.q_desired_enu_flu == fresh
 
 
 def test_without_feedforward_the_target_is_the_input():

@@ -19,6 +19,11 @@
 #   k u - d r with d = 1.63-1.78 1/s (R^2 0.82-0.90; 0.65-0.73 without d), so
 #   k_ang_z = 1.72 / s * J_zz * 0.946 = 0.0748 N m s/rad. Roll and pitch are too fast for
 #   10 Hz logs to identify; none is modelled there.
+# - Horizontal drag: the SITL's true acceleration (BIN SIM2 velocity) minus its thrust's
+#   (BIN SIM attitude) on the fast circle is purely against the velocity, 0.274 and
+#   0.278 1/s times the speed at 1.09 and 1.23 m/s (rates, attitude): linear, the rotors'
+#   momentum drag (SIM_Motor.cpp). k_lin = 0.276 / s * 3.0 kg * 0.946 = 0.78 N s/m in
+#   body x and y.
 # The trajectory is not flown (fly flies the mission).
 name: arducopter_sitl
 description: ArduCopter SITL's quad on the ground at start, heading 353 deg.
@@ -34,6 +39,7 @@ trajectory:
   position_m: [0.0, 0.0, 1.0]
 disturbances:
   drag:
+    linear_n_s_m: [0.78, 0.78, 0.0]
     angular_n_m_s_rad: [0.0, 0.0, 0.0748]
 events:
   - {t_s: 0.0, mass_scale: 0.946, inertia_scale: 0.946}

@@ -6,19 +6,22 @@ AC_AttitudeControl.cpp): a quaternion to ``input_quaternion``, body rates withou
 ``input_rate_bf_roll_pitch_yaw``. With ATC_RATE_FF_ENAB 1 (its default) neither reaches the
 rate loop directly. ArduPilot keeps an attitude target ``q_t`` and a target rate ``w_t``:
 
-1. the desired rate: for a rate input the input itself; for a quaternion input the fed-
-   forward body rate plus the target's error to the input quaternion over ATC_INPUT_TC
-   (``input_shaping_angle``: ``sqrt_controller(error, 1 / ATC_INPUT_TC)``, linear below
-   ATC_ACC_R_MAX * ATC_INPUT_TC^2, 0.43 rad at the defaults);
-2. ``w_t`` follows it: for a quaternion input it slews towards it, at most
-   ATC_ACC_{R,P,Y}_MAX [deg/s^2] per second (``input_shaping_ang_vel``); a rate input goes
-   through ``attitude_command_model`` as ArduPilot master has it since 2026 (the SITL's
-   4.8.0-dev; ``input_rate_bf_roll_pitch_yaw_rads``): ``shape_vel_accel`` (AP_Math
-   control.cpp) asks the acceleration ``sqrt_controller(w - w_t, 1 / tc, j)`` within
-   ATC_ACC_*_MAX and reaches it at the jerk ``j = ATC_ACC_*_MAX / tc``, with ``tc`` ten
-   loop periods (25 ms at 400 Hz: the Acro rate time constants are 0 in GUIDED), so the
-   target rate lags a rate input by about ``tc`` (:func:`_command_model`), and the target
-   is turned by the previous ``w_t`` first (``update_attitude_target``);
+1. the target is turned by the previous ``w_t`` (``update_attitude_target``);
+2. ``w_t`` follows the input through ``attitude_command_model`` (ArduPilot master since
+   2026, the SITL's 4.8.0-dev: ``input_quaternion``, ``input_rate_bf_roll_pitch_yaw_rads``;
+   AP_Math control.cpp ``shape_pos_vel_accel``), per body axis with ``k = 1 / tc`` and the
+   jerk limit ``j = ATC_ACC_*_MAX / tc`` (:func:`_command_model`): the correction rate
+   ``c = sqrt_controller(e, k, ATC_ACC_*_MAX) + sqrt_controller_accel(...) / k`` on the
+   angle error ``e`` (``k e - (w_t - w_in)`` while closing in), the acceleration asked
+   ``k (w_in + c - w_t)`` within +-ATC_ACC_*_MAX and reached at most at the jerk ``j``,
+   then ``w_t += a dt``. A quaternion input is an angle error ``e`` (the rotation vector
+   from ``q_t`` to the input) with ``w_in = 0`` and ``tc`` = ATC_INPUT_TC in roll and
+   pitch, so the target is two first orders of ATC_INPUT_TC behind it (a ramp lags by
+   2 ATC_INPUT_TC = 0.30 s: the SITL's ATT.DesRoll lags fly's quaternion by 0.305 s);
+   the input is turned on by its fed-forward body rate every tick until the next one
+   arrives. A rate input is ``w_in`` with ``e = 0``; ``tc`` is ten loop periods there and in
+   yaw (25 ms at 400 Hz: the Acro rate time constants ``_rate_rp_tc``, ``_rate_y_tc`` are 0
+   in GUIDED), so the target rate lags a rate input by about 34 ms;
 3. the rate loop's setpoint is ``sqrt_controller(e, P) + R(q^-1 q_t) w_t``
    (``attitude_controller_run_quat``): the error ``e`` from the attitude ``q`` to the
    target split into the thrust-vector tilt and the heading (``thrust_heading_rotation_
@@ -28,9 +31,7 @@ rate loop directly. ArduPilot keeps an attitude target ``q_t`` and a target rate
    half the axis' acceleration limit within [40, 720] deg/s^2 (roll, pitch) and
    [10, 120] deg/s^2 (yaw) (``update_ang_vel_target_from_att_error``); plus the target
    rate rotated into the body;
-4. the target turns by ``w_t dt`` (``q_t <- q_t exp(w_t dt / 2)``).
-
-So the quaternion input reaches the vehicle through a first-order shaper of ATC_INPUT_TC
+So the quaternion input reaches the vehicle through a second-order shaper of ATC_INPUT_TC
 (0.15 s) before the angle loop, and a rate input that the vehicle lags is pulled back to
 where its integral says the vehicle should be: ArduPilot adds an integral of the rate
 error to whatever the companion's law does; a large heading error is corrected at most
@@ -73,13 +74,16 @@ class InputShaping:
 
 @dataclass(frozen=True, slots=True)
 class AttitudeTarget:
-    """The attitude target ``q_target_enu_flu``, target rate ``w_target_flu_rad_s`` and
-    (for rate inputs) target angular acceleration ``a_target_flu_rad_s2`` [rad/s^2] that
-    ArduCopter keeps between inputs."""
+    """What ArduCopter keeps between inputs: the attitude target ``q_target_enu_flu``, its
+    rate ``w_target_flu_rad_s`` [rad/s] and acceleration ``a_target_flu_rad_s2``
+    [rad/s^2] (body FLU), and the last quaternion input ``q_input_enu_flu`` as received and
+    as turned on by its fed-forward rate since (``q_desired_enu_flu``)."""
 
     q_target_enu_flu: Quat
     w_target_flu_rad_s: Vec = ZERO3
     a_target_flu_rad_s2: Vec = ZERO3
+    q_input_enu_flu: Quat | None = None
+    q_desired_enu_flu: Quat | None = None
 
     @classmethod
     def relaxed(cls, q_enu_flu: Quat) -> AttitudeTarget:
@@ -90,26 +94,14 @@ class AttitudeTarget:
         self, w_input_flu_rad_s: Vec, q_enu_flu: Quat, gains: AttitudeGains,
         shaping: InputShaping, dt_s: float,
     ) -> tuple[AttitudeTarget, Vec]:  # fmt: skip
-        """A body-rate input (``input_rate_bf_roll_pitch_yaw``): the next target and the
-        rate loop's setpoint FLU [rad/s]."""
+        """A body-rate input (``input_rate_bf_roll_pitch_yaw_rads``): the next target and
+        the rate loop's setpoint FLU [rad/s]."""
         if not shaping.feedforward:
             q_next = _turn(self.q_target_enu_flu, w_input_flu_rad_s, dt_s)
             q_next, w_sp = _correction(q_next, q_enu_flu, gains, shaping, dt_s)
             return AttitudeTarget(q_next), w_sp
-        q_t = _turn(self.q_target_enu_flu, self.w_target_flu_rad_s, dt_s)
-        w_o, a_o = self.w_target_flu_rad_s, self.a_target_flu_rad_s2
-        a_max = shaping.accel_max_rad_s2
-        tc = 10.0 * dt_s  # attitude_command_model: _rate_rp_tc / _rate_y_tc 0 -> 10 dt
-        shaped = [
-            _command_model(w_o[k], a_o[k], w_input_flu_rad_s[k], a_max[k], tc, dt_s)
-            for k in range(3)
-        ]
-        w_t = (shaped[0][0], shaped[1][0], shaped[2][0])
-        a_t = (shaped[0][1], shaped[1][1], shaped[2][1])
-        q_t, correction = _correction(q_t, q_enu_flu, gains, shaping, dt_s)
-        ff = quat.rotate(quat.mul(quat.conj(q_enu_flu), q_t), w_t)
-        w_sp = (correction[0] + ff[0], correction[1] + ff[1], correction[2] + ff[2])
-        return AttitudeTarget(q_t, w_t, a_t), w_sp
+        tc = 10.0 * dt_s  # attitude_command_model: a time constant of 0 -> 10 dt
+        return self._shaped(ZERO3, w_input_flu_rad_s, (tc, tc, tc), q_enu_flu, gains, shaping, dt_s)
 
     def quaternion_input(
         self, q_input_enu_flu: Quat, w_ff_flu_rad_s: Vec, q_enu_flu: Quat,
@@ -120,27 +112,42 @@ class AttitudeTarget:
         if not shaping.feedforward:
             q_next, w_sp = _correction(q_input_enu_flu, q_enu_flu, gains, shaping, dt_s)
             return AttitudeTarget(q_next, w_ff_flu_rad_s), w_sp
-        error = _rotation_vector(quat.mul(quat.conj(self.q_target_enu_flu), q_input_enu_flu))
-        k = 1.0 / max(shaping.input_tc_s, 0.01)
-        ff = w_ff_flu_rad_s
-        w_desired = (ff[0] + k * error[0], ff[1] + k * error[1], ff[2] + k * error[2])
-        return self._run(w_desired, q_enu_flu, gains, shaping, dt_s)
+        desired = self.q_desired_enu_flu
+        if desired is None or self.q_input_enu_flu != q_input_enu_flu:  # a new input
+            desired = q_input_enu_flu
+        q_t = _turn(self.q_target_enu_flu, self.w_target_flu_rad_s, dt_s)
+        error = _rotation_vector(quat.mul(quat.conj(q_t), desired))
+        tc = max(shaping.input_tc_s, 0.01) if shaping.input_tc_s > 0.0 else 10.0 * dt_s
+        tcs = (tc, tc, 10.0 * dt_s)  # yaw: _rate_y_tc, 0 in GUIDED
+        nxt, w_sp = self._shaped(error, ZERO3, tcs, q_enu_flu, gains, shaping, dt_s)
+        turned = _turn(desired, w_ff_flu_rad_s, dt_s)
+        return AttitudeTarget(*_fields(nxt), q_input_enu_flu, turned), w_sp
 
-    def _run(
-        self, w_desired: Vec, q_enu_flu: Quat, gains: AttitudeGains, shaping: InputShaping,
-        dt_s: float,
+    def _shaped(
+        self, error: Vec, w_input: Vec, tcs: Vec, q_enu_flu: Quat, gains: AttitudeGains,
+        shaping: InputShaping, dt_s: float,
     ) -> tuple[AttitudeTarget, Vec]:  # fmt: skip
-        """Steps 2-4 of the module docstring."""
-        o, a = self.w_target_flu_rad_s, shaping.accel_max_rad_s2
-        w_t = (
-            _slew(o[0], w_desired[0], a[0] * dt_s),
-            _slew(o[1], w_desired[1], a[1] * dt_s),
-            _slew(o[2], w_desired[2], a[2] * dt_s),
-        )
-        q_t, correction = _correction(self.q_target_enu_flu, q_enu_flu, gains, shaping, dt_s)
+        """Steps 1-3 of the module docstring: the target turned, its rate shaped towards
+        the angle ``error`` [rad] and rate ``w_input`` [rad/s] per body axis, and the rate
+        loop's setpoint."""
+        q_t = _turn(self.q_target_enu_flu, self.w_target_flu_rad_s, dt_s)
+        w_o, a_o = self.w_target_flu_rad_s, self.a_target_flu_rad_s2
+        a_max = shaping.accel_max_rad_s2
+        shaped = [
+            _command_model(error[k], w_input[k], w_o[k], a_o[k], a_max[k], tcs[k], dt_s)
+            for k in range(3)
+        ]
+        w_t = (shaped[0][0], shaped[1][0], shaped[2][0])
+        a_t = (shaped[0][1], shaped[1][1], shaped[2][1])
+        q_t, correction = _correction(q_t, q_enu_flu, gains, shaping, dt_s)
         ff = quat.rotate(quat.mul(quat.conj(q_enu_flu), q_t), w_t)
         w_sp = (correction[0] + ff[0], correction[1] + ff[1], correction[2] + ff[2])
-        return AttitudeTarget(_turn(q_t, w_t, dt_s), w_t), w_sp
+        return AttitudeTarget(q_t, w_t, a_t), w_sp
+
+
+def _fields(target: AttitudeTarget) -> tuple[Quat, Vec, Vec]:
+    """The target's attitude, rate and acceleration."""
+    return target.q_target_enu_flu, target.w_target_flu_rad_s, target.a_target_flu_rad_s2
 
 
 def _correction(
@@ -208,24 +215,32 @@ def sqrt_controller(error: float, p: float, decel: float, dt_s: float) -> float:
 
 
 def _command_model(
-    w: float, a: float, w_input: float, a_max: float, tc: float, dt_s: float
+    error: float, w_input: float, w: float, a: float, a_max: float, tc: float, dt_s: float
 ) -> tuple[float, float]:
-    """``attitude_command_model`` for a rate input (no angle error): the target rate ``w``
-    and acceleration ``a`` one step on towards ``w_input``. ``shape_vel_accel``: the
-    acceleration asked is ``sqrt_controller(w_input - w, 1 / tc, jerk)`` within +-``a_max``
-    (1800 deg/s^2 where 0), reached at most at the jerk ``a_max / tc``; then ``w += a dt``."""
+    """``attitude_command_model`` on one axis (``shape_angle_vel_accel`` ->
+    ``shape_pos_vel_accel``): the target rate ``w`` [rad/s] and acceleration ``a``
+    [rad/s^2] one step on towards the angle ``error`` [rad] and the rate ``w_input``, with
+    ``k = 1 / tc``, the acceleration within +-``a_max`` (1800 deg/s^2 where 0) and the jerk
+    ``a_max / tc``."""
     a_max = a_max if a_max > 0.0 else math.radians(1800.0)
-    jerk = a_max / tc
-    wanted = min(max(sqrt_controller(w_input - w, 1.0 / tc, jerk, dt_s), -a_max), a_max)
+    k, jerk = 1.0 / tc, a_max / tc
+    closing = w - w_input
+    correction = sqrt_controller(error, k, a_max, dt_s)
+    correction += _sqrt_controller_accel(error, correction, closing, k, a_max) / k
+    wanted = min(max((w_input + correction - w) * k, -a_max), a_max)
     a = a + min(max(wanted - a, -jerk * dt_s), jerk * dt_s)
     return w + a * dt_s, a
 
 
-def _slew(old: float, new: float, step: float) -> float:
-    """``new`` limited to ``old +- step`` (no limit when ``step`` is 0)."""
-    if step <= 0.0:
-        return new
-    return min(max(new, old - step), old + step)
+def _sqrt_controller_accel(error: float, rate: float, closing: float, p: float, d: float) -> float:
+    """ArduPilot's ``sqrt_controller_accel``: the rate of change of ``sqrt_controller``'s
+    output ``rate`` while the error closes at ``closing`` (0 when moving away): ``-p
+    closing`` in its linear region, ``-(d / |rate|) closing`` beyond."""
+    if not rate * closing > 0.0:
+        return 0.0
+    if abs(error) <= d / (p * p):
+        return -p * closing
+    return -(d / abs(rate)) * closing
 
 
 def _turn(q: Quat, w_flu_rad_s: Vec, dt_s: float) -> Quat:
