@@ -63,8 +63,8 @@ SIM_PARAMS = {
 }
 #: the firmware's own physics / loop rate: SIH's 250 Hz lockstep, ArduCopter's 400 Hz loop
 PHYSICS_HZ = {"px4": 250, "ardupilot": 400}
-#: what the firmware's simulator adds to the vehicle file: the heading it boots with, and
-#: SIH's linear drag
+#: what the firmware's simulator adds to the vehicle file: the heading it boots with, SIH's
+#: drag and angular damping, the SITL's rotor drag and its 5.7 % of extra thrust
 SCENARIO = {
     "px4": ["--scenario", "configs/scenarios/px4_sih.yaml"],
     "ardupilot": ["--scenario", "configs/scenarios/arducopter_sitl.yaml"],
