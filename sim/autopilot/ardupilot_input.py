@@ -101,7 +101,9 @@ class AttitudeTarget:
             q_next, w_sp = _correction(q_next, q_enu_flu, gains, shaping, dt_s)
             return AttitudeTarget(q_next), w_sp
         tc = 10.0 * dt_s  # attitude_command_model: a time constant of 0 -> 10 dt
-        return self._shaped(ZERO3, w_input_flu_rad_s, (tc, tc, tc), q_enu_flu, gains, shaping, dt_s)
+        q_t = _turn(self.q_target_enu_flu, self.w_target_flu_rad_s, dt_s)
+        args = (q_enu_flu, gains, shaping, dt_s)
+        return self._shaped(q_t, ZERO3, w_input_flu_rad_s, (tc, tc, tc), *args)
 
     def quaternion_input(
         self, q_input_enu_flu: Quat, w_ff_flu_rad_s: Vec, q_enu_flu: Quat,
@@ -119,18 +121,17 @@ class AttitudeTarget:
         error = _rotation_vector(quat.mul(quat.conj(q_t), desired))
         tc = max(shaping.input_tc_s, 0.01) if shaping.input_tc_s > 0.0 else 10.0 * dt_s
         tcs = (tc, tc, 10.0 * dt_s)  # yaw: _rate_y_tc, 0 in GUIDED
-        nxt, w_sp = self._shaped(error, ZERO3, tcs, q_enu_flu, gains, shaping, dt_s)
+        nxt, w_sp = self._shaped(q_t, error, ZERO3, tcs, q_enu_flu, gains, shaping, dt_s)
         turned = _turn(desired, w_ff_flu_rad_s, dt_s)
         return AttitudeTarget(*_fields(nxt), q_input_enu_flu, turned), w_sp
 
     def _shaped(
-        self, error: Vec, w_input: Vec, tcs: Vec, q_enu_flu: Quat, gains: AttitudeGains,
-        shaping: InputShaping, dt_s: float,
+        self, q_t: Quat, error: Vec, w_input: Vec, tcs: Vec, q_enu_flu: Quat,
+        gains: AttitudeGains, shaping: InputShaping, dt_s: float,
     ) -> tuple[AttitudeTarget, Vec]:  # fmt: skip
-        """Steps 1-3 of the module docstring: the target turned, its rate shaped towards
-        the angle ``error`` [rad] and rate ``w_input`` [rad/s] per body axis, and the rate
-        loop's setpoint."""
-        q_t = _turn(self.q_target_enu_flu, self.w_target_flu_rad_s, dt_s)
+        """Steps 2-3 of the module docstring from the turned target ``q_t`` (step 1): its
+        rate shaped towards the angle ``error`` [rad] and rate ``w_input`` [rad/s] per body
+        axis, and the rate loop's setpoint."""
         w_o, a_o = self.w_target_flu_rad_s, self.a_target_flu_rad_s2
         a_max = shaping.accel_max_rad_s2
         shaped = [
