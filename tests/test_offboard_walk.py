@@ -12,7 +12,7 @@ from types import FrameType
 
 import numpy as np
 import pytest
-from test_offboard_units import _encoder, _mission
+from test_offboard_units import _decode, _encoder, _mission
 
 from mcopter_offboard.config import load_vehicle_file
 from mcopter_offboard.control.interface import VehicleState
@@ -52,12 +52,12 @@ class _Exchange:
         return None
 
 
-def _step(**mission: object) -> tuple[ControlStep, Plan, _Link]:
+def _step(output: str = "attitude", **mission: object) -> tuple[ControlStep, Plan, _Link]:
     vf = load_vehicle_file(ROOT / "configs/paper_quad.yaml")
     mission, controller = _mission(**mission), make_controller("se3", vf)
     hover = HoverThrustEstimator(ThrustModel(96.552), vf.vehicle.mass_kg, 9.81)
     link = _Link()
-    stream = SetpointStream(link, _encoder("attitude"), hover, 0.0)
+    stream = SetpointStream(link, _encoder(output), hover, 0.0)
     exchange = _Exchange()
     reactions = Reactions(exchange, stream, mission, controller, echo=lambda _: None)
     step = ControlStep(
@@ -150,3 +150,27 @@ def test_a_fault_replans_from_inside_the_reactions() -> None:
     replan = {room: n for (room, caller), n in seen.items() if caller == "mission/reactions.py"}
     assert replan["mission/plan.py"] == 2  # hold_then_land, then the hold's reference
     assert replan["mission/safety.py"] == 1  # the hold point kept inside the geofence
+
+
+def test_the_rates_form_asks_no_body_rates_before_lift_off() -> None:
+    """Rates form, on the ground at the take-off point facing 1 rad from the mission's yaw
+    0, 0.3 m/s of velocity error: the law wants a tilt and a turn, but before lift-off the
+    body rates sent are those towards level at the measured heading (0 here), with the
+    law's thrust; 0.1 m up (lifted off) the law's own rates go out (> 0.5 rad/s)."""
+    step, plan, link = _step("rates")
+    q = (math.cos(0.5), 0.0, 0.0, math.sin(0.5))
+    t = plan.trajectory_t0_s - 5.0  # climbing
+    sent = []
+    for height in (0.0, 0.1):
+        st = VehicleState(
+            t, np.array([0.0, 0.0, height]), np.array([0.3, 0.0, 0.0]), np.array(q), np.zeros(3)
+        )
+        result = step.run(StateSample(st, t, 0.0, 0.0, "ODOMETRY", 1), plan, Events(Phase.TAKEOFF))
+        assert result.sent is not None
+        sent.append((_decode(link.sent[-1]), result.sent))
+    (ground, on_ground), (air, _) = sent
+    rates = lambda m: np.array([m.body_roll_rate, m.body_pitch_rate, m.body_yaw_rate])  # noqa: E731
+    np.testing.assert_allclose(rates(ground), 0.0, atol=1e-6)
+    assert ground.thrust > 0.3  # the law's climb thrust, not idle
+    assert on_ground.thrust_n == pytest.approx(ground.thrust * 96.552, rel=1e-3)
+    assert np.abs(rates(air)).max() > 0.5

@@ -31,16 +31,19 @@ What happens on the way (the plan's phase, faults, hand-overs) is reported as ev
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+
+import numpy as np
 
 from ...config.mission import MissionConfig
 from ...control.interface import Controller, Reference, Setpoint, VehicleState
+from ...frames import yaw_enu
 from ..errors import Fault
 from ..output.limits import OutputLimits
 from ..output.setpoints import SetpointStream
 from ..output.thrust import HoverThrustEstimator
 from ..phase import AIRBORNE, LANDING, Event, Events, Kind
-from ..vehicle.state import StateSample, tilt_cos
+from ..vehicle.state import StateSample, level_attitude, tilt_cos
 from ..vehicle.view import VehicleView
 from .plan import Plan, PlanPoint
 from .reactions import Reactions
@@ -164,6 +167,8 @@ class ControlStep:
         self._hover_update(st, plan)
         cmd = self.hover.corrected_thrust_n(thrust) if self.hover_correction else thrust
         self._last_thrust_n, self._last_sent_n = thrust, cmd
+        if not self._lifted_off and self.stream.mode == "rates":
+            sp = on_the_ground(sp, st.q_enu_flu)
         self.stream.setpoint(sp, cmd, st.q_enu_flu)
         return StepResult(Commanded(ref, sp, cmd))
 
@@ -258,3 +263,12 @@ class ControlStep:
         self.touchdown_by = by
         self.echo(f"touchdown ({by}: {detail}): disarming")
         return TOUCHDOWN
+
+
+def on_the_ground(sp: Setpoint, q_enu_flu: np.ndarray) -> Setpoint:
+    """``sp`` with its attitude level at the measured heading and no body-rate feedforward:
+    what the rates form asks before lift-off (the law's thrust is kept). Rates asked of a
+    vehicle the ground holds wind PX4's rate loop into the allocator, which lowers the
+    collective: 2 of 6 simulated PX4 rates take-offs never left the ground with 1-4.4 rad/s
+    asked (docs/firmware.md)."""
+    return replace(sp, q_enu_flu_d=level_attitude(float(yaw_enu(q_enu_flu))), w_flu_d=np.zeros(3))
