@@ -46,7 +46,7 @@ Frames: world ENU, body FLU, as the rest of the cascade (quaternions ``q_enu_flu
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from . import quat
 from .attitude_control import AttitudeGains
@@ -100,17 +100,18 @@ class AttitudeTarget:
             q_next = _turn(self.q_target_enu_flu, w_input_flu_rad_s, dt_s)
             q_next, w_sp = _correction(q_next, q_enu_flu, gains, shaping, dt_s)
             return AttitudeTarget(q_next), w_sp
-        tc = 10.0 * dt_s  # attitude_command_model: a time constant of 0 -> 10 dt
         q_t = _turn(self.q_target_enu_flu, self.w_target_flu_rad_s, dt_s)
         args = (q_enu_flu, gains, shaping, dt_s)
-        return self._shaped(q_t, ZERO3, w_input_flu_rad_s, (tc, tc, tc), *args)
+        return self._shaped(q_t, ZERO3, w_input_flu_rad_s, ZERO3, *args)  # Acro's tc: 0
 
     def quaternion_input(
         self, q_input_enu_flu: Quat, w_ff_flu_rad_s: Vec, q_enu_flu: Quat,
         gains: AttitudeGains, shaping: InputShaping, dt_s: float,
     ) -> tuple[AttitudeTarget, Vec]:  # fmt: skip
         """A quaternion input with its fed-forward body rate (``input_quaternion``): the
-        next target and the rate loop's setpoint FLU [rad/s]."""
+        next target and the rate loop's setpoint FLU [rad/s]. A quaternion equal to the
+        last one is taken as the same input (kept turning by its rate): the cascade is
+        stepped every tick, not per message."""
         if not shaping.feedforward:
             q_next, w_sp = _correction(q_input_enu_flu, q_enu_flu, gains, shaping, dt_s)
             return AttitudeTarget(q_next, w_ff_flu_rad_s), w_sp
@@ -119,11 +120,11 @@ class AttitudeTarget:
             desired = q_input_enu_flu
         q_t = _turn(self.q_target_enu_flu, self.w_target_flu_rad_s, dt_s)
         error = _rotation_vector(quat.mul(quat.conj(q_t), desired))
-        tc = max(shaping.input_tc_s, 0.01) if shaping.input_tc_s > 0.0 else 10.0 * dt_s
-        tcs = (tc, tc, 10.0 * dt_s)  # yaw: _rate_y_tc, 0 in GUIDED
+        tc = shaping.input_tc_s
+        tcs = (tc, tc, 0.0)  # yaw: _rate_y_tc, 0 in GUIDED
         nxt, w_sp = self._shaped(q_t, error, ZERO3, tcs, q_enu_flu, gains, shaping, dt_s)
         turned = _turn(desired, w_ff_flu_rad_s, dt_s)
-        return AttitudeTarget(*_fields(nxt), q_input_enu_flu, turned), w_sp
+        return replace(nxt, q_input_enu_flu=q_input_enu_flu, q_desired_enu_flu=turned), w_sp
 
     def _shaped(
         self, q_t: Quat, error: Vec, w_input: Vec, tcs: Vec, q_enu_flu: Quat,
@@ -131,7 +132,8 @@ class AttitudeTarget:
     ) -> tuple[AttitudeTarget, Vec]:  # fmt: skip
         """Steps 2-3 of the module docstring from the turned target ``q_t`` (step 1): its
         rate shaped towards the angle ``error`` [rad] and rate ``w_input`` [rad/s] per body
-        axis, and the rate loop's setpoint."""
+        axis with the time constants ``tcs`` [s] (0: ten loop periods), and the rate loop's
+        setpoint."""
         w_o, a_o = self.w_target_flu_rad_s, self.a_target_flu_rad_s2
         a_max = shaping.accel_max_rad_s2
         shaped = [
@@ -144,11 +146,6 @@ class AttitudeTarget:
         ff = quat.rotate(quat.mul(quat.conj(q_enu_flu), q_t), w_t)
         w_sp = (correction[0] + ff[0], correction[1] + ff[1], correction[2] + ff[2])
         return AttitudeTarget(q_t, w_t, a_t), w_sp
-
-
-def _fields(target: AttitudeTarget) -> tuple[Quat, Vec, Vec]:
-    """The target's attitude, rate and acceleration."""
-    return target.q_target_enu_flu, target.w_target_flu_rad_s, target.a_target_flu_rad_s2
 
 
 def _correction(
@@ -221,9 +218,10 @@ def _command_model(
     """``attitude_command_model`` on one axis (``shape_angle_vel_accel`` ->
     ``shape_pos_vel_accel``): the target rate ``w`` [rad/s] and acceleration ``a``
     [rad/s^2] one step on towards the angle ``error`` [rad] and the rate ``w_input``, with
-    ``k = 1 / tc``, the acceleration within +-``a_max`` (1800 deg/s^2 where 0) and the jerk
-    ``a_max / tc``."""
+    ``k = 1 / tc`` (ten loop periods where ``tc`` is 0), the acceleration within
+    +-``a_max`` (1800 deg/s^2 where 0) and the jerk ``a_max / tc``."""
     a_max = a_max if a_max > 0.0 else math.radians(1800.0)
+    tc = tc if tc > 0.0 else 10.0 * dt_s
     k, jerk = 1.0 / tc, a_max / tc
     closing = w - w_input
     correction = sqrt_controller(error, k, a_max, dt_s)
