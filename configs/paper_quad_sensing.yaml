@@ -1,18 +1,21 @@
 # The quadrotor of configs/paper_quad.yaml with the law designed for sampled, delayed,
 # noisy state (docs/derivation.md, "The law on real sensing"), for the sensing family's
-# moderate and severe end: the same vehicle and baselines, plus the
-# controller.motor_sta.sensing switches: position and velocity predicted between samples
-# from the commanded acceleration (velocity innovation corrected at 80 rad/s, position at
-# 8 rad/s: at 20 / 2 rad/s the nominal-mass prediction after the +30 % mass step put the
-# height estimate 21-47 mm above the vehicle, docs/derivation.md); the rotational
-# super-twisting discretised implicitly and lowered against the family's 20-50 ms motor lag
-# and 5-20 ms delay: roll and pitch k1R 20 /s on a 20 ms horizon
-# (near zero a 50 /s rate gain), yaw k1R 1.5 /s, k2 0.3, alpha 0.3 on a 250 ms horizon of its
-# own; the body-z torque from the yaw row alone (a lagged rotor pair's yaw torque is mostly
-# its reaction torque; the tilt share of the roll/pitch corrections made 98 % of the
-# rotor-command total variation). The ablations motor_sta_no_predictor, motor_sta_explicit,
-# motor_sta_yaw_coupled fly this file with one switch off. Everything else as in
-# configs/paper_quad.yaml (comments there).
+# moderate member and its ranges (configs/spreads/sensing.yaml): the same vehicle and
+# baselines, plus the controller.motor_sta.sensing switches: position and velocity predicted
+# between samples from the commanded acceleration (velocity innovation corrected at
+# 38.2 rad/s, position at 7.7 rad/s: at 20 / 2 rad/s the nominal-mass prediction after the
+# +30 % mass step put the height estimate 21-47 mm above the vehicle; at 80 / 8 rad/s the
+# estimate trusted 15-20 ms old samples and the family's slow corner saturated,
+# docs/derivation.md); the rotational super-twisting discretised implicitly and lowered
+# against the family's 20-50 ms motor lag and 5-20 ms delay: roll and pitch k1R 18.7 /s on a
+# 22 ms horizon (near zero a 45 /s rate gain), yaw k1R 1.5 /s, k2 0.3, alpha 0.3 on a 250 ms
+# horizon of its own; the body-z torque from the yaw row alone (a lagged rotor pair's yaw
+# torque is mostly its reaction torque; the tilt share of the roll/pitch corrections made
+# 98 % of the rotor-command total variation). The translational and rotational gains and the
+# predictor's corrections are the best of 120 random designs scored on sensing_moderate
+# (seeds 0..19) and on the 40 range draws together (docs/derivation.md). The ablations
+# motor_sta_no_predictor, motor_sta_explicit, motor_sta_yaw_coupled fly this file with one
+# switch off. Everything else as in configs/paper_quad.yaml (comments there).
 vehicle:
   name: paper_quad
   mass_kg: 4.9
@@ -43,31 +46,31 @@ controller:
   # [x, y, z]: rotation gains on the world-frame attitude error (z = yaw), translation gains
   # on ENU. Inside the boundary layers the super-twisting is the linear PI
   # k2 / sqrt(phi) z + alpha / phi int z; the linear ablation uses exactly those gains.
-  # Translation as in paper_quad.yaml (position poles -5, -5.5 +- 5.5j rad/s in x, y);
-  # rotation: attitude pole -20 rad/s (roll, pitch), -1.5 rad/s (yaw) on the implicit rate
-  # step (near zero a gain 1 / tau: 50 /s roll, pitch; 4 /s yaw). The boundary layer and
-  # linear: gains serve the explicit and linear ablations.
+  # Translation: k1T 4.65 /s (x, y), 3.54 /s (z), in-layer PI 7.34 /s, 26.1 /s^2 (x, y),
+  # 34.4 /s, 123 /s^2 (z); rotation: attitude pole -18.7 rad/s (roll, pitch), -1.5 rad/s
+  # (yaw) on the implicit rate step (near zero a gain 1 / tau: 45 /s roll, pitch; 4 /s yaw).
+  # The boundary layer and linear: gains serve the explicit and linear ablations.
   motor_sta:
-    k1_rotation: [20.0, 20.0, 1.5]
+    k1_rotation: [18.7, 18.7, 1.5]
     k2_rotation: [20.0, 20.0, 0.3]
     alpha_rotation: [20.0, 20.0, 0.3]
     boundary_layer_rotation: [0.1, 0.1, 0.1]
-    k1_translation: [5.0, 5.0, 4.0]
-    k2_translation: [2.0, 2.0, 14.0]
-    alpha_translation: [2.0, 2.0, 20.0]
-    boundary_layer_translation: [0.033, 0.033, 0.2]
+    k1_translation: [4.65, 4.65, 3.54]
+    k2_translation: [1.54, 1.54, 15.4]
+    alpha_translation: [1.15, 1.15, 24.6]
+    boundary_layer_translation: [0.044, 0.044, 0.2]
     position_filter_rad_s: 2.0   # unused while the predictor runs (L_p below)
     twisting: super
     linear:
       k_rotation: [63.2, 63.2, 9.49]
       ki_rotation: [200.0, 200.0, 20.0]
-      k_translation: [11.0, 11.0, 31.3]
-      ki_translation: [60.6, 60.6, 100.0]
+      k_translation: [7.34, 7.34, 34.4]
+      ki_translation: [26.1, 26.1, 123.0]
     sensing:
-      predictor_velocity_rad_s: 80.0
-      predictor_position_rad_s: 8.0
+      predictor_velocity_rad_s: 38.2
+      predictor_position_rad_s: 7.7
       discretization_rotation: implicit
-      horizon_rotation_s: 0.02
+      horizon_rotation_s: 0.022
       horizon_yaw_s: 0.25
       yaw_torque_from_yaw: true
     estimator:

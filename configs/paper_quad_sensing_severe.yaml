@@ -56,8 +56,8 @@ controller:
     linear:
       k_rotation: [63.2, 63.2, 9.49]
       ki_rotation: [200.0, 200.0, 20.0]
-      k_translation: [11.0, 11.0, 31.3]
-      ki_translation: [60.6, 60.6, 100.0]
+      k_translation: [8.81, 8.81, 15.7]
+      ki_translation: [45.5, 45.5, 25.0]
     sensing:
       predictor_velocity_rad_s: 120.0
       predictor_position_rad_s: 8.0

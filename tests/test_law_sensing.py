@@ -194,3 +194,47 @@ def test_sensing_design_flies_sensing_moderate_within_the_total_variation_bound(
     tv_law = np.median([r.metrics.control_total_variation for r in law])
     tv_base = np.median([r.metrics.control_total_variation for r in base])
     assert tv_law <= 1.5 * tv_base, (tv_law, tv_base)
+
+
+def test_sensing_designs_fly_the_slow_corner_of_the_family_ranges():
+    """Draws 14 and 36 of configs/spreads/sensing.yaml (latency 19.9 / 19.2 ms, motor lag 48 /
+    49 ms: the family's slow corner) on sensing_moderate. Both crashed with the predictor at
+    20 / 2 rad/s and the old moderate gains (0.92 m / 1.96 m, docs/derivation.md); the
+    moderate design now flies them, the severe one without saturating."""
+    sc = load_scenario(ROOT / "configs" / "scenarios" / "sensing_moderate.yaml")
+    spread = load_spread(ROOT / "configs" / "spreads" / "sensing.yaml")
+    corner = [spread.draw(14), spread.draw(36)]
+    assert all(d.sensor_latency_scale > 1.9 and d.motor_time_constant_scale > 1.35 for d in corner)
+    severe = load_vehicle_file(ROOT / "configs" / "paper_quad_sensing_severe.yaml")
+    runs = fly_fleet(["motor_sta"] * 4, [SENSING] * 2 + [severe] * 2, sc, corner * 2)
+    for r in runs:
+        assert not r.failed
+        assert r.metrics.rmse_position_m < 0.15
+    for r in runs[2:]:
+        assert r.metrics.saturation_fraction <= 0.01
+
+
+def test_the_moderate_design_is_the_searched_design_it_says():
+    """configs/paper_quad_sensing.yaml is design 56 of ``bench/sensing_design.py --seed 1``
+    (docs/derivation.md, "Inter-sample predictor") to 3 significant digits: the command the
+    docs give reproduces the file's gains."""
+    import importlib.util
+
+    from mcopter_offboard.config import read_yaml
+    from mcopter_offboard.tune.space import load_space
+
+    spec = importlib.util.spec_from_file_location(
+        "sensing_design", ROOT / "bench/sensing_design.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    data = read_yaml(ROOT / "configs" / "paper_quad_sensing.yaml")
+    space = load_space(ROOT / "configs" / "spaces" / "motor_sta_sensing_ranges.yaml", data)
+    design = module.designs(space, 1, 60)[56]
+    searched = space.vehicle(design).controller.motor_sta
+    g = SENSING.controller.motor_sta
+    for name in ("k1_rotation", "k1_translation", "k2_translation", "alpha_translation"):
+        assert np.allclose(getattr(g, name), getattr(searched, name), rtol=5e-3), name
+    for name in ("predictor_velocity_rad_s", "predictor_position_rad_s", "horizon_rotation_s"):
+        assert getattr(g.sensing, name) == pytest.approx(getattr(searched.sensing, name), rel=5e-3)
+    assert g.boundary_layer_translation == searched.boundary_layer_translation

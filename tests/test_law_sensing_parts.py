@@ -104,13 +104,16 @@ def test_command_filter_batched_equals_single():
         assert np.allclose([c[k] for c in fb.omega], fs[k].omega, atol=1e-13)
 
 
-@pytest.mark.parametrize("l_v, l_p, want_mm", [(20.0, 2.0, 56.7), (80.0, 8.0, 4.6)])
+@pytest.mark.parametrize(
+    "l_v, l_p, want_mm", [(20.0, 2.0, 56.7), (80.0, 8.0, 4.6), (38.2, 7.7, 7.6)]
+)
 def test_a_model_error_shifts_the_estimate_by_its_discrete_steady_state(l_v, l_p, want_mm):
     """After the +30 % mass step the nominal-mass prediction misses 0.3 g / 1.3 = 2.26 m/s^2
     of the vehicle's downward acceleration until the law's integral absorbs it. With samples
     every T the errors after a correction settle where E_v = q_v (E_v + a_e T) and
     E_p = q_p (E_p + T E_v + a_e T^2 / 2), q = exp(-L T): 56.7 mm of position at L_v, L_p =
-    20, 2 rad/s (the sensing file before, 21-47 mm measured in flight), 4.6 mm at 80, 8."""
+    20, 2 rad/s (the sensing file before, 21-47 mm measured in flight), 4.6 mm at 80, 8, and
+    7.6 mm at the file's 38.2, 7.7."""
     a_e, every = 0.3 * 9.81 / 1.3, 8
     t_s = every * DT
     pred = None
