@@ -25,12 +25,13 @@ CONFIG = ROOT / "configs/paper_quad_sensing.yaml"
 SCENARIO = ROOT / "configs/scenarios/sensing_mild.yaml"
 START_S = 8.0  # vehicle time of the trajectory start (set-up and take-off take about 6 s)
 SIM_ARGS = ("--seed", "0", "--lockstep-timeout", "4.0")
-#: Bounds with margin over the measured lockstep flights (docs/results.md: RMSE 12.4-13.1 mm,
-#: largest error after the +30 % mass step 47.6-48.5 mm, the law's allocation saturated at
-#: 0-2 % of the steps): RMSE [m], largest error after the step [m], saturated fraction.
-RMSE_BOUND_M = 0.025
-MAX_AFTER_BOUND_M = 0.080
-SATURATED_BOUND = 0.05
+#: Bounds with margin over the measured lockstep flights (docs/results.md, seeds 0-2 in both
+#: outputs: RMSE 10.6-11.2 mm, largest error after the +30 % mass step 27.0-30.5 mm, the
+#: law's allocation never saturated): RMSE [m], largest error after the step [m], saturated
+#: fraction.
+RMSE_BOUND_M = 0.020
+MAX_AFTER_BOUND_M = 0.050
+SATURATED_BOUND = 0.02
 
 
 def load_proof_mission() -> object:
