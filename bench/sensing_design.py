@@ -53,6 +53,17 @@ def designs(space: SearchSpace, seed: int, count: int) -> list[dict[str, float]]
     ]
 
 
+def _indices(text: str) -> list[int]:
+    """``--pick``: comma-separated design indices (argparse type)."""
+    try:
+        picked = [int(i) for i in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a list of indices: {text!r}") from None
+    if any(i < 0 for i in picked):
+        raise argparse.ArgumentTypeError(f"negative index in {text!r}")
+    return picked
+
+
 def _scores(runs: list) -> dict[str, object]:
     def m(key: str, scale: float) -> np.ndarray:
         return np.array([getattr(r.metrics, key) for r in runs], dtype=float) * scale
@@ -74,15 +85,19 @@ def main() -> int:
     ap.add_argument("--config", default="configs/paper_quad_sensing.yaml")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--designs", type=int, default=60)
-    ap.add_argument("--pick", default="", help="comma-separated design indices (default all)")
+    ap.add_argument("--pick", type=_indices, help="comma-separated design indices (default all)")
     ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--spread-seed", type=int, default=0)
     ap.add_argument("--draws", type=int, default=40)
     args = ap.parse_args()
+    if args.designs < 0 or args.draws < 1:
+        ap.error("--designs must be >= 0 and --draws >= 1")
+    if args.pick and max(args.pick) >= args.designs:
+        ap.error(f"--pick {max(args.pick)} is not below --designs {args.designs}")
 
     space = load_space(args.space, read_yaml(args.config))
     every = designs(space, args.seed, args.designs)
-    picked = [int(i) for i in args.pick.split(",")] if args.pick else range(len(every))
+    picked = args.pick or range(len(every))
     labels = ["file"] + [f"{args.seed}:{i}" for i in picked]
     files = [VehicleFile.model_validate(space.base)] + [space.vehicle(every[i]) for i in picked]
     seeds = load_spread("configs/spreads/seeds.yaml").model_copy(update={"seed": args.first_seed})
