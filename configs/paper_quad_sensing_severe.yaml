@@ -1,13 +1,15 @@
 # The law designed for the severe end of the sensing family (sensing_severe: 50 ms motor
 # lag, 20 ms latency, 100 Hz attitude, 10 % of the position samples lost; docs/derivation.md,
-# "The law on real sensing"): configs/paper_quad_sensing.yaml with both blocks lowered: roll
-# and pitch k1R 12 /s on a 35 ms implicit horizon (near zero a 29 /s rate gain), translation
-# k1T 5 /s (x, y), 3 /s (z), k2T 1.6 / 7, alphaT 1.5 / 5 (in-layer PI x, y 8.8 /s, 45 /s^2;
-# z 15.7 /s, 25 /s^2), and the predictor's corrections faster (velocity 120 rad/s, position
-# 8 rad/s: at 30 Hz with 10 % lost and 20 ms late, the prediction from the commanded
-# acceleration drifts more between samples, and after the +30 % mass step its nominal mass
-# is wrong). Everything else as in
-# configs/paper_quad_sensing.yaml.
+# "The law on real sensing"): the switches of configs/paper_quad_sensing.yaml with gains of
+# its own: roll and pitch k1R 12 /s on a 35 ms implicit horizon (near zero a 29 /s rate
+# gain; the moderate file 18.7 /s on 22 ms), translation k1T 5 /s (x, y), 3 /s (z), k2T
+# 1.6 / 7, alphaT 1.5 / 5 (in-layer PI x, y 8.8 /s, 45 /s^2; z 15.7 /s, 25 /s^2: the vertical
+# loop lowered against the 50 ms lag), and the predictor's corrections at 120 / 8 rad/s (at
+# 30 Hz with 10 % lost and 20 ms late, the prediction from the commanded acceleration drifts
+# more between samples, and after the +30 % mass step its nominal mass is wrong). It also
+# flies the family's ranges (configs/spreads/sensing.yaml) with no saturation, the slow
+# corner included (docs/results.md, "The family's ranges"). Everything else (the yaw design,
+# the rotational super-twisting, the estimator) as in configs/paper_quad_sensing.yaml.
 vehicle:
   name: paper_quad
   mass_kg: 4.9
@@ -38,10 +40,10 @@ controller:
   # [x, y, z]: rotation gains on the world-frame attitude error (z = yaw), translation gains
   # on ENU. Inside the boundary layers the super-twisting is the linear PI
   # k2 / sqrt(phi) z + alpha / phi int z; the linear ablation uses exactly those gains.
-  # Translation lowered with the rotation (k1T 5 /s; in-layer PI 8.8 /s, 45 /s^2 in x, y);
-  # rotation: attitude pole -12 rad/s (roll, pitch), -1.5 rad/s (yaw) on the implicit rate
-  # step (near zero a gain 1 / tau: 29 /s roll, pitch; 4 /s yaw). The boundary layer and
-  # linear: gains serve the explicit and linear ablations.
+  # Translation k1T 5 /s (x, y), 3 /s (z); in-layer PI 8.8 /s, 45 /s^2 (x, y), 15.7 /s,
+  # 25 /s^2 (z); rotation: attitude pole -12 rad/s (roll, pitch), -1.5 rad/s (yaw) on the
+  # implicit rate step (near zero a gain 1 / tau: 29 /s roll, pitch; 4 /s yaw). The boundary
+  # layer and linear: gains serve the explicit and linear ablations.
   motor_sta:
     k1_rotation: [12.0, 12.0, 1.5]
     k2_rotation: [20.0, 20.0, 0.3]
