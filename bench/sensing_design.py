@@ -26,13 +26,11 @@ import random
 import sys
 from pathlib import Path
 
-import numpy as np
-
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from mcopter_offboard.config import VehicleFile, load_scenario, read_yaml
 from mcopter_offboard.fleet import fly_fleet, load_spread
-from mcopter_offboard.fleet.summary import percentile
+from mcopter_offboard.fleet.summary import summarize
 from mcopter_offboard.tune.space import SearchSpace, load_space
 
 SCENARIO = "configs/scenarios/sensing_moderate.yaml"
@@ -64,17 +62,18 @@ def _indices(text: str) -> list[int]:
     return picked
 
 
-def _scores(runs: list) -> dict[str, object]:
-    def m(key: str, scale: float) -> np.ndarray:
-        return np.array([getattr(r.metrics, key) for r in runs], dtype=float) * scale
-
+def _scores(runs: list) -> dict[str, float]:
+    """The row's figures of one set of runs, from the fleet summary (mm, %, 10^3 rad/s)."""
+    s = summarize(runs)[runs[0].controller]
+    m = s["metrics"]
     flown = [r.metrics.rmse_position_m * 1e3 for r in runs if not r.failed]
     return {
-        "failed": sum(r.failed for r in runs),
-        "rmse": m("rmse_position_m", 1e3),
-        "after_p95": percentile(m("max_error_after_perturbation_m", 1e3), 95),
-        "sat_p95": percentile(m("saturation_fraction", 100.0), 95),
-        "tv": percentile(m("control_total_variation", 1e-3), 50),
+        "failed": s["failed"],
+        "rmse": 1e3 * m["rmse_position_m"]["p50"],
+        "rmse_p95": 1e3 * m["rmse_position_m"]["p95"],
+        "after_p95": 1e3 * m["max_error_after_perturbation_m"]["p95"],
+        "sat_p95": 100.0 * m["saturation_fraction"]["p95"],
+        "tv": 1e-3 * m["control_total_variation"]["p50"],
         "worst": max(flown, default=float("nan")),
     }
 
@@ -117,10 +116,10 @@ def main() -> int:
         a = _scores(runs[j * k : j * k + SEEDS])
         b = _scores(runs[j * k + SEEDS : (j + 1) * k])
         print(
-            f"{label:6s} seeds: failed {a['failed']} rmse {percentile(a['rmse'], 50):6.2f} "
-            f"({percentile(a['rmse'], 95):6.2f}) after p95 {a['after_p95']:6.1f} "
+            f"{label:6s} seeds: failed {a['failed']} rmse {a['rmse']:6.2f} "
+            f"({a['rmse_p95']:6.2f}) after p95 {a['after_p95']:6.1f} "
             f"sat p95 {a['sat_p95']:5.2f} tv {a['tv']:6.1f} | ranges: failed {b['failed']} "
-            f"rmse {percentile(b['rmse'], 50):6.1f} worst {b['worst']:6.1f} "
+            f"rmse {b['rmse']:6.1f} worst {b['worst']:6.1f} "
             f"sat p95 {b['sat_p95']:5.2f}"
         )
         ok = a["failed"] == b["failed"] == 0 and b["sat_p95"] <= RANGE_SATURATION_MAX
